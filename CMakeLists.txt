@@ -1,0 +1,63 @@
+cmake_minimum_required(VERSION 3.25)
+project(curio VERSION 0.1.0 LANGUAGES CXX)
+
+# build options
+option(CURIO_NATIVE "compile curio's own targets with -march=native" ON)
+option(CURIO_SANITIZE "build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(CURIO_TSAN "build with ThreadSanitizer" OFF)
+option(CURIO_BUILD_TESTS "build the doctest suite" ON)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "build type" FORCE)
+endif()
+
+# dependencies: Debian 12 packages only
+find_package(mujoco REQUIRED)
+find_package(TBB REQUIRED)
+find_package(Threads REQUIRED)
+
+# private compile settings of curio's own targets. -march=native is applied PRIVATE here and never
+# through an INTERFACE target, so code that links curio is not silently built for this CPU.
+# No -ffast-math anywhere: NaN checks must keep working.
+function(curio_target_defaults target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
+  if(CURIO_NATIVE)
+    target_compile_options(${target} PRIVATE -march=native)
+  endif()
+  if(CURIO_SANITIZE)
+    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
+                                             -fno-sanitize-recover=undefined)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  endif()
+  if(CURIO_TSAN)
+    target_compile_options(${target} PRIVATE -fsanitize=thread -fno-omit-frame-pointer)
+    target_link_options(${target} PRIVATE -fsanitize=thread)
+  endif()
+endfunction()
+
+# flags string reported by the benchmarks
+set(CURIO_BUILD_FLAGS "${CMAKE_BUILD_TYPE} ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${CMAKE_BUILD_TYPE}}")
+if(CURIO_NATIVE)
+  string(APPEND CURIO_BUILD_FLAGS " -march=native")
+endif()
+string(STRIP "${CURIO_BUILD_FLAGS}" CURIO_BUILD_FLAGS)
+
+add_subdirectory(engine)
+add_subdirectory(envs)
+add_subdirectory(algorithms)
+add_subdirectory(io)
+add_subdirectory(bench)
+
+# the curio executable: the composition root (commands from io/, benchmarks from bench/)
+add_executable(curio io/main.cpp)
+target_link_libraries(curio PRIVATE curio::io curio::bench)
+curio_target_defaults(curio)
+
+if(CURIO_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,159 @@
+// `curio bench env`: env-pool throughput against raw single-threaded MuJoCo stepping of the same
+// model with the same control pattern, measured in the same run.
+//   env_steps_per_s      = n_env x pool steps / s
+//   physics_steps_per_s  = env_steps_per_s x frame_skip
+//   raw_physics_steps_per_s: one mjData, plain loop of mj_step (frame_skip per control), resets
+//                        at the time limit — the physical limit of one core
+//   ratio                = physics_steps_per_s / (threads x raw_physics_steps_per_s)
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "bench/bench.hpp"
+#include "engine/env_pool.hpp"
+#include "engine/error.hpp"
+#include "envs/registry.hpp"
+
+namespace curio {
+namespace {
+
+struct EnvBenchOptions {
+  std::string env = "Ant-v4";
+  int envs = 0;        // 0: 16 per thread
+  int threads = 0;     // 0: every count from 1 to the number of cores
+  double seconds = 2.0;
+  std::uint64_t seed = 0;
+  int repeats = 1;
+};
+
+// a fixed table of uniform random actions (n_rows x act_dim), cycled by both loops
+std::vector<float> action_table(const TaskInfo& ti, int n_rows, std::uint64_t seed) {
+  Rng rng(seed, StreamPurpose::kEnvSample, 0);
+  std::vector<float> a(static_cast<size_t>(n_rows) * ti.act_dim);
+  for (int r = 0; r < n_rows; ++r)
+    for (int j = 0; j < ti.act_dim; ++j) a[static_cast<size_t>(r) * ti.act_dim + j] = static_cast<float>(rng.uniform(ti.act_low[j], ti.act_high[j]));
+  return a;
+}
+
+// single-threaded baseline: physics steps per second of one plain stepping loop
+double raw_physics_rate(const Task& task, const std::vector<float>& table, int n_rows, double seconds) {
+  const TaskInfo& ti = task.info();
+  const mjModel* m = task.model();
+  if (m) {
+    MjDataPtr d(mj_makeData(m));
+    mj_forward(m, d.get());
+    long physics_steps = 0;
+    int row = 0, episode_step = 0;
+    const double t0 = now_seconds();
+    double t = t0;
+    while (t - t0 < seconds) {
+      for (int rep = 0; rep < 64; ++rep) {
+        const float* a = table.data() + static_cast<size_t>(row) * ti.act_dim;
+        for (int j = 0; j < m->nu; ++j) d->ctrl[j] = a[j];
+        for (int k = 0; k < ti.frame_skip; ++k) mj_step(m, d.get());
+        physics_steps += ti.frame_skip;
+        row = (row + 1) % n_rows;
+        if (++episode_step >= ti.max_episode_steps) {
+          mj_resetData(m, d.get());
+          mj_forward(m, d.get());
+          episode_step = 0;
+        }
+      }
+      t = now_seconds();
+    }
+    return static_cast<double>(physics_steps) / (t - t0);
+  }
+  // native task: a plain loop of the task's own step on one slot
+  Slot s;
+  task.init_slot(s);
+  s.act_clamped.assign(static_cast<size_t>(ti.act_dim), 0.0);
+  task.reset(s);
+  long steps = 0;
+  int row = 0, episode_step = 0;
+  const double t0 = now_seconds();
+  double t = t0;
+  while (t - t0 < seconds) {
+    for (int rep = 0; rep < 4096; ++rep) {
+      const float* a = table.data() + static_cast<size_t>(row) * ti.act_dim;
+      for (int j = 0; j < ti.act_dim; ++j) s.act_clamped[j] = std::clamp<double>(a[j], ti.act_low[j], ti.act_high[j]);
+      const StepOutcome out = task.step(s, a);
+      ++steps;
+      row = (row + 1) % n_rows;
+      if (out.terminated || ++episode_step >= ti.max_episode_steps) {
+        task.reset(s);
+        episode_step = 0;
+      }
+    }
+    t = now_seconds();
+  }
+  return static_cast<double>(steps) / (t - t0);
+}
+
+void run_one(const EnvBenchOptions& o, int threads) {
+  auto task = make_task(o.env);
+  const TaskInfo& ti = task->info();
+  const int n_env = o.envs > 0 ? o.envs : 16 * threads;
+  constexpr int kRows = 1024;
+  const auto table = action_table(ti, kRows, o.seed);
+  // actions for the pool: row (step, env) = table[(step + env) mod kRows]
+  std::vector<float> batch_actions(static_cast<size_t>(kRows + n_env) * ti.act_dim);
+  for (int r = 0; r < kRows + n_env; ++r)
+    std::copy_n(table.data() + static_cast<size_t>(r % kRows) * ti.act_dim, ti.act_dim,
+                batch_actions.data() + static_cast<size_t>(r) * ti.act_dim);
+
+  for (int rep = 0; rep < o.repeats; ++rep) {
+    const double raw = raw_physics_rate(*task, table, kRows, o.seconds);
+    EnvPool pool(task, {.n_env = n_env, .n_threads = threads, .seed = o.seed});
+    pool.reset();
+    // warm up (first touches, TBB workers)
+    for (int i = 0; i < 10; ++i)
+      pool.step({batch_actions.data() + static_cast<size_t>(i % kRows) * ti.act_dim, static_cast<size_t>(n_env) * ti.act_dim});
+    long pool_steps = 0;
+    const double t0 = now_seconds();
+    double t = t0;
+    while (t - t0 < o.seconds) {
+      const int row = static_cast<int>(pool_steps % kRows);
+      pool.step({batch_actions.data() + static_cast<size_t>(row) * ti.act_dim, static_cast<size_t>(n_env) * ti.act_dim});
+      ++pool_steps;
+      t = now_seconds();
+    }
+    const double env_rate = static_cast<double>(pool_steps) * n_env / (t - t0);
+    const double physics_rate = env_rate * ti.frame_skip;
+    std::printf(
+        "{\"bench\":\"env\",\"env\":\"%s\",\"envs\":%d,\"threads\":%d,\"seconds\":%.3f,\"env_steps_per_s\":%.1f,"
+        "\"physics_steps_per_s\":%.1f,\"raw_physics_steps_per_s\":%.1f,\"ratio\":%.4f,\"frame_skip\":%d,"
+        "\"unstable_steps\":%lld,%s}\n",
+        ti.id.c_str(), n_env, threads, t - t0, env_rate, physics_rate, raw, physics_rate / (threads * raw),
+        ti.frame_skip, static_cast<long long>(pool.unstable_count()), bench_context_json().c_str());
+    std::fflush(stdout);
+  }
+}
+
+}  // namespace
+
+void add_env_bench_command(CLI::App& bench) {
+  auto o = std::make_shared<EnvBenchOptions>();
+  auto* cmd = bench.add_subcommand("env", "env-pool throughput vs raw single-threaded MuJoCo stepping");
+  cmd->add_option("--env", o->env, "task id")->capture_default_str();
+  cmd->add_option("--envs", o->envs, "number of envs in the pool (default: 16 per thread)")->check(CLI::Range(1, 1 << 20));
+  cmd->add_option("--threads", o->threads, "pool threads (default: one line per count from 1 to the cores)")
+      ->check(CLI::Range(1, 1024));
+  cmd->add_option("--seconds", o->seconds, "measuring time per line (and again for the baseline)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 3600.0));
+  cmd->add_option("--repeats", o->repeats, "repeat each measurement (lines) this many times")->capture_default_str()->check(CLI::Range(1, 1000));
+  cmd->add_option("--seed", o->seed, "seed")->capture_default_str();
+  cmd->callback([o] {
+    find_task(o->env);  // reject unknown ids before measuring anything
+    if (o->threads > 0) {
+      run_one(*o, o->threads);
+    } else {
+      for (int t = 1; t <= hardware_threads(); ++t) run_one(*o, t);
+    }
+  });
+}
+
+}  // namespace curio

@@ -1,0 +1,161 @@
+#include "engine/env_pool.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "engine/error.hpp"
+
+namespace curio {
+
+EnvPool::EnvPool(std::shared_ptr<const Task> task, const EnvPoolOptions& options)
+    : task_(std::move(task)), arena_(std::max(1, options.n_threads)) {
+  if (!task_) throw Error("EnvPool: no task given");
+  if (options.n_env < 1) throw Error("EnvPool: n_env = " + std::to_string(options.n_env) + " must be >= 1");
+  if (options.n_threads < 1)
+    throw Error("EnvPool: n_threads = " + std::to_string(options.n_threads) + " must be >= 1");
+  const TaskInfo& ti = task_->info();
+  slots_.resize(static_cast<size_t>(options.n_env));
+  for (int i = 0; i < options.n_env; ++i) {
+    Slot& s = slots_[i];
+    task_->init_slot(s);
+    s.act_clamped.assign(static_cast<size_t>(ti.act_dim), 0.0);
+    s.rng = Rng(options.seed, StreamPurpose::kEnvReset, static_cast<std::uint64_t>(i));
+    s.episode_id = -1;
+  }
+  batch_.resize(options.n_env, ti.obs_dim);
+  slot_unstable_.assign(slots_.size(), 0);
+}
+
+void EnvPool::reset_slot(int env) {
+  Slot& s = slots_[env];
+  task_->reset(s);
+  s.episode_step = 0;
+  s.episode_return = 0;
+  s.episode_id += 1;
+}
+
+const Batch& EnvPool::reset() {
+  arena_.get().execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, n_env()), [&](const tbb::blocked_range<int>& r) {
+      for (int i = r.begin(); i != r.end(); ++i) {
+        reset_slot(i);
+        task_->observe(slots_[i], batch_.obs.data() + static_cast<size_t>(i) * batch_.obs_dim);
+        batch_.reward[i] = 0.f;
+        batch_.terminated[i] = batch_.truncated[i] = batch_.unstable[i] = 0;
+        batch_.episode_id[i] = slots_[i].episode_id;
+      }
+    });
+  });
+  return batch_;
+}
+
+void EnvPool::step_slot(int env, const float* action) {
+  Slot& s = slots_[env];
+  const TaskInfo& ti = task_->info();
+  const int obs_dim = batch_.obs_dim;
+  float* obs = batch_.obs.data() + static_cast<size_t>(env) * obs_dim;
+  // clamp for the simulation; the task's control cost uses the raw action
+  for (int j = 0; j < ti.act_dim; ++j) {
+    const float a = action[j];
+    // a NaN action is not clamped into range by std::clamp; treat it as 0 force
+    s.act_clamped[j] = std::isnan(a) ? 0.0 : std::clamp<double>(a, ti.act_low[j], ti.act_high[j]);
+  }
+  const StepOutcome out = task_->step(s, action);
+  s.episode_step += 1;
+  batch_.episode_id[env] = s.episode_id;
+  const bool sound = task_->sound(s) && std::isfinite(out.reward);
+  if (!sound) {
+    // never a training sample: truncated + unstable, the env starts over
+    slot_unstable_[env] = 1;
+    batch_.reward[env] = 0.f;
+    batch_.terminated[env] = 0;
+    batch_.truncated[env] = 1;
+    batch_.unstable[env] = 1;
+    task_->observe(s, batch_.final_obs.data() + static_cast<size_t>(env) * obs_dim);
+    for (int j = 0; j < obs_dim; ++j) {
+      float& v = batch_.final_obs[static_cast<size_t>(env) * obs_dim + j];
+      if (!std::isfinite(v)) v = 0.f;
+    }
+    batch_.episode_return[env] = static_cast<float>(s.episode_return);
+    batch_.episode_length[env] = s.episode_step;
+    reset_slot(env);
+    task_->observe(s, obs);
+    return;
+  }
+  s.episode_return += out.reward;
+  const bool terminated = out.terminated;
+  const bool truncated = !terminated && s.episode_step >= ti.max_episode_steps;
+  batch_.reward[env] = static_cast<float>(out.reward);
+  batch_.terminated[env] = terminated;
+  batch_.truncated[env] = truncated;
+  batch_.unstable[env] = 0;
+  if (terminated || truncated) {
+    // keep the true final observation, then start the next episode in the same step
+    task_->observe(s, batch_.final_obs.data() + static_cast<size_t>(env) * obs_dim);
+    batch_.episode_return[env] = static_cast<float>(s.episode_return);
+    batch_.episode_length[env] = s.episode_step;
+    reset_slot(env);
+  }
+  task_->observe(s, obs);
+}
+
+const Batch& EnvPool::step(std::span<const float> actions) {
+  const int act_dim = task_->info().act_dim;
+  if (actions.size() != static_cast<size_t>(n_env()) * act_dim)
+    throw Error("EnvPool::step: got " + std::to_string(actions.size()) + " action values, expected n_env x act_dim = " +
+                std::to_string(n_env()) + " x " + std::to_string(act_dim));
+  arena_.get().execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, n_env()), [&](const tbb::blocked_range<int>& r) {
+      for (int i = r.begin(); i != r.end(); ++i) step_slot(i, actions.data() + static_cast<size_t>(i) * act_dim);
+    });
+  });
+  // count unsound steps outside the parallel region (no shared counter in the hot loop)
+  for (auto& u : slot_unstable_) {
+    unstable_count_ += u;
+    u = 0;
+  }
+  return batch_;
+}
+
+SlotRecord EnvPool::save_slot(int env) const {
+  const Slot& s = slots_.at(static_cast<size_t>(env));
+  SlotRecord r;
+  if (const mjModel* m = task_->model()) {
+    r.mj_state.resize(static_cast<size_t>(mj_state_size(m)));
+    mj_state_save(m, s.data.get(), r.mj_state);
+  }
+  r.carry = s.carry;
+  r.rng = s.rng.state();
+  r.episode_step = s.episode_step;
+  r.episode_return = s.episode_return;
+  r.episode_id = s.episode_id;
+  return r;
+}
+
+void EnvPool::load_slot(int env, const SlotRecord& r) {
+  Slot& s = slots_.at(static_cast<size_t>(env));
+  if (const mjModel* m = task_->model()) {
+    if (r.mj_state.size() != static_cast<size_t>(mj_state_size(m)))
+      throw Error("EnvPool::load_slot: state record of env " + std::to_string(env) + " has " +
+                  std::to_string(r.mj_state.size()) + " values, expected " + std::to_string(mj_state_size(m)));
+    mjData* d = s.data.get();
+    mj_state_load(m, d, r.mj_state);
+    // recompute derived quantities for the observation; mj_forward overwrites qacc_warmstart,
+    // so the record is written once more afterwards
+    mj_forward(m, d);
+    mj_state_load(m, d, r.mj_state);
+    for (int i = 0; i < mjNWARNING; ++i) s.warnings_seen[i] = d->warning[i].number;
+  }
+  s.carry = r.carry;
+  s.rng.set_state(r.rng);
+  s.episode_step = r.episode_step;
+  s.episode_return = r.episode_return;
+  s.episode_id = r.episode_id;
+  task_->observe(s, batch_.obs.data() + static_cast<size_t>(env) * batch_.obs_dim);
+}
+
+}  // namespace curio

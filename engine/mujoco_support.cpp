@@ -1,0 +1,121 @@
+#include "engine/mujoco_support.hpp"
+
+#include <cstring>
+#include <mutex>
+
+#include "engine/error.hpp"
+
+namespace curio {
+namespace {
+
+thread_local std::string t_last_error;
+
+void on_mujoco_error(const char* msg) {
+  // never throw through MuJoCo's C frames: record and return
+  t_last_error = msg ? msg : "unknown MuJoCo error";
+}
+
+void on_mujoco_warning(const char*) {
+  // counted through mjData::warning; nothing is printed
+}
+
+std::mutex& loader_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+}  // namespace
+
+void install_mujoco_handlers() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    mju_user_error = on_mujoco_error;
+    mju_user_warning = on_mujoco_warning;
+  });
+}
+
+std::string take_mujoco_error() {
+  std::string e;
+  e.swap(t_last_error);
+  return e;
+}
+
+std::shared_ptr<const SharedModel> SharedModel::from_xml(std::string_view name, std::string_view xml) {
+  install_mujoco_handlers();
+  std::lock_guard lock(loader_mutex());
+  // load from an in-memory VFS: the MJCF is compiled into the binary, so curio runs from anywhere
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  const std::string file = std::string(name) + ".xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), file.c_str(), static_cast<int>(xml.size())) != 0)
+    throw Error("model " + std::string(name) + ": could not create the in-memory file");
+  const int idx = mj_findFileVFS(vfs.get(), file.c_str());
+  std::memcpy(vfs->filedata[idx], xml.data(), xml.size());
+  char err[1024] = {0};
+  mjModel* m = mj_loadXML(file.c_str(), vfs.get(), err, sizeof(err));
+  mj_deleteVFS(vfs.get());
+  std::string mj_err = take_mujoco_error();
+  if (!m)
+    throw Error("model " + std::string(name) + ": MuJoCo could not compile it: " + err +
+                (mj_err.empty() ? "" : " (" + mj_err + ")"));
+  auto sm = std::shared_ptr<SharedModel>(new SharedModel());
+  sm->name_ = std::string(name);
+  sm->model_.reset(m);
+  return sm;
+}
+
+MjDataPtr SharedModel::make_data() const {
+  mjData* d = mj_makeData(model_.get());
+  std::string mj_err = take_mujoco_error();
+  if (!d) throw Error("model " + name_ + ": mj_makeData failed" + (mj_err.empty() ? "" : ": " + mj_err));
+  return MjDataPtr(d);
+}
+
+int mj_state_size(const mjModel* m) {
+  int n = 0;
+#define X(field, size) n += (size);
+  CURIO_MJ_STATE_FIELDS(X)
+#undef X
+  return n;
+}
+
+std::vector<std::pair<std::string, int>> mj_state_layout(const mjModel* m) {
+  std::vector<std::pair<std::string, int>> out;
+#define X(field, size) out.emplace_back(#field, (size));
+  CURIO_MJ_STATE_FIELDS(X)
+#undef X
+  return out;
+}
+
+namespace {
+// uniform access to scalar (`time`) and array fields of mjData
+inline mjtNum* field_ptr(mjtNum& x) { return &x; }
+inline mjtNum* field_ptr(mjtNum* x) { return x; }
+inline const mjtNum* field_ptr(const mjtNum& x) { return &x; }
+}  // namespace
+
+void mj_state_save(const mjModel* m, const mjData* d, std::span<double> out) {
+  double* p = out.data();
+#define X(field, size)                                                                    \
+  {                                                                                       \
+    const int k = (size);                                                                 \
+    if (k) std::memcpy(p, field_ptr(d->field), sizeof(double) * static_cast<size_t>(k)); \
+    p += k;                                                                               \
+  }
+  CURIO_MJ_STATE_FIELDS(X)
+#undef X
+}
+
+void mj_state_load(const mjModel* m, mjData* d, std::span<const double> in) {
+  const double* p = in.data();
+#define X(field, size)                                                                    \
+  {                                                                                       \
+    const int k = (size);                                                                 \
+    if (k) std::memcpy(field_ptr(d->field), p, sizeof(double) * static_cast<size_t>(k)); \
+    p += k;                                                                               \
+  }
+  CURIO_MJ_STATE_FIELDS(X)
+#undef X
+}
+
+}  // namespace curio

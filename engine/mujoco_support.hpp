@@ -1,0 +1,70 @@
+#pragma once
+// MuJoCo plumbing shared by every MuJoCo task: error handlers, the shared read-only model,
+// owned mjData, and the env state record (the mjData fields that make a resumable state).
+#include <mujoco/mujoco.h>
+
+#include <memory>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace curio {
+
+// install curio's MuJoCo error and warning handlers (idempotent, thread-safe). MuJoCo's default
+// error handler prints and calls exit(); curio's records the message in a thread-local slot that
+// the caller checks (take_mujoco_error) so the engine reports an error instead. Warnings are not
+// printed (they would corrupt CSV on stdout); the pool detects them from mjData::warning counters.
+void install_mujoco_handlers();
+// the last MuJoCo error raised on this thread since the previous call, or empty
+std::string take_mujoco_error();
+
+struct MjModelDeleter {
+  void operator()(mjModel* m) const { mj_deleteModel(m); }
+};
+struct MjDataDeleter {
+  void operator()(mjData* d) const { mj_deleteData(d); }
+};
+using MjDataPtr = std::unique_ptr<mjData, MjDataDeleter>;
+
+// one compiled model per task, shared read-only by every slot (constness is the thread-safety
+// contract). Loading happens under a global mutex: MuJoCo's XML loader keeps global state.
+class SharedModel {
+ public:
+  // compile MJCF text; `name` is used in error messages
+  static std::shared_ptr<const SharedModel> from_xml(std::string_view name, std::string_view xml);
+  const mjModel* get() const { return model_.get(); }
+  const std::string& name() const { return name_; }
+  MjDataPtr make_data() const;
+
+ private:
+  std::string name_;
+  std::unique_ptr<mjModel, MjModelDeleter> model_;
+};
+
+// --- env state record ---
+// The fields that make a resumable MuJoCo state (2.2 has no mj_getState). Declared once as an
+// X-macro; size, save, load and diff are derived from this one list.
+//   X(field, size expression in terms of mjModel* m)
+#define CURIO_MJ_STATE_FIELDS(X)          \
+  X(time, 1)                              \
+  X(qpos, m->nq)                          \
+  X(qvel, m->nv)                          \
+  X(act, m->na)                           \
+  X(qacc_warmstart, m->nv)                \
+  X(ctrl, m->nu)                          \
+  X(qfrc_applied, m->nv)                  \
+  X(xfrc_applied, 6 * m->nbody)           \
+  X(mocap_pos, 3 * m->nmocap)             \
+  X(mocap_quat, 4 * m->nmocap)            \
+  X(userdata, m->nuserdata)
+
+// number of doubles in the state record of model m
+int mj_state_size(const mjModel* m);
+// names of the state record's fields, in order, with their sizes
+std::vector<std::pair<std::string, int>> mj_state_layout(const mjModel* m);
+// copy the state record out of / into d (out.size() == mj_state_size(m))
+void mj_state_save(const mjModel* m, const mjData* d, std::span<double> out);
+void mj_state_load(const mjModel* m, mjData* d, std::span<const double> in);
+
+}  // namespace curio

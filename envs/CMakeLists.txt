@@ -1,0 +1,25 @@
+# envs: one file per task, its MJCF under assets/, one explicit registry list (registry.cpp)
+set(CURIO_TASK_SOURCES
+  registry.cpp
+  pendulum.cpp
+  mountain_car.cpp
+  half_cheetah.cpp
+)
+# MJCF models compiled into the binary (assets/<name>.xml -> curio::assets::<name>_xml())
+set(CURIO_ASSETS half_cheetah)
+
+set(asset_sources)
+foreach(asset IN LISTS CURIO_ASSETS)
+  set(in ${CMAKE_CURRENT_SOURCE_DIR}/assets/${asset}.xml)
+  set(out ${CMAKE_CURRENT_BINARY_DIR}/assets/${asset}_xml.cpp)
+  add_custom_command(OUTPUT ${out}
+    COMMAND ${CMAKE_COMMAND} -DIN=${in} -DOUT=${out} -DSYMBOL=${asset}_xml -P ${PROJECT_SOURCE_DIR}/scripts/embed_asset.cmake
+    DEPENDS ${in} ${PROJECT_SOURCE_DIR}/scripts/embed_asset.cmake
+    COMMENT "embedding MJCF ${asset}.xml")
+  list(APPEND asset_sources ${out})
+endforeach()
+
+add_library(curio_envs STATIC ${CURIO_TASK_SOURCES} ${asset_sources})
+add_library(curio::envs ALIAS curio_envs)
+target_link_libraries(curio_envs PUBLIC curio::engine)
+curio_target_defaults(curio_envs)

@@ -1,0 +1,66 @@
+// HalfCheetah-v4 (Gymnasium mujoco/half_cheetah_v4.py semantics; facts in envs.md §1.3).
+//   obs    = qpos[1:] (8; qpos[0] too if exclude_current_positions_from_observation = 0) + qvel (9)
+//   reward = forward_reward_weight (x_after - x_before)/dt - ctrl_cost_weight sum(a^2),  x = qpos[0]
+//   never terminates; reset qpos += U[-s, s], qvel += s N(0, 1), s = reset_noise_scale
+// Euler integrator (the model's default), frame_skip 5, dt 0.05.
+#include "envs/assets.hpp"
+#include "envs/registry.hpp"
+
+namespace curio {
+namespace {
+
+class HalfCheetah final : public MjTask {
+ public:
+  explicit HalfCheetah(const ParamSet& p)
+      : MjTask("HalfCheetah-v4", assets::half_cheetah_xml(),
+               p.flag("exclude_current_positions_from_observation") ? 17 : 18, /*frame_skip=*/5,
+               static_cast<int>(p.get("max_episode_steps")), /*rne_post_constraint=*/false) {
+    params_ = p;
+    forward_weight_ = p.get("forward_reward_weight");
+    ctrl_weight_ = p.get("ctrl_cost_weight");
+    exclude_x_ = p.flag("exclude_current_positions_from_observation");
+  }
+
+  void observe(const Slot& s, float* obs) const override {
+    const mjModel* m = model();
+    const mjData* d = s.data.get();
+    int k = 0;
+    for (int i = exclude_x_ ? 1 : 0; i < m->nq; ++i) obs[k++] = static_cast<float>(d->qpos[i]);
+    for (int i = 0; i < m->nv; ++i) obs[k++] = static_cast<float>(d->qvel[i]);
+  }
+
+ protected:
+  void reset_model(mjData* d, Rng& rng) const override {
+    const mjModel* m = model();
+    const double s = reset_noise_scale();
+    for (int i = 0; i < m->nq; ++i) d->qpos[i] += rng.uniform(-s, s);
+    for (int i = 0; i < m->nv; ++i) d->qvel[i] += s * rng.normal();
+  }
+
+  void record_carry(const mjData* d, std::array<double, kCarryDim>& carry) const override { carry[0] = d->qpos[0]; }
+
+  StepOutcome reward(const mjData* d, const std::array<double, kCarryDim>& before, const float* raw) const override {
+    const double x_velocity = (d->qpos[0] - before[0]) / info_.dt;
+    return {forward_weight_ * x_velocity - ctrl_weight_ * sum_sq(raw, info_.act_dim), false};
+  }
+
+ private:
+  double forward_weight_, ctrl_weight_;
+  bool exclude_x_;
+};
+
+}  // namespace
+
+ParamSet half_cheetah_params() {
+  return ParamSet("HalfCheetah-v4", {
+      {"forward_reward_weight", 1.0, -1e6, 1e6, "weight of the forward velocity reward"},
+      {"ctrl_cost_weight", 0.1, 0.0, 1e6, "weight of the control cost sum(a^2) on the raw action"},
+      {"reset_noise_scale", 0.1, 0.0, 10.0, "qpos += U[-s, s], qvel += s N(0,1); 0 starts at qpos0 / qvel0"},
+      {"exclude_current_positions_from_observation", 1, 0, 1, "1: drop rootx from the observation (17 dims), 0: keep (18)"},
+      {"max_episode_steps", 1000, 1, 1e9, "time limit in env steps (sets truncated)"},
+  });
+}
+
+std::shared_ptr<const Task> make_half_cheetah(const ParamSet& p) { return std::make_shared<HalfCheetah>(p); }
+
+}  // namespace curio

@@ -1,0 +1,39 @@
+#include "envs/registry.hpp"
+
+#include <sstream>
+
+#include "engine/error.hpp"
+
+namespace curio {
+
+const std::vector<TaskEntry>& task_registry() {
+  static const std::vector<TaskEntry> entries = {
+      {"HalfCheetah-v4", half_cheetah_params, make_half_cheetah},
+      {"MountainCarContinuous-v0", mountain_car_params, make_mountain_car},
+      {"Pendulum-v1", pendulum_params, make_pendulum},
+  };
+  return entries;
+}
+
+const TaskEntry& find_task(std::string_view id) {
+  for (const auto& e : task_registry())
+    if (e.id == id) return e;
+  std::ostringstream msg;
+  msg << "env '" << id << "' is unknown; known:";
+  for (const auto& e : task_registry()) msg << ' ' << e.id;
+  throw Error(msg.str());
+}
+
+ParamSet task_params(std::string_view id) { return find_task(id).defaults(); }
+
+std::shared_ptr<const Task> make_task(std::string_view id, const ParamSet& params) {
+  return find_task(id).make(params);
+}
+
+std::shared_ptr<const Task> make_task(std::string_view id, const std::vector<std::string>& overrides) {
+  ParamSet p = task_params(id);
+  for (const auto& o : overrides) p.set_from_string(o);
+  return make_task(id, p);
+}
+
+}  // namespace curio

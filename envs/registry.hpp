@@ -1,0 +1,56 @@
+#pragma once
+// The explicit list of tasks (no self-registering statics: static libraries drop them).
+// Adding a task = one file + one line in registry.cpp.
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "engine/params.hpp"
+#include "engine/task.hpp"
+
+namespace curio {
+
+struct TaskEntry {
+  std::string_view id;                                   // Gymnasium's spelling
+  ParamSet (*defaults)();                                // the task's documented parameters
+  std::shared_ptr<const Task> (*make)(const ParamSet&);  // build with resolved parameters
+};
+
+// every task, in the order `curio envs` lists them
+const std::vector<TaskEntry>& task_registry();
+// the entry for an id; unknown ids throw curio::Error listing the known ones
+const TaskEntry& find_task(std::string_view id);
+// defaults of a task plus the parameters every task has (max_episode_steps)
+ParamSet task_params(std::string_view id);
+// build a task; overrides are "name=value" strings, checked against task_params(id)
+std::shared_ptr<const Task> make_task(std::string_view id, const std::vector<std::string>& overrides = {});
+std::shared_ptr<const Task> make_task(std::string_view id, const ParamSet& params);
+
+// per-task factories (defined in each task's file)
+ParamSet pendulum_params();
+std::shared_ptr<const Task> make_pendulum(const ParamSet&);
+ParamSet mountain_car_params();
+std::shared_ptr<const Task> make_mountain_car(const ParamSet&);
+ParamSet half_cheetah_params();
+std::shared_ptr<const Task> make_half_cheetah(const ParamSet&);
+ParamSet hopper_params();
+std::shared_ptr<const Task> make_hopper(const ParamSet&);
+ParamSet walker2d_params();
+std::shared_ptr<const Task> make_walker2d(const ParamSet&);
+ParamSet ant_params();
+std::shared_ptr<const Task> make_ant(const ParamSet&);
+ParamSet humanoid_params();
+std::shared_ptr<const Task> make_humanoid(const ParamSet&);
+ParamSet inverted_pendulum_params();
+std::shared_ptr<const Task> make_inverted_pendulum(const ParamSet&);
+ParamSet inverted_double_pendulum_params();
+std::shared_ptr<const Task> make_inverted_double_pendulum(const ParamSet&);
+ParamSet reacher_params();
+std::shared_ptr<const Task> make_reacher(const ParamSet&);
+ParamSet swimmer_params();
+std::shared_ptr<const Task> make_swimmer(const ParamSet&);
+ParamSet pusher_params();
+std::shared_ptr<const Task> make_pusher(const ParamSet&);
+
+}  // namespace curio

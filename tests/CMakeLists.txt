@@ -1,0 +1,34 @@
+# doctest suite, mirroring the source tree. Labels:
+#   unit    fast tests, also run under the dev preset (ASan + UBSan)
+#   threads thread-count independence (run under the tsan preset too)
+#   alloc   zero-allocation proofs (interpose malloc; release build only)
+#   cli     the curio executable end to end
+#   slow    long learning checks, not run by default
+find_package(doctest REQUIRED)
+
+add_library(curio_test_main STATIC test_main.cpp)
+target_link_libraries(curio_test_main PUBLIC doctest::doctest)
+curio_target_defaults(curio_test_main)
+
+function(curio_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LABELS;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE curio_test_main ${T_LIBS})
+  target_compile_definitions(${name} PRIVATE CURIO_BINARY="$<TARGET_FILE:curio>"
+                                             CURIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  curio_target_defaults(${name})
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}")
+endfunction()
+
+curio_add_test(engine_rng_test SOURCES engine/rng_test.cpp LABELS unit LIBS curio::engine)
+curio_add_test(engine_params_test SOURCES engine/params_test.cpp LABELS unit LIBS curio::engine)
+curio_add_test(engine_env_pool_test SOURCES engine/env_pool_test.cpp LABELS "unit;threads" LIBS curio::envs)
+if(NOT CURIO_SANITIZE AND NOT CURIO_TSAN)
+  curio_add_test(engine_env_pool_alloc_test SOURCES engine/env_pool_alloc_test.cpp LABELS alloc LIBS curio::envs)
+endif()
+curio_add_test(envs_classic_test SOURCES envs/pendulum_test.cpp envs/mountain_car_test.cpp LABELS unit LIBS curio::envs)
+curio_add_test(envs_mujoco_test SOURCES envs/half_cheetah_test.cpp envs/registry_test.cpp LABELS unit LIBS curio::envs)
+curio_add_test(io_cli_test SOURCES io/cli_test.cpp LABELS "unit;cli" LIBS curio::engine)
+add_dependencies(io_cli_test curio)
