@@ -5,3 +5,6 @@ add_library(curio::engine ALIAS curio_engine)
 target_include_directories(curio_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(curio_engine PUBLIC mujoco::mujoco TBB::tbb Threads::Threads)
 curio_target_defaults(curio_engine)
+
+# nn: the batched learning kernels (a library of its own: Eigen + OpenMP)
+add_subdirectory(nn)

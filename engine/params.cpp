@@ -23,7 +23,9 @@ double ParamSet::get(std::string_view name) const {
 }
 
 void ParamSet::set(std::string_view name, double value) {
-  auto* d = const_cast<ParamDef*>(find(name));
+  ParamDef* d = nullptr;
+  for (auto& p : defs_)
+    if (p.name == name) d = &p;
   if (!d) {
     std::ostringstream msg;
     msg << owner_ << ": unknown parameter '" << name << "'; known:";

@@ -4,9 +4,18 @@ set(CURIO_TASK_SOURCES
   pendulum.cpp
   mountain_car.cpp
   half_cheetah.cpp
+  hopper.cpp
+  walker2d.cpp
+  ant.cpp
+  humanoid.cpp
+  inverted_pendulum.cpp
+  inverted_double_pendulum.cpp
+  reacher.cpp
+  swimmer.cpp
+  pusher.cpp
 )
 # MJCF models compiled into the binary (assets/<name>.xml -> curio::assets::<name>_xml())
-set(CURIO_ASSETS half_cheetah)
+set(CURIO_ASSETS half_cheetah hopper walker2d ant humanoid inverted_pendulum inverted_double_pendulum reacher swimmer pusher)
 
 set(asset_sources)
 foreach(asset IN LISTS CURIO_ASSETS)

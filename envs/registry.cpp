@@ -9,6 +9,15 @@ namespace curio {
 const std::vector<TaskEntry>& task_registry() {
   static const std::vector<TaskEntry> entries = {
       {"HalfCheetah-v4", half_cheetah_params, make_half_cheetah},
+      {"Hopper-v4", hopper_params, make_hopper},
+      {"Walker2d-v4", walker2d_params, make_walker2d},
+      {"Ant-v4", ant_params, make_ant},
+      {"Humanoid-v4", humanoid_params, make_humanoid},
+      {"InvertedPendulum-v4", inverted_pendulum_params, make_inverted_pendulum},
+      {"InvertedDoublePendulum-v4", inverted_double_pendulum_params, make_inverted_double_pendulum},
+      {"Reacher-v4", reacher_params, make_reacher},
+      {"Swimmer-v4", swimmer_params, make_swimmer},
+      {"Pusher-v4", pusher_params, make_pusher},
       {"MountainCarContinuous-v0", mountain_car_params, make_mountain_car},
       {"Pendulum-v1", pendulum_params, make_pendulum},
   };

@@ -1,0 +1,195 @@
+#include "engine/nn/sac_update.hpp"
+
+#include <cmath>
+
+namespace curio::nn {
+namespace {
+
+template <class S>
+SquashSpec<S> squash_of(const SacParams& p) {
+  SquashSpec<S> sq = SquashSpec<S>::unit(p.act_dim);
+  for (int j = 0; j < p.act_dim; ++j) {
+    const double lo = p.action_low.empty() ? -1.0 : p.action_low[static_cast<size_t>(j)];
+    const double hi = p.action_high.empty() ? 1.0 : p.action_high[static_cast<size_t>(j)];
+    sq.scale(j) = static_cast<S>((hi - lo) / 2);
+    sq.bias(j) = static_cast<S>((hi + lo) / 2);
+  }
+  return sq;
+}
+
+AdamConfig adam_of(const SacParams& p, double lr) { return {lr, p.adam_beta1, p.adam_beta2, p.adam_eps}; }
+
+}  // namespace
+
+MlpSpec sac_actor_spec(const SacParams& p) { return {p.obs_dim, p.hidden, 2 * p.act_dim, p.layer_norm}; }
+MlpSpec sac_critic_spec(const SacParams& p) { return {p.obs_dim + p.act_dim, p.hidden, 1, p.layer_norm}; }
+
+template <class S>
+void SacState<S>::visit(const std::function<void(const std::string&, TensorRef<S>)>& f,
+                        const std::function<void(const std::string&, std::int64_t&)>& g) {
+  const auto net = [&](const std::string& name, Mlp<S>& m) {
+    m.visit([&](const std::string& t, TensorRef<S> r) { f(name + "/" + t, r); });
+  };
+  net("actor", actor);
+  net("qf1", qf1);
+  net("qf2", qf2);
+  net("qf1_target", qf1_target);
+  net("qf2_target", qf2_target);
+  actor_adam.visit("actor_adam/", f, g);
+  qf1_adam.visit("qf1_adam/", f, g);
+  qf2_adam.visit("qf2_adam/", f, g);
+  f("log_alpha", {&log_alpha, 1, 1});
+  alpha_adam.visit("alpha_adam/", f, g);
+  g("n_updates", n_updates);
+}
+
+template <class S>
+SacWorkspace<S>::SacWorkspace(const SacParams& p)
+    : squash(squash_of<S>(p)),
+      shards(detail::make_shards<S>(p.batch_size, p.n_shards, p.obs_dim, p.act_dim, MlpLayout(sac_actor_spec(p)),
+                                    MlpLayout(sac_critic_spec(p)))) {
+  for (const auto& sh : shards) heads.emplace_back(p.act_dim, sh.cols);
+  const Index n_critic = MlpLayout(sac_critic_spec(p)).n_params();
+  grad_qf = {Vector<S>::Zero(n_critic), Vector<S>::Zero(n_critic)};
+  grad_actor = Vector<S>::Zero(MlpLayout(sac_actor_spec(p)).n_params());
+}
+
+template <class S>
+SacState<S> sac_init(const SacParams& p, std::uint64_t seed) {
+  SacState<S> st;
+  st.actor = Mlp<S>(sac_actor_spec(p));
+  st.qf1 = Mlp<S>(sac_critic_spec(p));
+  st.qf2 = Mlp<S>(sac_critic_spec(p));
+  Rng r0(seed, StreamPurpose::kInit, 0), r1(seed, StreamPurpose::kInit, 1), r2(seed, StreamPurpose::kInit, 2);
+  st.actor.init(r0);
+  st.qf1.init(r1);
+  st.qf2.init(r2);
+  st.qf1_target = st.qf1;
+  st.qf2_target = st.qf2;
+  st.actor_adam = AdamState<S>(st.actor.params().size());
+  st.qf1_adam = AdamState<S>(st.qf1.params().size());
+  st.qf2_adam = AdamState<S>(st.qf2.params().size());
+  st.log_alpha = static_cast<S>(std::log(p.alpha));
+  st.alpha_adam = AdamState<S>(1);
+  return st;
+}
+
+template <class S>
+void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& b, SacMetrics& m) {
+  using detail::UpdateShard;
+  const int n_shards = static_cast<int>(ws.shards.size());
+  const int obs_dim = p.obs_dim;
+  const S inv_batch = S(1) / static_cast<S>(p.batch_size);
+  const S gamma = static_cast<S>(p.gamma);
+  const S alpha = std::exp(st.log_alpha);
+  m.alpha = static_cast<double>(alpha);
+
+  // soft TD target from the target critics at a fresh sample a' ~ pi(.|s'), no gradient
+  parallel_units(n_shards, [&](int s) {
+    UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
+    TanhGaussianCache<S>& head = ws.heads[static_cast<size_t>(s)];
+    const auto next_obs = cols(b.next_obs, sh.col0, sh.cols);
+    mlp_forward(st.actor, next_obs, sh.actor);
+    tanh_gaussian_forward(ws.squash, view(sh.actor.output()), cols(b.noise_next, sh.col0, sh.cols), head);
+    detail::stack_rows(sh.critic_in_pi, next_obs, head.action);
+    const auto x_next = view(static_cast<const Matrix<S>&>(sh.critic_in_pi));
+    mlp_forward(st.qf1_target, x_next, sh.critic[0]);
+    mlp_forward(st.qf2_target, x_next, sh.critic[1]);
+    sac_target(cols(b.rewards, sh.col0, sh.cols), cols(b.dones, sh.col0, sh.cols), view(sh.critic[0].output()),
+               view(sh.critic[1].output()), view(static_cast<const Matrix<S>&>(head.log_prob)), gamma, alpha,
+               view(sh.y));
+    // the critics' input [s; a] of the mini-batch
+    detail::stack_rows(sh.critic_in, cols(b.obs, sh.col0, sh.cols), cols(b.actions, sh.col0, sh.cols));
+  });
+
+  // twin-critic TD step
+  detail::critic_step(adam_of(p, p.q_lr), {&st.qf1, &st.qf2}, {&st.qf1_adam, &st.qf2_adam},
+                      {&ws.grad_qf[0], &ws.grad_qf[1]}, ws.shards, inv_batch);
+  m.qf1_loss = m.qf2_loss = m.qf1_values = m.qf2_values = 0;
+  for (const auto& sh : ws.shards) {
+    m.qf1_loss += sh.qf_loss[0];
+    m.qf2_loss += sh.qf_loss[1];
+    m.qf1_values += sh.qf_value[0];
+    m.qf2_values += sh.qf_value[1];
+  }
+  m.qf_loss = 0.5 * (m.qf1_loss + m.qf2_loss);
+
+  // actor and temperature, with the updated critics
+  m.actor_updated = st.n_updates % p.policy_frequency == 0;
+  if (m.actor_updated) {
+    const S target_entropy =
+        static_cast<S>(std::isnan(p.target_entropy) ? -static_cast<double>(p.act_dim) : p.target_entropy);
+    parallel_units(n_shards, [&](int s) {
+      UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
+      TanhGaussianCache<S>& head = ws.heads[static_cast<size_t>(s)];
+      const auto obs = cols(b.obs, sh.col0, sh.cols);
+      // a = tanh-Gaussian sample at s, through both critics
+      mlp_forward(st.actor, obs, sh.actor);
+      tanh_gaussian_forward(ws.squash, view(sh.actor.output()), cols(b.noise_pi, sh.col0, sh.cols), head);
+      detail::stack_rows(sh.critic_in_pi, obs, head.action);
+      const auto x_pi = view(static_cast<const Matrix<S>&>(sh.critic_in_pi));
+      mlp_forward(st.qf1, x_pi, sh.critic[0]);
+      mlp_forward(st.qf2, x_pi, sh.critic[1]);
+      // J = (1/B) sum alpha log pi - min q; dJ/da through the critics' input gradients
+      head.zero_grads();
+      sh.actor_loss = static_cast<double>(sac_actor_loss(view(sh.critic[0].output()), view(sh.critic[1].output()),
+                                                         head, alpha, inv_batch, view(sh.g_q[0]), view(sh.g_q[1])));
+      mlp_backward(st.qf1, x_pi, sh.critic[0], view(static_cast<const Matrix<S>&>(sh.g_q[0])), static_cast<S*>(nullptr),
+                   true);
+      mlp_backward(st.qf2, x_pi, sh.critic[1], view(static_cast<const Matrix<S>&>(sh.g_q[1])), static_cast<S*>(nullptr),
+                   true);
+      head.g_action = sh.critic[0].grad_input.bottomRows(p.act_dim) + sh.critic[1].grad_input.bottomRows(p.act_dim);
+      tanh_gaussian_backward(ws.squash, head);
+      mlp_backward(st.actor, obs, sh.actor, view(static_cast<const Matrix<S>&>(head.grad_raw)), sh.grad_actor.data(),
+                   false);
+      sh.log_prob_sum = static_cast<double>(head.log_prob.sum());
+      sh.temperature_loss = static_cast<double>(
+          temperature_loss(view(static_cast<const Matrix<S>&>(head.log_prob)), st.log_alpha, target_entropy, inv_batch));
+    });
+    detail::reduce_adam(adam_of(p, p.policy_lr), st.actor_adam, st.actor.params(), ws.grad_actor, ws.shards,
+                        [](UpdateShard<S>& sh) -> const Vector<S>& { return sh.grad_actor; });
+    m.actor_loss = m.log_pi = m.alpha_loss = 0;
+    for (const auto& sh : ws.shards) {
+      m.actor_loss += sh.actor_loss;
+      m.log_pi += sh.log_prob_sum;
+      m.alpha_loss += sh.temperature_loss;
+    }
+    m.log_pi /= p.batch_size;
+    // temperature: dJ/d log alpha = J
+    if (p.autotune) {
+      ws.grad_log_alpha = static_cast<S>(m.alpha_loss);
+      const AdamStep<S> k = adam_begin(adam_of(p, p.q_lr), st.alpha_adam);
+      adam_update(k, &st.log_alpha, &ws.grad_log_alpha, st.alpha_adam.m.data(), st.alpha_adam.v.data(), 0, 1);
+    }
+  }
+
+  // target critics
+  if (st.n_updates % p.target_network_frequency == 0)
+    detail::polyak<S>({{&st.qf1, &st.qf1_target}, {&st.qf2, &st.qf2_target}}, static_cast<S>(p.tau));
+  st.n_updates += 1;
+}
+
+double sac_update_flops(const SacParams& p) {
+  const MlpSpec actor = sac_actor_spec(p), critic = sac_critic_spec(p);
+  const int bs = p.batch_size;
+  // target: actor and two target critics forward
+  double f = mlp_forward_flops(actor, bs) + 2 * mlp_forward_flops(critic, bs);
+  // critic step: two critics forward and backward (parameters)
+  f += 2 * (mlp_forward_flops(critic, bs) + mlp_backward_flops(critic, bs, true, false));
+  // actor step: actor forward, critics forward and backward to the input, actor backward
+  f += mlp_forward_flops(actor, bs) + 2 * (mlp_forward_flops(critic, bs) + mlp_backward_flops(critic, bs, false, true)) +
+       mlp_backward_flops(actor, bs, true, false);
+  return f;
+}
+
+template struct SacState<float>;
+template struct SacState<double>;
+template struct SacWorkspace<float>;
+template struct SacWorkspace<double>;
+template SacState<float> sac_init(const SacParams&, std::uint64_t);
+template SacState<double> sac_init(const SacParams&, std::uint64_t);
+template void sac_update(const SacParams&, SacState<float>&, SacWorkspace<float>&, const SacBatch<float>&, SacMetrics&);
+template void sac_update(const SacParams&, SacState<double>&, SacWorkspace<double>&, const SacBatch<double>&,
+                         SacMetrics&);
+
+}  // namespace curio::nn

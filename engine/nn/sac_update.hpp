@@ -1,0 +1,120 @@
+#pragma once
+// One SAC gradient update at kernel level (Haarnoja et al. 2018, "Soft Actor-Critic Algorithms and
+// Applications"; CleanRL's sac_continuous_action.py), for algorithms/sac to build on.
+//
+//   a' = tanh-Gaussian sample of pi(.|s') from noise_next           (no gradient)
+//   y  = r + gamma (1 - d) (min_i Qbar_i(s', a') - alpha log pi(a'|s'))
+//   J(psi_i) = (1/B) sum (Q_i(s, a) - y)^2, one Adam step on each critic
+//   every policy_frequency updates, with the updated critics and a = sample of pi(.|s) from noise_pi:
+//     J(theta) = (1/B) sum [alpha log pi(a|s) - min_i Q_i(s, a)], one Adam step on the actor
+//     J(log alpha) = (1/B) sum -alpha (log pi(a|s) + H), H = -act_dim, one Adam step (autotune)
+//   every target_network_frequency updates: Qbar_i = tau Q_i + (1 - tau) Qbar_i
+//
+// Implementation details:
+//  1. Params (configuration), State (everything a checkpoint holds, listed once by visit),
+//     Workspace (scratch, sized once) and Metrics (CleanRL's names) are separate.
+//  2. The mini-batch is cut into n_shards fixed shards; each (network, shard) is one unit of work
+//     on the OpenMP threads, shard gradients are reduced in shard order: results are bit-identical
+//     for any thread count (but depend on n_shards).
+//  3. The critic input [s; a] is stacked per shard; dQ/da for the actor loss is the action rows of
+//     the critics' input gradient. The critics' parameter gradients are not formed in the actor step.
+//  4. The temperature loss reuses log pi of the actor step (CleanRL draws a fresh sample).
+//  5. No allocation after the workspace is built; all noise comes from the caller's streams.
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "engine/nn/heads.hpp"
+#include "engine/nn/mlp.hpp"
+#include "engine/nn/optim.hpp"
+#include "engine/nn/update_common.hpp"
+
+namespace curio::nn {
+
+struct SacParams {
+  int obs_dim = 0;
+  int act_dim = 0;
+  std::vector<int> hidden{256, 256};   // hidden widths of actor and critics
+  bool layer_norm = false;             // LayerNorm in the hidden layers of actor and critics
+  int batch_size = 256;
+  int n_shards = 2;                    // fixed shards of the mini-batch (not the thread count)
+  double gamma = 0.99;                 // discount
+  double tau = 0.005;                  // target smoothing
+  double policy_lr = 3e-4;             // actor Adam learning rate
+  double q_lr = 1e-3;                  // critics' and temperature's Adam learning rate
+  double alpha = 0.2;                  // initial (or, without autotune, fixed) temperature
+  bool autotune = true;                // learn log alpha towards the target entropy
+  double target_entropy = std::numeric_limits<double>::quiet_NaN();  // NaN: -act_dim
+  int policy_frequency = 1;            // actor and temperature step every k updates
+  int target_network_frequency = 1;    // Polyak step every k updates
+  std::vector<double> action_low;      // (act_dim) empty: -1
+  std::vector<double> action_high;     // (act_dim) empty: +1
+  double adam_beta1 = 0.9, adam_beta2 = 0.999, adam_eps = 1e-8;
+};
+
+template <class S>
+struct SacState {
+  Mlp<S> actor;                 // obs_dim -> hidden -> 2 act_dim (mean, raw log-std)
+  Mlp<S> qf1, qf2;              // obs_dim + act_dim -> hidden -> 1
+  Mlp<S> qf1_target, qf2_target;
+  AdamState<S> actor_adam, qf1_adam, qf2_adam;
+  S log_alpha = 0;
+  AdamState<S> alpha_adam;      // one element
+  std::int64_t n_updates = 0;
+  // every field with its name ("actor/W0", "qf1_adam/m", "log_alpha", ...); tensors column-major
+  void visit(const std::function<void(const std::string&, TensorRef<S>)>& f,
+             const std::function<void(const std::string&, std::int64_t&)>& g);
+};
+
+// mini-batch views, one column per sample (batch_view() reads row-major replay rows in place)
+template <class S>
+struct SacBatch {
+  ConstMatView<S> obs;         // (obs_dim x B)
+  ConstMatView<S> actions;     // (act_dim x B)
+  ConstMatView<S> rewards;     // (1 x B)
+  ConstMatView<S> next_obs;    // (obs_dim x B)
+  ConstMatView<S> dones;       // (1 x B) 1 for true termination only
+  ConstMatView<S> noise_next;  // (act_dim x B) N(0, 1) for the sample at s'
+  ConstMatView<S> noise_pi;    // (act_dim x B) N(0, 1) for the actor step's sample at s
+};
+
+struct SacMetrics {
+  double qf1_values = 0, qf2_values = 0;  // mean Q on the batch
+  double qf1_loss = 0, qf2_loss = 0;
+  double qf_loss = 0;                     // (qf1_loss + qf2_loss) / 2, as CleanRL logs it
+  double actor_loss = 0;                  // of the last actor step
+  double alpha = 0;                       // temperature used in this update
+  double alpha_loss = 0;
+  double log_pi = 0;                      // mean log pi of the last actor step
+  bool actor_updated = false;
+};
+
+template <class S>
+struct SacWorkspace {
+  SacWorkspace() = default;
+  explicit SacWorkspace(const SacParams& p);
+  SquashSpec<S> squash;
+  std::vector<detail::UpdateShard<S>> shards;
+  std::vector<TanhGaussianCache<S>> heads;  // per shard
+  std::array<Vector<S>, 2> grad_qf;         // (n_critic_params) reduced critic gradients
+  Vector<S> grad_actor;                     // (n_actor_params) reduced actor gradient
+  S grad_log_alpha = 0;
+};
+
+MlpSpec sac_actor_spec(const SacParams& p);
+MlpSpec sac_critic_spec(const SacParams& p);
+
+// fresh state: actor, qf1, qf2 initialised from streams (seed, kInit, 0 / 1 / 2); targets copied
+template <class S>
+SacState<S> sac_init(const SacParams& p, std::uint64_t seed);
+
+template <class S>
+void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& batch, SacMetrics& m);
+
+// dense-product FLOPs of one update with an actor step (2 m k n per product)
+double sac_update_flops(const SacParams& p);
+
+}  // namespace curio::nn

@@ -1,0 +1,123 @@
+#pragma once
+// Pieces shared by the actor-critic updates (sac_update, td3_update): the per-shard workspace,
+// the twin-critic TD step, and the reduction of shard gradients fused with Adam.
+//
+// Determinism: the mini-batch is cut into a fixed number of shards; a unit of work is one network
+// on one shard and writes only its own buffers; shard gradients are summed in shard order; the
+// elementwise passes (reduction + Adam, Polyak) do not depend on how [0, n) is cut. So the thread
+// count changes the speed, never a bit of the result.
+#include <array>
+#include <vector>
+
+#include "engine/nn/losses.hpp"
+#include "engine/nn/mlp.hpp"
+#include "engine/nn/optim.hpp"
+#include "engine/nn/threads.hpp"
+
+namespace curio::nn::detail {
+
+// elements per range of the elementwise passes (a multiple of 16: whole cache lines per thread)
+constexpr std::int64_t kGrain = 2048;
+
+template <class S>
+struct UpdateShard {
+  UpdateShard() = default;
+  UpdateShard(int col0_, int cols_, int obs_dim, int act_dim, const MlpLayout& actor_layout,
+              const MlpLayout& critic_layout)
+      : col0(col0_),
+        cols(cols_),
+        critic_in(Matrix<S>::Zero(obs_dim + act_dim, cols_)),
+        critic_in_pi(Matrix<S>::Zero(obs_dim + act_dim, cols_)),
+        actor(actor_layout, cols_),
+        critic{MlpCache<S>(critic_layout, cols_), MlpCache<S>(critic_layout, cols_)},
+        y(Matrix<S>::Zero(1, cols_)),
+        g_q{Matrix<S>::Zero(1, cols_), Matrix<S>::Zero(1, cols_)},
+        grad_critic{Vector<S>::Zero(critic_layout.n_params()), Vector<S>::Zero(critic_layout.n_params())},
+        grad_actor(Vector<S>::Zero(actor_layout.n_params())) {}
+  int col0 = 0;                           // first column of the shard in the mini-batch
+  int cols = 0;                           // samples in the shard
+  Matrix<S> critic_in;                    // (obs_dim + act_dim x cols) [s; a] of the mini-batch
+  Matrix<S> critic_in_pi;                 // (obs_dim + act_dim x cols) [s'; a'] then [s; pi(s)]
+  MlpCache<S> actor;                      // actor activations
+  std::array<MlpCache<S>, 2> critic;      // critic (and target critic) activations
+  Matrix<S> y;                            // (1 x cols) TD target
+  std::array<Matrix<S>, 2> g_q;           // (1 x cols) d loss / d q_i
+  std::array<Vector<S>, 2> grad_critic;   // (n_critic_params) this shard's critic gradients
+  Vector<S> grad_actor;                   // (n_actor_params) this shard's actor gradient
+  std::array<double, 2> qf_loss{};        // shard parts of the losses and means
+  std::array<double, 2> qf_value{};
+  double actor_loss = 0;
+  double log_prob_sum = 0;                // sum over the shard of log pi (SAC)
+  double temperature_loss = 0;
+};
+
+// shard s covers columns [s B / n_shards, (s + 1) B / n_shards)
+template <class S>
+std::vector<UpdateShard<S>> make_shards(int batch_size, int n_shards, int obs_dim, int act_dim,
+                                        const MlpLayout& actor_layout, const MlpLayout& critic_layout) {
+  std::vector<UpdateShard<S>> shards;
+  shards.reserve(static_cast<size_t>(n_shards));
+  for (int s = 0; s < n_shards; ++s) {
+    const int c0 = static_cast<int>(static_cast<long>(s) * batch_size / n_shards);
+    const int c1 = static_cast<int>(static_cast<long>(s + 1) * batch_size / n_shards);
+    shards.emplace_back(c0, c1 - c0, obs_dim, act_dim, actor_layout, critic_layout);
+  }
+  return shards;
+}
+
+// [top; bottom] into dst, column counts equal
+template <class S, class A, class B>
+void stack_rows(Matrix<S>& dst, const A& top, const B& bottom) {
+  dst.topRows(top.rows()) = top;
+  dst.bottomRows(bottom.rows()) = bottom;
+}
+
+// sum the shards' gradients (in shard order) into sum, then one Adam step on params
+template <class S, class GradOf>
+void reduce_adam(const AdamConfig& cfg, AdamState<S>& st, Vector<S>& params, Vector<S>& sum,
+                 std::vector<UpdateShard<S>>& shards, GradOf grad_of) {
+  const AdamStep<S> k = adam_begin(cfg, st);
+  const int n_shards = static_cast<int>(shards.size());
+  parallel_ranges(params.size(), kGrain, [&](std::int64_t b, std::int64_t e) {
+    S* out = sum.data();
+    const S* g0 = grad_of(shards[0]).data();
+    for (std::int64_t i = b; i < e; ++i) out[i] = g0[i];
+    for (int s = 1; s < n_shards; ++s) {
+      const S* g = grad_of(shards[static_cast<size_t>(s)]).data();
+      for (std::int64_t i = b; i < e; ++i) out[i] += g[i];
+    }
+    adam_update(k, params.data(), out, st.m.data(), st.v.data(), b, e);
+  });
+}
+
+// twin-critic TD step: per (critic, shard) forward, J = (1/B) sum (q_i - y)^2, backward; then
+// per critic the shard reduction and Adam. Needs shards' critic_in and y.
+template <class S>
+void critic_step(const AdamConfig& cfg, std::array<Mlp<S>*, 2> qf, std::array<AdamState<S>*, 2> adam,
+                 std::array<Vector<S>*, 2> grad_sum, std::vector<UpdateShard<S>>& shards, S inv_batch) {
+  const int n_shards = static_cast<int>(shards.size());
+  parallel_units(2 * n_shards, [&](int unit) {
+    const int i = unit % 2;
+    UpdateShard<S>& sh = shards[static_cast<size_t>(unit / 2)];
+    MlpCache<S>& c = sh.critic[static_cast<size_t>(i)];
+    mlp_forward(*qf[i], view(static_cast<const Matrix<S>&>(sh.critic_in)), c);
+    sh.qf_loss[i] = mse_td_loss(view(c.output()), view(static_cast<const Matrix<S>&>(sh.y)), inv_batch, view(sh.g_q[i]));
+    sh.qf_value[i] = static_cast<double>(c.output().sum() * inv_batch);
+    mlp_backward(*qf[i], view(static_cast<const Matrix<S>&>(sh.critic_in)), c,
+                 view(static_cast<const Matrix<S>&>(sh.g_q[i])), sh.grad_critic[i].data(), false);
+  });
+  for (int i = 0; i < 2; ++i)
+    reduce_adam(cfg, *adam[i], qf[i]->params(), *grad_sum[i], shards,
+                [i](UpdateShard<S>& sh) -> const Vector<S>& { return sh.grad_critic[static_cast<size_t>(i)]; });
+}
+
+// target = tau source + (1 - tau) target for several networks
+template <class S>
+void polyak(std::initializer_list<std::pair<const Mlp<S>*, Mlp<S>*>> pairs, S tau) {
+  for (const auto& [src, dst] : pairs)
+    parallel_ranges(src->params().size(), kGrain, [&](std::int64_t b, std::int64_t e) {
+      polyak_update(src->params().data(), dst->params().data(), tau, b, e);
+    });
+}
+
+}  // namespace curio::nn::detail

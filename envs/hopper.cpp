@@ -1,0 +1,111 @@
+// Hopper-v4 (Gymnasium mujoco/hopper_v4.py semantics; facts in envs.md §1.1, §1.4).
+//   obs    = qpos[1:] (5; qpos[0] too if exclude_current_positions_from_observation = 0)
+//            + clip(qvel, -10, 10) (6)
+//   reward = forward_reward_weight (x_after - x_before)/dt
+//            + healthy_reward float(healthy or terminate_when_unhealthy)   (the v4 quirk: paid on
+//              the terminal unhealthy step too)
+//            - ctrl_cost_weight sum(a^2) on the raw action,  x = qpos[0]
+//   healthy iff every element of qpos[2:] and of the unclipped qvel lies in (state_low, state_high),
+//            z = qpos[1] in (z_low, z_high) and angle = qpos[2] in (angle_low, angle_high), all strict
+//   terminated = terminate_when_unhealthy and not healthy
+//   reset  qpos += U[-s, s], qvel += U[-s, s], s = reset_noise_scale
+// RK4, timestep 0.002, frame_skip 4, dt 0.008.
+#include <algorithm>
+#include <limits>
+
+#include "envs/assets.hpp"
+#include "envs/registry.hpp"
+
+namespace curio {
+namespace {
+
+// a z upper bound at or above this stands for Gymnasium's +inf (ParamSet values must be finite)
+constexpr double kInfBound = 1e9;
+
+class Hopper final : public MjTask {
+ public:
+  explicit Hopper(const ParamSet& p)
+      : MjTask("Hopper-v4", assets::hopper_xml(), p.flag("exclude_current_positions_from_observation") ? 11 : 12,
+               /*frame_skip=*/4, static_cast<int>(p.get("max_episode_steps")), /*rne_post_constraint=*/false) {
+    params_ = p;
+    forward_weight_ = p.get("forward_reward_weight");
+    ctrl_weight_ = p.get("ctrl_cost_weight");
+    healthy_reward_ = p.get("healthy_reward");
+    terminate_ = p.flag("terminate_when_unhealthy");
+    state_low_ = p.get("healthy_state_range_low");
+    state_high_ = p.get("healthy_state_range_high");
+    z_low_ = p.get("healthy_z_range_low");
+    z_high_ = p.get("healthy_z_range_high");
+    if (z_high_ >= kInfBound) z_high_ = std::numeric_limits<double>::infinity();
+    angle_low_ = p.get("healthy_angle_range_low");
+    angle_high_ = p.get("healthy_angle_range_high");
+    exclude_x_ = p.flag("exclude_current_positions_from_observation");
+  }
+
+  void observe(const Slot& s, float* obs) const override {
+    const mjModel* m = model();
+    const mjData* d = s.data.get();
+    int k = 0;
+    for (int i = exclude_x_ ? 1 : 0; i < m->nq; ++i) obs[k++] = static_cast<float>(d->qpos[i]);
+    for (int i = 0; i < m->nv; ++i) obs[k++] = static_cast<float>(std::clamp(d->qvel[i], -10.0, 10.0));
+  }
+
+ protected:
+  void reset_model(mjData* d, Rng& rng) const override {
+    const mjModel* m = model();
+    const double s = reset_noise_scale();
+    for (int i = 0; i < m->nq; ++i) d->qpos[i] += rng.uniform(-s, s);
+    for (int i = 0; i < m->nv; ++i) d->qvel[i] += rng.uniform(-s, s);
+  }
+
+  void record_carry(const mjData* d, std::array<double, kCarryDim>& carry) const override { carry[0] = d->qpos[0]; }
+
+  StepOutcome reward(const mjData* d, const std::array<double, kCarryDim>& before, const float* raw) const override {
+    const bool is_healthy = healthy(d);
+    const double x_velocity = (d->qpos[0] - before[0]) / info_.dt;
+    const double healthy_bonus = (is_healthy || terminate_) ? healthy_reward_ : 0.0;
+    const double r = forward_weight_ * x_velocity + healthy_bonus - ctrl_weight_ * sum_sq(raw, info_.act_dim);
+    return {r, terminate_ && !is_healthy};
+  }
+
+ private:
+  // strict inequalities throughout (a NaN fails every test, so it is unhealthy)
+  bool healthy(const mjData* d) const {
+    const mjModel* m = model();
+    for (int i = 2; i < m->nq; ++i)
+      if (!(state_low_ < d->qpos[i] && d->qpos[i] < state_high_)) return false;
+    for (int i = 0; i < m->nv; ++i)
+      if (!(state_low_ < d->qvel[i] && d->qvel[i] < state_high_)) return false;
+    const double z = d->qpos[1], angle = d->qpos[2];
+    return z_low_ < z && z < z_high_ && angle_low_ < angle && angle < angle_high_;
+  }
+
+  double forward_weight_, ctrl_weight_, healthy_reward_;
+  bool terminate_;
+  double state_low_, state_high_, z_low_, z_high_, angle_low_, angle_high_;
+  bool exclude_x_;
+};
+
+}  // namespace
+
+ParamSet hopper_params() {
+  return ParamSet("Hopper-v4", {
+      {"forward_reward_weight", 1.0, -1e6, 1e6, "weight of the forward velocity reward (x = qpos[0])"},
+      {"ctrl_cost_weight", 1e-3, 0.0, 1e6, "weight of the control cost sum(a^2) on the raw action"},
+      {"healthy_reward", 1.0, -1e6, 1e6, "bonus per step, paid when healthy or terminate_when_unhealthy (v4)"},
+      {"terminate_when_unhealthy", 1, 0, 1, "1: an unhealthy state terminates the episode, 0: never terminates"},
+      {"healthy_state_range_low", -100.0, -1e9, 1e9, "healthy needs qpos[2:] and unclipped qvel > this (strict)"},
+      {"healthy_state_range_high", 100.0, -1e9, 1e9, "healthy needs qpos[2:] and unclipped qvel < this (strict)"},
+      {"healthy_z_range_low", 0.7, -1e9, 1e9, "healthy needs torso height qpos[1] > this (strict)"},
+      {"healthy_z_range_high", kInfBound, -1e9, kInfBound, "healthy needs qpos[1] < this (strict); 1e9 means +inf (default)"},
+      {"healthy_angle_range_low", -0.2, -1e9, 1e9, "healthy needs torso angle qpos[2] > this (strict, radians)"},
+      {"healthy_angle_range_high", 0.2, -1e9, 1e9, "healthy needs torso angle qpos[2] < this (strict, radians)"},
+      {"reset_noise_scale", 5e-3, 0.0, 10.0, "qpos += U[-s, s], qvel += U[-s, s]; 0 starts at qpos0 / qvel0"},
+      {"exclude_current_positions_from_observation", 1, 0, 1, "1: drop rootx from the observation (11 dims), 0: keep (12)"},
+      {"max_episode_steps", 1000, 1, 1e9, "time limit in env steps (sets truncated)"},
+  });
+}
+
+std::shared_ptr<const Task> make_hopper(const ParamSet& p) { return std::make_shared<Hopper>(p); }
+
+}  // namespace curio

@@ -1,0 +1,93 @@
+// Walker2d-v4 (Gymnasium mujoco/walker2d_v4.py semantics; facts in envs.md §1.1, §1.5).
+//   obs    = qpos[1:] (8; qpos[0] too if exclude_current_positions_from_observation = 0)
+//            + clip(qvel, -10, 10) (9)
+//   reward = forward_reward_weight (x_after - x_before)/dt
+//            + healthy_reward float(healthy or terminate_when_unhealthy)   (the v4 quirk: paid on
+//              the terminal unhealthy step too)
+//            - ctrl_cost_weight sum(a^2) on the raw action,  x = qpos[0]
+//   healthy iff z = qpos[1] in (z_low, z_high) and angle = qpos[2] in (angle_low, angle_high), strict;
+//            no state-range test
+//   terminated = terminate_when_unhealthy and not healthy
+//   reset  qpos += U[-s, s], qvel += U[-s, s], s = reset_noise_scale
+// RK4, timestep 0.002, frame_skip 4, dt 0.008.
+#include <algorithm>
+
+#include "envs/assets.hpp"
+#include "envs/registry.hpp"
+
+namespace curio {
+namespace {
+
+class Walker2d final : public MjTask {
+ public:
+  explicit Walker2d(const ParamSet& p)
+      : MjTask("Walker2d-v4", assets::walker2d_xml(), p.flag("exclude_current_positions_from_observation") ? 17 : 18,
+               /*frame_skip=*/4, static_cast<int>(p.get("max_episode_steps")), /*rne_post_constraint=*/false) {
+    params_ = p;
+    forward_weight_ = p.get("forward_reward_weight");
+    ctrl_weight_ = p.get("ctrl_cost_weight");
+    healthy_reward_ = p.get("healthy_reward");
+    terminate_ = p.flag("terminate_when_unhealthy");
+    z_low_ = p.get("healthy_z_range_low");
+    z_high_ = p.get("healthy_z_range_high");
+    angle_low_ = p.get("healthy_angle_range_low");
+    angle_high_ = p.get("healthy_angle_range_high");
+    exclude_x_ = p.flag("exclude_current_positions_from_observation");
+  }
+
+  void observe(const Slot& s, float* obs) const override {
+    const mjModel* m = model();
+    const mjData* d = s.data.get();
+    int k = 0;
+    for (int i = exclude_x_ ? 1 : 0; i < m->nq; ++i) obs[k++] = static_cast<float>(d->qpos[i]);
+    for (int i = 0; i < m->nv; ++i) obs[k++] = static_cast<float>(std::clamp(d->qvel[i], -10.0, 10.0));
+  }
+
+ protected:
+  void reset_model(mjData* d, Rng& rng) const override {
+    const mjModel* m = model();
+    const double s = reset_noise_scale();
+    for (int i = 0; i < m->nq; ++i) d->qpos[i] += rng.uniform(-s, s);
+    for (int i = 0; i < m->nv; ++i) d->qvel[i] += rng.uniform(-s, s);
+  }
+
+  void record_carry(const mjData* d, std::array<double, kCarryDim>& carry) const override { carry[0] = d->qpos[0]; }
+
+  StepOutcome reward(const mjData* d, const std::array<double, kCarryDim>& before, const float* raw) const override {
+    // strict inequalities (a NaN fails them, so it is unhealthy)
+    const double z = d->qpos[1], angle = d->qpos[2];
+    const bool is_healthy = z_low_ < z && z < z_high_ && angle_low_ < angle && angle < angle_high_;
+    const double x_velocity = (d->qpos[0] - before[0]) / info_.dt;
+    const double healthy_bonus = (is_healthy || terminate_) ? healthy_reward_ : 0.0;
+    const double r = forward_weight_ * x_velocity + healthy_bonus - ctrl_weight_ * sum_sq(raw, info_.act_dim);
+    return {r, terminate_ && !is_healthy};
+  }
+
+ private:
+  double forward_weight_, ctrl_weight_, healthy_reward_;
+  bool terminate_;
+  double z_low_, z_high_, angle_low_, angle_high_;
+  bool exclude_x_;
+};
+
+}  // namespace
+
+ParamSet walker2d_params() {
+  return ParamSet("Walker2d-v4", {
+      {"forward_reward_weight", 1.0, -1e6, 1e6, "weight of the forward velocity reward (x = qpos[0])"},
+      {"ctrl_cost_weight", 1e-3, 0.0, 1e6, "weight of the control cost sum(a^2) on the raw action"},
+      {"healthy_reward", 1.0, -1e6, 1e6, "bonus per step, paid when healthy or terminate_when_unhealthy (v4)"},
+      {"terminate_when_unhealthy", 1, 0, 1, "1: an unhealthy state terminates the episode, 0: never terminates"},
+      {"healthy_z_range_low", 0.8, -1e9, 1e9, "healthy needs torso height qpos[1] > this (strict)"},
+      {"healthy_z_range_high", 2.0, -1e9, 1e9, "healthy needs torso height qpos[1] < this (strict)"},
+      {"healthy_angle_range_low", -1.0, -1e9, 1e9, "healthy needs torso angle qpos[2] > this (strict, radians)"},
+      {"healthy_angle_range_high", 1.0, -1e9, 1e9, "healthy needs torso angle qpos[2] < this (strict, radians)"},
+      {"reset_noise_scale", 5e-3, 0.0, 10.0, "qpos += U[-s, s], qvel += U[-s, s]; 0 starts at qpos0 / qvel0"},
+      {"exclude_current_positions_from_observation", 1, 0, 1, "1: drop rootx from the observation (17 dims), 0: keep (18)"},
+      {"max_episode_steps", 1000, 1, 1e9, "time limit in env steps (sets truncated)"},
+  });
+}
+
+std::shared_ptr<const Task> make_walker2d(const ParamSet& p) { return std::make_shared<Walker2d>(p); }
+
+}  // namespace curio

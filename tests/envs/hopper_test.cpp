@@ -1,0 +1,291 @@
+// Hopper-v4: dimensions, compiled model facts (envs.md §1.4), reward / termination / observation
+// against a hand computation on a replica mjData, the v4 healthy-reward quirk, reset noise, state
+// completeness, time limit and stability.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "envs/task_checks.hpp"
+
+using namespace curio;
+using namespace curio::test;
+
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+// mass of a density-1000 capsule: density x exact capsule volume
+double hopper_capsule_mass(double r, double len) {
+  return 1000.0 * (std::numbers::pi * r * r * len + 4.0 / 3.0 * std::numbers::pi * r * r * r);
+}
+
+// Gymnasium v4 Hopper health on the replica's data, written out independently of the task
+bool hopper_healthy(const mjData* d) {
+  for (int i = 2; i < 6; ++i)
+    if (!(-100.0 < d->qpos[i] && d->qpos[i] < 100.0)) return false;
+  for (int i = 0; i < 6; ++i)
+    if (!(-100.0 < d->qvel[i] && d->qvel[i] < 100.0)) return false;
+  return 0.7 < d->qpos[1] && -0.2 < d->qpos[2] && d->qpos[2] < 0.2;
+}
+
+// expected observation: qpos[1:], clip(qvel, -10, 10)
+void check_hopper_obs(std::span<const float> obs, const mjData* d) {
+  for (int i = 0; i < 5; ++i) CHECK(obs[i] == static_cast<float>(d->qpos[i + 1]));
+  for (int i = 0; i < 6; ++i) CHECK(obs[5 + i] == static_cast<float>(std::fmax(-10.0, std::fmin(10.0, d->qvel[i]))));
+}
+
+}  // namespace
+
+TEST_CASE("Hopper-v4: dimensions, bounds, limits and documented parameters") {
+  auto task = make_task("Hopper-v4");
+  const TaskInfo& ti = task->info();
+  CHECK(ti.obs_dim == 11);
+  CHECK(ti.act_dim == 3);
+  CHECK(ti.max_episode_steps == 1000);
+  CHECK(ti.frame_skip == 4);
+  CHECK(ti.dt == doctest::Approx(0.008));
+  for (int j = 0; j < 3; ++j) {
+    CHECK(ti.act_low[j] == -1.f);
+    CHECK(ti.act_high[j] == 1.f);
+  }
+  CHECK(make_task("Hopper-v4", {"exclude_current_positions_from_observation=0"})->info().obs_dim == 12);
+  // every Gymnasium v4 parameter, with its default, and a doc line each
+  const ParamSet& p = task->params();
+  CHECK(p.get("forward_reward_weight") == 1.0);
+  CHECK(p.get("ctrl_cost_weight") == 1e-3);
+  CHECK(p.get("healthy_reward") == 1.0);
+  CHECK(p.get("terminate_when_unhealthy") == 1.0);
+  CHECK(p.get("healthy_state_range_low") == -100.0);
+  CHECK(p.get("healthy_state_range_high") == 100.0);
+  CHECK(p.get("healthy_z_range_low") == 0.7);
+  CHECK(p.get("healthy_z_range_high") >= 1e9);  // stands for +inf
+  CHECK(p.get("healthy_angle_range_low") == -0.2);
+  CHECK(p.get("healthy_angle_range_high") == 0.2);
+  CHECK(p.get("reset_noise_scale") == 5e-3);
+  CHECK(p.get("exclude_current_positions_from_observation") == 1.0);
+  for (const auto& d : p.defs()) {
+    CAPTURE(d.name);
+    CHECK(!d.doc.empty());
+    CHECK(d.doc.find('\n') == std::string::npos);
+  }
+}
+
+TEST_CASE("Hopper-v4: compiled model facts equal envs.md") {
+  auto task = make_task("Hopper-v4");
+  const mjModel* m = task->model();
+  CHECK(m->nq == 6);
+  CHECK(m->nv == 6);
+  CHECK(m->nu == 3);
+  CHECK(m->nbody == 5);
+  CHECK(m->opt.timestep == 0.002);
+  CHECK(m->opt.integrator == mjINT_RK4);
+  CHECK(m->opt.gravity[2] == doctest::Approx(-9.81));
+  const double qpos0[] = {0, 1.25, 0, 0, 0, 0};
+  for (int i = 0; i < 6; ++i) CHECK(m->qpos0[i] == qpos0[i]);
+
+  // masses: envs.md values to 1e-3, and density x exact capsule volume
+  const char* bodies[] = {"torso", "thigh", "leg", "foot"};
+  const double masses[] = {3.665, 4.058, 2.781, 5.316};
+  const double radius[] = {0.05, 0.05, 0.04, 0.06};
+  const double length[] = {0.40, 0.45, 0.50, 0.39};
+  double total = 0;
+  for (int b = 0; b < 4; ++b) {
+    CAPTURE(bodies[b]);
+    const int id = mj_name2id(m, mjOBJ_BODY, bodies[b]);
+    REQUIRE(id > 0);
+    CHECK(m->body_mass[id] == doctest::Approx(masses[b]).epsilon(1e-3));
+    CHECK(m->body_mass[id] == doctest::Approx(hopper_capsule_mass(radius[b], length[b])).epsilon(1e-9));
+    total += m->body_mass[id];
+  }
+  CHECK(total == doctest::Approx(15.820).epsilon(1e-3));
+
+  // root joints: unlimited, no armature or damping
+  const char* roots[] = {"rootx", "rootz", "rooty"};
+  const int root_types[] = {mjJNT_SLIDE, mjJNT_SLIDE, mjJNT_HINGE};
+  for (int j = 0; j < 3; ++j) {
+    const int id = mj_name2id(m, mjOBJ_JOINT, roots[j]);
+    REQUIRE(id == j);
+    CHECK(m->jnt_type[id] == root_types[j]);
+    CHECK(m->jnt_limited[id] == 0);
+    CHECK(m->dof_armature[m->jnt_dofadr[id]] == 0.0);
+    CHECK(m->dof_damping[m->jnt_dofadr[id]] == 0.0);
+  }
+  // leg hinges about (0, -1, 0), ranges in radians as compiled, armature 1, damping 1, gear 200
+  const char* joints[] = {"thigh_joint", "leg_joint", "foot_joint"};
+  const double ranges[][2] = {{-150, 0}, {-150, 0}, {-45, 45}};
+  for (int j = 0; j < 3; ++j) {
+    CAPTURE(joints[j]);
+    const int id = mj_name2id(m, mjOBJ_JOINT, joints[j]);
+    REQUIRE(id == 3 + j);
+    CHECK(m->jnt_limited[id] == 1);
+    CHECK(m->jnt_range[2 * id] == doctest::Approx(ranges[j][0] * kDeg).epsilon(1e-12));
+    CHECK(m->jnt_range[2 * id + 1] == doctest::Approx(ranges[j][1] * kDeg).epsilon(1e-12));
+    CHECK(m->jnt_axis[3 * id + 1] == -1.0);
+    CHECK(m->dof_armature[m->jnt_dofadr[id]] == 1.0);
+    CHECK(m->dof_damping[m->jnt_dofadr[id]] == 1.0);
+    CHECK(m->actuator_trnid[2 * j] == id);
+    CHECK(m->actuator_gear[6 * j] == 200.0);
+    CHECK(m->actuator_ctrllimited[j] == 1);
+    CHECK(m->actuator_ctrlrange[2 * j] == -1.0);
+    CHECK(m->actuator_ctrlrange[2 * j + 1] == 1.0);
+  }
+
+  // world-frame geometry at qpos0: hinge points and capsule segments
+  MjDataPtr d(mj_makeData(m));
+  mj_forward(m, d.get());
+  const double anchor_z[] = {1.05, 0.60, 0.10};
+  for (int j = 0; j < 3; ++j) {
+    CHECK(d->xanchor[3 * (3 + j)] == doctest::Approx(0.0));
+    CHECK(d->xanchor[3 * (3 + j) + 2] == doctest::Approx(anchor_z[j]));
+  }
+  const char* geoms[] = {"torso_geom", "thigh_geom", "leg_geom", "foot_geom"};
+  const double centre[][2] = {{0, 1.25}, {0, 0.825}, {0, 0.35}, {0.065, 0.10}};
+  const double friction[] = {0.9, 0.9, 0.9, 2.0};
+  for (int g = 0; g < 4; ++g) {
+    CAPTURE(geoms[g]);
+    const int id = mj_name2id(m, mjOBJ_GEOM, geoms[g]);
+    REQUIRE(id > 0);
+    CHECK(m->geom_type[id] == mjGEOM_CAPSULE);
+    CHECK(m->geom_size[3 * id] == radius[g]);
+    CHECK(m->geom_size[3 * id + 1] == doctest::Approx(length[g] / 2));
+    CHECK(d->geom_xpos[3 * id] == doctest::Approx(centre[g][0]));
+    CHECK(d->geom_xpos[3 * id + 2] == doctest::Approx(centre[g][1]));
+    CHECK(m->geom_friction[3 * id] == friction[g]);
+    CHECK(m->geom_contype[id] == 1);
+    CHECK(m->geom_conaffinity[id] == 1);
+    CHECK(m->geom_condim[id] == 1);
+    CHECK(m->geom_margin[id] == 0.001);
+    CHECK(m->geom_solimp[5 * id] == 0.8);
+    CHECK(m->geom_solimp[5 * id + 1] == 0.8);
+    CHECK(m->geom_solimp[5 * id + 2] == 0.01);
+    CHECK(m->geom_solref[2 * id] == 0.02);
+    CHECK(m->geom_solref[2 * id + 1] == 1.0);
+  }
+  // the floor: a plane with condim 3 and conaffinity 1
+  CHECK(m->geom_type[0] == mjGEOM_PLANE);
+  CHECK(m->geom_condim[0] == 3);
+  CHECK(m->geom_conaffinity[0] == 1);
+  CHECK(m->geom_bodyid[0] == 0);
+}
+
+TEST_CASE("Hopper-v4: reward, termination and observation equal a hand computation, v4 quirk on the fall") {
+  auto task = make_task("Hopper-v4");
+  const TaskInfo& ti = task->info();
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 9});
+  pool.reset();
+  Replica rep(*task);
+  rep.load(pool.save_slot(0));
+  check_hopper_obs(pool.batch().obs_row(0), rep.d.get());
+  const auto acts = random_actions(ti, 1000, 4, 1.5);  // beyond the bounds: cost on raw, sim on clamped
+  int terminal_step = -1;
+  for (int t = 0; t < 1000; ++t) {
+    const auto a = row(acts, t, ti.act_dim);
+    const double x_before = rep.d->qpos[0];
+    rep.step(a, false);
+    const bool healthy = hopper_healthy(rep.d.get());
+    // v4: the healthy reward is paid when healthy or terminate_when_unhealthy (here 1)
+    const double expected = (rep.d->qpos[0] - x_before) / ti.dt + 1.0 - 1e-3 * sumsq(a);
+    const Batch& b = pool.step(a);
+    CAPTURE(t);
+    CHECK(b.reward[0] == static_cast<float>(expected));
+    CHECK(b.terminated[0] == !healthy);
+    CHECK(b.truncated[0] == 0);
+    if (!healthy) {
+      // the pre-reset observation is kept; the new episode starts at once
+      check_hopper_obs(b.final_obs_row(0), rep.d.get());
+      CHECK(b.episode_length[0] == t + 1);
+      terminal_step = t;
+      break;
+    }
+    check_hopper_obs(b.obs_row(0), rep.d.get());
+  }
+  // random flailing makes the hopper fall well within an episode
+  REQUIRE(terminal_step > 0);
+}
+
+TEST_CASE("Hopper-v4: terminate_when_unhealthy=0 never terminates and pays no bonus when unhealthy") {
+  auto task = make_task("Hopper-v4", {"terminate_when_unhealthy=0"});
+  const TaskInfo& ti = task->info();
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 9});
+  pool.reset();
+  Replica rep(*task);
+  rep.load(pool.save_slot(0));
+  const auto acts = random_actions(ti, 400, 4, 1.5);
+  int unhealthy_steps = 0;
+  for (int t = 0; t < 400; ++t) {
+    const auto a = row(acts, t, ti.act_dim);
+    const double x_before = rep.d->qpos[0];
+    rep.step(a, false);
+    const bool healthy = hopper_healthy(rep.d.get());
+    unhealthy_steps += !healthy;
+    const double expected = (rep.d->qpos[0] - x_before) / ti.dt + (healthy ? 1.0 : 0.0) - 1e-3 * sumsq(a);
+    const Batch& b = pool.step(a);
+    CAPTURE(t);
+    CHECK(b.reward[0] == static_cast<float>(expected));
+    REQUIRE_FALSE(b.done(0));
+    check_hopper_obs(b.obs_row(0), rep.d.get());
+  }
+  CHECK(unhealthy_steps > 0);
+}
+
+TEST_CASE("Hopper-v4: health reads the unclipped qvel, the observation the clipped one") {
+  auto task = make_task("Hopper-v4", {"reset_noise_scale=0"});
+  const TaskInfo& ti = task->info();
+  const std::vector<float> zero(3, 0.f);
+  for (const double vx : {90.0, 150.0}) {
+    CAPTURE(vx);
+    EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 2});
+    pool.reset();
+    // start in the air (the foot is 0.04 above the floor) sliding forward at vx
+    SlotRecord r = pool.save_slot(0);
+    r.mj_state[1 + 6 + 0] = vx;
+    pool.load_slot(0, r);
+    CHECK(pool.batch().obs[5] == 10.f);
+    Replica rep(*task);
+    rep.load(r);
+    rep.step(zero, false);
+    REQUIRE(rep.d->qvel[0] == doctest::Approx(vx));
+    const Batch& b = pool.step(zero);
+    const bool fast = vx >= 100.0;
+    CHECK(b.terminated[0] == fast);
+    CHECK(b.reward[0] == static_cast<float>((rep.d->qpos[0] - 0.0) / ti.dt + 1.0));
+    check_hopper_obs(fast ? b.final_obs_row(0) : b.obs_row(0), rep.d.get());
+  }
+}
+
+TEST_CASE("Hopper-v4: reset noise, deterministic centre, state completeness, time limit, stability") {
+  auto task = make_task("Hopper-v4", {"reset_noise_scale=0"});
+  const mjModel* m = task->model();
+  EnvPool pool(task, {.n_env = 2, .n_threads = 1, .seed = 1});
+  pool.reset();
+  for (int e = 0; e < 2; ++e) {
+    const SlotRecord r = pool.save_slot(e);
+    for (int i = 0; i < m->nq; ++i) CHECK(r.mj_state[1 + i] == m->qpos0[i]);
+    for (int i = 0; i < m->nv; ++i) CHECK(r.mj_state[1 + m->nq + i] == 0.0);
+  }
+  // default noise: qpos within +-0.005 of qpos0, qvel within +-0.005 of 0 (both uniform)
+  auto noisy = make_task("Hopper-v4");
+  EnvPool p2(noisy, {.n_env = 4, .n_threads = 1, .seed = 1});
+  p2.reset();
+  for (int e = 0; e < 4; ++e) {
+    const SlotRecord s = p2.save_slot(e);
+    for (int i = 0; i < m->nq; ++i) {
+      CHECK(std::abs(s.mj_state[1 + i] - m->qpos0[i]) <= 0.005);
+      CHECK(s.mj_state[1 + i] != m->qpos0[i]);
+    }
+    for (int i = 0; i < m->nv; ++i) {
+      CHECK(std::abs(s.mj_state[1 + m->nq + i]) <= 0.005);
+      CHECK(s.mj_state[1 + m->nq + i] != 0.0);
+    }
+  }
+  check_state_completeness("Hopper-v4");
+  check_time_limit("Hopper-v4", 1000, {"terminate_when_unhealthy=0"});
+  // a few thousand random-action steps stay numerically sound
+  EnvPool p3(noisy, {.n_env = 4, .n_threads = 1, .seed = 5});
+  p3.reset();
+  const auto acts = random_actions(noisy->info(), 4 * 1000, 11);
+  for (int t = 0; t < 1000; ++t)
+    p3.step({acts.data() + static_cast<size_t>(t) * 4 * 3, static_cast<size_t>(4 * 3)});
+  CHECK(p3.unstable_count() == 0);
+}

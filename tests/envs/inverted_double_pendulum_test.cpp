@@ -1,0 +1,173 @@
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "envs/task_checks.hpp"
+
+using namespace curio;
+using namespace curio::test;
+
+TEST_CASE("InvertedDoublePendulum-v4: dimensions, bounds and limits") {
+  auto task = make_task("InvertedDoublePendulum-v4");
+  const TaskInfo& ti = task->info();
+  CHECK(ti.obs_dim == 11);
+  CHECK(ti.act_dim == 1);
+  CHECK(ti.max_episode_steps == 1000);
+  CHECK(ti.frame_skip == 5);
+  CHECK(ti.dt == doctest::Approx(0.05));
+  CHECK(ti.act_low[0] == -1.f);
+  CHECK(ti.act_high[0] == 1.f);
+}
+
+TEST_CASE("InvertedDoublePendulum-v4: compiled model facts equal envs.md") {
+  auto task = make_task("InvertedDoublePendulum-v4");
+  const mjModel* m = task->model();
+  CHECK(m->nq == 3);
+  CHECK(m->nv == 3);
+  CHECK(m->nu == 1);
+  CHECK(m->nbody == 4);
+  CHECK(m->nsite == 1);
+  CHECK(m->opt.timestep == 0.01);
+  CHECK(m->opt.integrator == mjINT_RK4);
+  CHECK(m->opt.gravity[0] == 1e-5);
+  CHECK(m->opt.gravity[1] == 0.0);
+  CHECK(m->opt.gravity[2] == doctest::Approx(-9.81));
+  const char* bodies[] = {"cart", "pole", "pole2"};
+  const double masses[] = {10.472, 4.199, 4.199};
+  for (int b = 0; b < 3; ++b) {
+    CAPTURE(bodies[b]);
+    const int id = mj_name2id(m, mjOBJ_BODY, bodies[b]);
+    REQUIRE(id > 0);
+    CHECK(m->body_mass[id] == doctest::Approx(masses[b]).epsilon(1e-4));
+  }
+  const int slider = mj_name2id(m, mjOBJ_JOINT, "slider");
+  const int hinge = mj_name2id(m, mjOBJ_JOINT, "hinge"), hinge2 = mj_name2id(m, mjOBJ_JOINT, "hinge2");
+  REQUIRE(slider == 0);
+  REQUIRE(hinge == 1);
+  REQUIRE(hinge2 == 2);
+  CHECK(m->jnt_type[slider] == mjJNT_SLIDE);
+  CHECK(m->jnt_limited[slider] == 1);
+  CHECK(m->jnt_range[0] == -1.0);
+  CHECK(m->jnt_range[1] == 1.0);
+  CHECK(m->jnt_margin[slider] == 0.01);
+  CHECK(m->jnt_limited[hinge] == 0);
+  CHECK(m->jnt_limited[hinge2] == 0);
+  for (int i = 0; i < 3; ++i) {
+    CHECK(m->dof_damping[i] == 0.05);
+    CHECK(m->dof_armature[i] == 0.0);
+  }
+  CHECK(m->actuator_gear[0] == 500.0);
+  CHECK(m->actuator_ctrlrange[0] == -1.0);
+  CHECK(m->actuator_ctrlrange[1] == 1.0);
+  CHECK(m->actuator_trnid[0] == slider);
+  for (int g = 0; g < m->ngeom; ++g) CHECK(m->geom_contype[g] == 0);
+  // the tip sits at world (0, 0, 1.2) at qpos0
+  MjDataPtr d(mj_makeData(m));
+  mj_forward(m, d.get());
+  const int tip = mj_name2id(m, mjOBJ_SITE, "tip");
+  REQUIRE(tip >= 0);
+  CHECK(d->site_xpos[3 * tip] == doctest::Approx(0.0));
+  CHECK(d->site_xpos[3 * tip + 2] == doctest::Approx(1.2));
+}
+
+TEST_CASE("InvertedDoublePendulum-v4: reward, termination and observation equal a hand computation") {
+  auto task = make_task("InvertedDoublePendulum-v4");
+  const TaskInfo& ti = task->info();
+  const mjModel* m = task->model();
+  const int tip = mj_name2id(m, mjOBJ_SITE, "tip");
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 11});
+  pool.reset();
+  Replica rep(*task);
+  rep.load(pool.save_slot(0));
+  const auto acts = random_actions(ti, 400, 12, 1.5);
+  bool terminated_seen = false;
+  for (int t = 0; t < 400 && !terminated_seen; ++t) {
+    CAPTURE(t);
+    const auto a = row(acts, t, ti.act_dim);
+    rep.step(a, false);
+    const mjData* d = rep.d.get();
+    // the tip position the arrays hold after the step (lagging: not recomputed)
+    const double x = d->site_xpos[3 * tip], z = d->site_xpos[3 * tip + 2];
+    const double expected = 10 - (0.01 * x * x + (z - 2) * (z - 2)) -
+                            (1e-3 * d->qvel[1] * d->qvel[1] + 5e-3 * d->qvel[2] * d->qvel[2]);
+    const bool expected_term = z <= 1;
+    const Batch& b = pool.step(a);
+    REQUIRE(b.unstable[0] == 0);
+    CHECK(b.reward[0] == static_cast<float>(expected));
+    CHECK(static_cast<bool>(b.terminated[0]) == expected_term);
+    const float* obs = expected_term ? b.final_obs.data() : b.obs.data();
+    CHECK(obs[0] == static_cast<float>(d->qpos[0]));
+    CHECK(obs[1] == static_cast<float>(std::sin(d->qpos[1])));
+    CHECK(obs[2] == static_cast<float>(std::sin(d->qpos[2])));
+    CHECK(obs[3] == static_cast<float>(std::cos(d->qpos[1])));
+    CHECK(obs[4] == static_cast<float>(std::cos(d->qpos[2])));
+    for (int i = 0; i < 3; ++i) CHECK(obs[5 + i] == static_cast<float>(std::clamp(d->qvel[i], -10.0, 10.0)));
+    for (int i = 0; i < 3; ++i) CHECK(obs[8 + i] == static_cast<float>(std::clamp(d->qfrc_constraint[i], -10.0, 10.0)));
+    // only the slider ever has a constraint force
+    CHECK(d->qfrc_constraint[1] == 0.0);
+    CHECK(d->qfrc_constraint[2] == 0.0);
+    terminated_seen = expected_term;
+    if (terminated_seen) CHECK(b.episode_length[0] == t + 1);
+  }
+  CHECK(terminated_seen);
+}
+
+TEST_CASE("InvertedDoublePendulum-v4: the slider limit shows in the observation") {
+  // full force one way drives the cart into its limit: qfrc_constraint[0] becomes non-zero
+  auto task = make_task("InvertedDoublePendulum-v4", {"reset_noise_scale=0", "min_tip_height=-10"});
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 1});
+  pool.reset();
+  const float push[1] = {1.f};
+  bool limit_seen = false;
+  for (int t = 0; t < 40 && !limit_seen; ++t) {
+    const Batch& b = pool.step(push);
+    REQUIRE(b.terminated[0] == 0);
+    limit_seen = b.obs[8] != 0.f;
+  }
+  CHECK(limit_seen);
+}
+
+TEST_CASE("InvertedDoublePendulum-v4: reset noise, deterministic centre, state completeness, time limit, stability") {
+  auto base_task = make_task("InvertedDoublePendulum-v4");
+  const mjModel* m = base_task->model();
+  {
+    auto task = make_task("InvertedDoublePendulum-v4", {"reset_noise_scale=0"});
+    EnvPool pool(task, {.n_env = 2, .n_threads = 1, .seed = 1});
+    pool.reset();
+    for (int e = 0; e < 2; ++e) {
+      const SlotRecord r = pool.save_slot(e);
+      for (int i = 0; i < m->nq; ++i) CHECK(r.mj_state[1 + i] == m->qpos0[i]);
+      for (int i = 0; i < m->nv; ++i) CHECK(r.mj_state[1 + m->nq + i] == 0.0);
+    }
+  }
+  {
+    // default noise: qpos U[-0.1, 0.1], qvel 0.1 N(0,1) (so some |qvel| exceed 0.1)
+    auto task = make_task("InvertedDoublePendulum-v4");
+    EnvPool pool(task, {.n_env = 64, .n_threads = 1, .seed = 2});
+    pool.reset();
+    double max_v = 0, sum_v2 = 0;
+    for (int e = 0; e < 64; ++e) {
+      const SlotRecord s = pool.save_slot(e);
+      for (int i = 0; i < m->nq; ++i) CHECK(std::abs(s.mj_state[1 + i]) <= 0.1);
+      for (int i = 0; i < m->nv; ++i) {
+        const double v = s.mj_state[1 + m->nq + i];
+        max_v = std::max(max_v, std::abs(v));
+        sum_v2 += v * v;
+      }
+    }
+    CHECK(max_v > 0.1);
+    // 192 draws of 0.1 N(0,1): the sample variance is near 0.01
+    CHECK(sum_v2 / 192 == doctest::Approx(0.01).epsilon(0.35));
+  }
+  check_state_completeness("InvertedDoublePendulum-v4");
+  check_time_limit("InvertedDoublePendulum-v4", 5, {"max_episode_steps=5"});
+  {
+    auto task = make_task("InvertedDoublePendulum-v4");
+    EnvPool pool(task, {.n_env = 4, .n_threads = 1, .seed = 7});
+    pool.reset();
+    const auto acts = random_actions(task->info(), 4 * 1000, 8);
+    for (int t = 0; t < 1000; ++t) pool.step({acts.data() + static_cast<size_t>(t) * 4, 4});
+    CHECK(pool.unstable_count() == 0);
+  }
+}

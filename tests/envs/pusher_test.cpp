@@ -1,0 +1,241 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "envs/task_checks.hpp"
+
+using namespace curio;
+using namespace curio::test;
+
+namespace {
+
+double body_dist(const mjData* d, int a, int b) {
+  double s = 0;
+  for (int k = 0; k < 3; ++k) {
+    const double v = d->xpos[3 * a + k] - d->xpos[3 * b + k];
+    s += v * v;
+  }
+  return std::sqrt(s);
+}
+
+}  // namespace
+
+TEST_CASE("Pusher-v4: dimensions, bounds and limits") {
+  auto task = make_task("Pusher-v4");
+  const TaskInfo& ti = task->info();
+  CHECK(ti.obs_dim == 23);
+  CHECK(ti.act_dim == 7);
+  CHECK(ti.max_episode_steps == 100);
+  CHECK(ti.frame_skip == 5);
+  CHECK(ti.dt == doctest::Approx(0.05));
+  for (int j = 0; j < 7; ++j) {
+    CHECK(ti.act_low[j] == -2.f);
+    CHECK(ti.act_high[j] == 2.f);
+  }
+}
+
+TEST_CASE("Pusher-v4: compiled model facts equal envs.md") {
+  auto task = make_task("Pusher-v4");
+  const mjModel* m = task->model();
+  CHECK(m->nq == 11);
+  CHECK(m->nv == 11);
+  CHECK(m->nu == 7);
+  CHECK(m->nbody == 13);
+  CHECK(m->opt.timestep == 0.01);
+  CHECK(m->opt.integrator == mjINT_EULER);
+  CHECK(m->opt.iterations == 20);
+  for (int k = 0; k < 3; ++k) CHECK(m->opt.gravity[k] == 0.0);
+  // masses
+  const char* bodies[] = {"r_shoulder_pan_link", "r_shoulder_lift_link", "r_upper_arm_link", "r_forearm_link"};
+  const double masses[] = {7.294, 3.142, 1.629, 0.843};
+  for (int b = 0; b < 4; ++b) {
+    CAPTURE(bodies[b]);
+    const int id = mj_name2id(m, mjOBJ_BODY, bodies[b]);
+    REQUIRE(id > 0);
+    CHECK(m->body_mass[id] == doctest::Approx(masses[b]).epsilon(2e-4));
+  }
+  double total = 0;
+  for (int b = 0; b < m->nbody; ++b) total += m->body_mass[b];
+  CHECK(total == doctest::Approx(13.673).epsilon(1e-4));
+  const int object = mj_name2id(m, mjOBJ_BODY, "object"), goal = mj_name2id(m, mjOBJ_BODY, "goal");
+  REQUIRE(object > 0);
+  REQUIRE(goal > 0);
+  CHECK(m->body_mass[object] < 1e-7);  // density 1e-5: essentially massless
+  CHECK(m->body_mass[goal] < 1e-7);
+  // joints: the 7 arm joints then obj_slidey, obj_slidex, goal_slidey, goal_slidex
+  const char* joints[] = {"r_shoulder_pan_joint", "r_shoulder_lift_joint", "r_upper_arm_roll_joint",
+                          "r_elbow_flex_joint",   "r_forearm_roll_joint",  "r_wrist_flex_joint",
+                          "r_wrist_roll_joint",   "obj_slidey",            "obj_slidex",
+                          "goal_slidey",          "goal_slidex"};
+  const int axis[] = {2, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0};
+  const double lo[] = {-2.2854, -0.5236, -1.5, -2.3213, -1.5, -1.094, -1.5, -10.3213, -10.3213, -10.3213, -10.3213};
+  const double hi[] = {1.714602, 1.3963, 1.7, 0, 1.5, 0, 1.5, 10.3, 10.3, 10.3, 10.3};
+  const double damping[] = {1, 1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.5, 0.5, 0.5, 0.5};
+  for (int j = 0; j < 11; ++j) {
+    CAPTURE(joints[j]);
+    const int id = mj_name2id(m, mjOBJ_JOINT, joints[j]);
+    REQUIRE(id == j);
+    CHECK(m->jnt_type[id] == (j < 7 ? mjJNT_HINGE : mjJNT_SLIDE));
+    CHECK(m->jnt_axis[3 * id + axis[j]] == 1.0);
+    CHECK(m->jnt_limited[id] == 1);
+    CHECK(m->jnt_range[2 * id] == lo[j]);
+    CHECK(m->jnt_range[2 * id + 1] == hi[j]);
+    CHECK(m->dof_damping[j] == damping[j]);
+    CHECK(m->dof_armature[j] == 0.04);
+    CHECK(m->qpos0[j] == 0.0);
+  }
+  for (int a = 0; a < 7; ++a) {
+    CHECK(m->actuator_gear[6 * a] == 1.0);
+    CHECK(m->actuator_ctrlrange[2 * a] == -2.0);
+    CHECK(m->actuator_ctrlrange[2 * a + 1] == 2.0);
+    CHECK(m->actuator_trnid[2 * a] == a);
+  }
+  // contacts: the table plane and three gripper capsules (1/1), the object cylinder (contype 1);
+  // every other geom 0/0; all with condim 1, margin 0.002, friction (0.8, 0.1, 0.1)
+  int colliding = 0;
+  const int wrist_roll = mj_name2id(m, mjOBJ_BODY, "r_wrist_roll_link");
+  for (int g = 0; g < m->ngeom; ++g) {
+    CAPTURE(g);
+    CHECK(m->geom_condim[g] == 1);
+    CHECK(m->geom_margin[g] == 0.002);
+    CHECK(m->geom_friction[3 * g] == 0.8);
+    const int body = m->geom_bodyid[g];
+    if (m->geom_contype[g] || m->geom_conaffinity[g]) {
+      ++colliding;
+      if (body == 0) {
+        CHECK(m->geom_type[g] == mjGEOM_PLANE);
+        CHECK(m->geom_pos[3 * g + 2] == -0.325);
+        CHECK(m->geom_conaffinity[g] == 1);
+      } else if (body == object) {
+        CHECK(m->geom_type[g] == mjGEOM_CYLINDER);
+        CHECK(m->geom_contype[g] == 1);
+        CHECK(m->geom_conaffinity[g] == 0);
+      } else {
+        CHECK(body == wrist_roll);
+        CHECK(m->geom_type[g] == mjGEOM_CAPSULE);
+        CHECK(m->geom_contype[g] == 1);
+        CHECK(m->geom_conaffinity[g] == 1);
+      }
+    }
+  }
+  CHECK(colliding == 5);
+  // world positions at qpos0
+  MjDataPtr d(mj_makeData(m));
+  mj_forward(m, d.get());
+  const double obj_pos[] = {0.45, -0.05, -0.275}, goal_pos[] = {0.45, -0.05, -0.323};
+  for (int k = 0; k < 3; ++k) {
+    CHECK(d->xpos[3 * object + k] == doctest::Approx(obj_pos[k]));
+    CHECK(d->xpos[3 * goal + k] == doctest::Approx(goal_pos[k]));
+  }
+  CHECK(d->xpos[3 * mj_name2id(m, mjOBJ_BODY, "r_shoulder_pan_link") + 1] == doctest::Approx(-0.6));
+}
+
+TEST_CASE("Pusher-v4: pre-step reward and observation equal a hand computation") {
+  auto task = make_task("Pusher-v4");
+  const TaskInfo& ti = task->info();
+  const mjModel* m = task->model();
+  const int tips = mj_name2id(m, mjOBJ_BODY, "tips_arm"), object = mj_name2id(m, mjOBJ_BODY, "object"),
+            goal = mj_name2id(m, mjOBJ_BODY, "goal");
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 15});
+  pool.reset();
+  Replica rep(*task);
+  rep.load(pool.save_slot(0));
+  const auto acts = random_actions(ti, 100, 16, 1.5);
+  for (int t = 0; t < 100; ++t) {
+    CAPTURE(t);
+    const auto a = row(acts, t, ti.act_dim);
+    const mjData* d = rep.d.get();
+    // distances from the replica's arrays BEFORE its step (v4)
+    const double expected = -body_dist(d, object, goal) - 0.1 * sumsq(a) - 0.5 * body_dist(d, object, tips);
+    rep.step(a, false);
+    const Batch& b = pool.step(a);
+    REQUIRE(b.unstable[0] == 0);
+    CHECK(b.reward[0] == static_cast<float>(expected));
+    CHECK(b.terminated[0] == 0);
+    CHECK(static_cast<bool>(b.truncated[0]) == (t == 99));
+    const float* obs = t == 99 ? b.final_obs.data() : b.obs.data();
+    for (int i = 0; i < 7; ++i) CHECK(obs[i] == static_cast<float>(d->qpos[i]));
+    for (int i = 0; i < 7; ++i) CHECK(obs[7 + i] == static_cast<float>(d->qvel[i]));
+    for (int k = 0; k < 3; ++k) {
+      CHECK(obs[14 + k] == static_cast<float>(d->xpos[3 * tips + k]));
+      CHECK(obs[17 + k] == static_cast<float>(d->xpos[3 * object + k]));
+      CHECK(obs[20 + k] == static_cast<float>(d->xpos[3 * goal + k]));
+    }
+  }
+}
+
+TEST_CASE("Pusher-v4: weights are parameters") {
+  auto task = make_task("Pusher-v4", {"reward_near_weight=0", "reward_dist_weight=0", "reward_control_weight=1"});
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 1});
+  pool.reset();
+  const float a[7] = {3.f, 0, 0, 0, 0, 0, -1.f};  // raw, beyond the bound: cost 10
+  CHECK(pool.step(a).reward[0] == -10.f);
+}
+
+TEST_CASE("Pusher-v4: reset distribution") {
+  auto task = make_task("Pusher-v4");
+  const mjModel* m = task->model();
+  const int object = mj_name2id(m, mjOBJ_BODY, "object"), goal = mj_name2id(m, mjOBJ_BODY, "goal");
+  constexpr int n = 256;
+  EnvPool pool(task, {.n_env = n, .n_threads = 1, .seed = 4});
+  pool.reset();
+  double max_c = 0;
+  for (int e = 0; e < n; ++e) {
+    CAPTURE(e);
+    const SlotRecord s = pool.save_slot(e);
+    const double* qpos = s.mj_state.data() + 1;
+    const double* qvel = qpos + m->nq;
+    // arm at qpos0 without noise, arm qvel U[-0.005, 0.005]
+    for (int i = 0; i < 7; ++i) {
+      CHECK(qpos[i] == 0.0);
+      CHECK(std::abs(qvel[i]) <= 0.005);
+      CHECK(qvel[i] != 0.0);
+    }
+    // object offset c = (U[-0.3, 0], U[-0.2, 0.2]) with |c| > 0.17, goal offset 0, velocities 0
+    const double c1 = qpos[7], c2 = qpos[8];
+    CHECK(c1 >= -0.3);
+    CHECK(c1 <= 0.0);
+    CHECK(std::abs(c2) <= 0.2);
+    CHECK(std::hypot(c1, c2) > 0.17);
+    max_c = std::max(max_c, std::hypot(c1, c2));
+    CHECK(qpos[9] == 0.0);
+    CHECK(qpos[10] == 0.0);
+    for (int i = 7; i < 11; ++i) CHECK(qvel[i] == 0.0);
+    // world positions as in envs.md: object (0.45 + c2, -0.05 + c1, -0.275)
+    const float* obs = pool.batch().obs_row(e).data();
+    CHECK(obs[17] == doctest::Approx(0.45 + c2).epsilon(1e-6));
+    CHECK(obs[18] == doctest::Approx(-0.05 + c1).epsilon(1e-6));
+    CHECK(obs[19] == doctest::Approx(-0.275).epsilon(1e-6));
+    CHECK(obs[20] == doctest::Approx(0.45).epsilon(1e-6));
+    CHECK(obs[21] == doctest::Approx(-0.05).epsilon(1e-6));
+    CHECK(obs[22] == doctest::Approx(-0.323).epsilon(1e-6));
+    (void)object;
+    (void)goal;
+  }
+  CHECK(max_c > 0.3);
+}
+
+TEST_CASE("Pusher-v4: deterministic centre, state completeness, time limit, stability") {
+  auto base_task = make_task("Pusher-v4");
+  const mjModel* m = base_task->model();
+  {
+    auto task = make_task("Pusher-v4", {"reset_noise_scale=0"});
+    EnvPool pool(task, {.n_env = 2, .n_threads = 1, .seed = 1});
+    pool.reset();
+    for (int e = 0; e < 2; ++e) {
+      const SlotRecord r = pool.save_slot(e);
+      for (int i = 0; i < m->nq; ++i) CHECK(r.mj_state[1 + i] == m->qpos0[i]);
+      for (int i = 0; i < m->nv; ++i) CHECK(r.mj_state[1 + m->nq + i] == 0.0);
+    }
+  }
+  check_state_completeness("Pusher-v4");
+  check_time_limit("Pusher-v4", 100);
+  {
+    auto task = make_task("Pusher-v4");
+    EnvPool pool(task, {.n_env = 4, .n_threads = 1, .seed = 7});
+    pool.reset();
+    const auto acts = random_actions(task->info(), 4 * 1000, 8);
+    for (int t = 0; t < 1000; ++t) pool.step({acts.data() + static_cast<size_t>(t) * 28, 28});
+    CHECK(pool.unstable_count() == 0);
+  }
+}

@@ -1,0 +1,265 @@
+// Walker2d-v4: dimensions, compiled model facts (envs.md §1.5, incl. the v4 foot frictions 0.9/1.9),
+// reward / termination / observation against a hand computation on a replica mjData, the v4
+// healthy-reward quirk, reset noise, state completeness, time limit and stability.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "envs/task_checks.hpp"
+
+using namespace curio;
+using namespace curio::test;
+
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+double walker_capsule_mass(double r, double len) {
+  return 1000.0 * (std::numbers::pi * r * r * len + 4.0 / 3.0 * std::numbers::pi * r * r * r);
+}
+
+// Gymnasium v4 Walker2d health: z and torso angle only, strict
+bool walker_healthy(const mjData* d) {
+  return 0.8 < d->qpos[1] && d->qpos[1] < 2.0 && -1.0 < d->qpos[2] && d->qpos[2] < 1.0;
+}
+
+// expected observation: qpos[1:], clip(qvel, -10, 10)
+void check_walker_obs(std::span<const float> obs, const mjData* d) {
+  for (int i = 0; i < 8; ++i) CHECK(obs[i] == static_cast<float>(d->qpos[i + 1]));
+  for (int i = 0; i < 9; ++i) CHECK(obs[8 + i] == static_cast<float>(std::fmax(-10.0, std::fmin(10.0, d->qvel[i]))));
+}
+
+}  // namespace
+
+TEST_CASE("Walker2d-v4: dimensions, bounds, limits and documented parameters") {
+  auto task = make_task("Walker2d-v4");
+  const TaskInfo& ti = task->info();
+  CHECK(ti.obs_dim == 17);
+  CHECK(ti.act_dim == 6);
+  CHECK(ti.max_episode_steps == 1000);
+  CHECK(ti.frame_skip == 4);
+  CHECK(ti.dt == doctest::Approx(0.008));
+  for (int j = 0; j < 6; ++j) {
+    CHECK(ti.act_low[j] == -1.f);
+    CHECK(ti.act_high[j] == 1.f);
+  }
+  CHECK(make_task("Walker2d-v4", {"exclude_current_positions_from_observation=0"})->info().obs_dim == 18);
+  const ParamSet& p = task->params();
+  CHECK(p.get("forward_reward_weight") == 1.0);
+  CHECK(p.get("ctrl_cost_weight") == 1e-3);
+  CHECK(p.get("healthy_reward") == 1.0);
+  CHECK(p.get("terminate_when_unhealthy") == 1.0);
+  CHECK(p.get("healthy_z_range_low") == 0.8);
+  CHECK(p.get("healthy_z_range_high") == 2.0);
+  CHECK(p.get("healthy_angle_range_low") == -1.0);
+  CHECK(p.get("healthy_angle_range_high") == 1.0);
+  CHECK(p.get("reset_noise_scale") == 5e-3);
+  CHECK(p.get("exclude_current_positions_from_observation") == 1.0);
+  CHECK_FALSE(p.has("healthy_state_range_low"));  // Walker2d v4 has no state-range test
+  for (const auto& d : p.defs()) {
+    CAPTURE(d.name);
+    CHECK(!d.doc.empty());
+    CHECK(d.doc.find('\n') == std::string::npos);
+  }
+}
+
+TEST_CASE("Walker2d-v4: compiled model facts equal envs.md") {
+  auto task = make_task("Walker2d-v4");
+  const mjModel* m = task->model();
+  CHECK(m->nq == 9);
+  CHECK(m->nv == 9);
+  CHECK(m->nu == 6);
+  CHECK(m->nbody == 8);
+  CHECK(m->opt.timestep == 0.002);
+  CHECK(m->opt.integrator == mjINT_RK4);
+  CHECK(m->opt.gravity[2] == doctest::Approx(-9.81));
+  const double qpos0[] = {0, 1.25, 0, 0, 0, 0, 0, 0, 0};
+  for (int i = 0; i < 9; ++i) CHECK(m->qpos0[i] == qpos0[i]);
+
+  const char* bodies[] = {"torso", "thigh", "leg", "foot", "thigh_left", "leg_left", "foot_left"};
+  const double masses[] = {3.665, 4.058, 2.781, 3.167, 4.058, 2.781, 3.167};
+  const double radius[] = {0.05, 0.05, 0.04, 0.06, 0.05, 0.04, 0.06};
+  const double length[] = {0.40, 0.45, 0.50, 0.20, 0.45, 0.50, 0.20};
+  double total = 0;
+  for (int b = 0; b < 7; ++b) {
+    CAPTURE(bodies[b]);
+    const int id = mj_name2id(m, mjOBJ_BODY, bodies[b]);
+    REQUIRE(id > 0);
+    CHECK(m->body_mass[id] == doctest::Approx(masses[b]).epsilon(1e-3));
+    CHECK(m->body_mass[id] == doctest::Approx(walker_capsule_mass(radius[b], length[b])).epsilon(1e-9));
+    total += m->body_mass[id];
+  }
+  CHECK(total == doctest::Approx(23.677).epsilon(1e-3));
+
+  // qpos order: rootx, rootz, rooty, thigh, leg, foot, thigh_left, leg_left, foot_left
+  const char* roots[] = {"rootx", "rootz", "rooty"};
+  for (int j = 0; j < 3; ++j) {
+    const int id = mj_name2id(m, mjOBJ_JOINT, roots[j]);
+    REQUIRE(id == j);
+    CHECK(m->jnt_limited[id] == 0);
+    CHECK(m->dof_armature[m->jnt_dofadr[id]] == 0.0);
+    CHECK(m->dof_damping[m->jnt_dofadr[id]] == 0.0);
+  }
+  const char* joints[] = {"thigh_joint", "leg_joint", "foot_joint", "thigh_left_joint", "leg_left_joint", "foot_left_joint"};
+  const double ranges[][2] = {{-150, 0}, {-150, 0}, {-45, 45}, {-150, 0}, {-150, 0}, {-45, 45}};
+  for (int j = 0; j < 6; ++j) {
+    CAPTURE(joints[j]);
+    const int id = mj_name2id(m, mjOBJ_JOINT, joints[j]);
+    REQUIRE(id == 3 + j);
+    CHECK(m->jnt_qposadr[id] == 3 + j);
+    CHECK(m->jnt_limited[id] == 1);
+    CHECK(m->jnt_range[2 * id] == doctest::Approx(ranges[j][0] * kDeg).epsilon(1e-12));
+    CHECK(m->jnt_range[2 * id + 1] == doctest::Approx(ranges[j][1] * kDeg).epsilon(1e-12));
+    CHECK(m->dof_armature[m->jnt_dofadr[id]] == 0.01);
+    CHECK(m->dof_damping[m->jnt_dofadr[id]] == 0.1);
+    CHECK(m->actuator_trnid[2 * j] == id);
+    CHECK(m->actuator_gear[6 * j] == 100.0);
+    CHECK(m->actuator_ctrlrange[2 * j] == -1.0);
+    CHECK(m->actuator_ctrlrange[2 * j + 1] == 1.0);
+  }
+
+  // world-frame geometry at qpos0 and contact properties
+  MjDataPtr d(mj_makeData(m));
+  mj_forward(m, d.get());
+  const double anchor_z[] = {1.05, 0.60, 0.10, 1.05, 0.60, 0.10};
+  for (int j = 0; j < 6; ++j) {
+    CHECK(d->xanchor[3 * (3 + j)] == doctest::Approx(0.0));
+    CHECK(d->xanchor[3 * (3 + j) + 2] == doctest::Approx(anchor_z[j]));
+  }
+  const char* geoms[] = {"torso_geom", "thigh_geom", "leg_geom", "foot_geom", "thigh_left_geom", "leg_left_geom", "foot_left_geom"};
+  const double centre[][2] = {{0, 1.25}, {0, 0.825}, {0, 0.35}, {0.1, 0.10}, {0, 0.825}, {0, 0.35}, {0.1, 0.10}};
+  const double friction[] = {0.9, 0.9, 0.9, 0.9, 0.9, 0.9, 1.9};  // v4: right foot 0.9, left foot 1.9
+  for (int g = 0; g < 7; ++g) {
+    CAPTURE(geoms[g]);
+    const int id = mj_name2id(m, mjOBJ_GEOM, geoms[g]);
+    REQUIRE(id > 0);
+    CHECK(m->geom_size[3 * id] == radius[g]);
+    CHECK(m->geom_size[3 * id + 1] == doctest::Approx(length[g] / 2));
+    CHECK(d->geom_xpos[3 * id] == doctest::Approx(centre[g][0]));
+    CHECK(d->geom_xpos[3 * id + 2] == doctest::Approx(centre[g][1]));
+    CHECK(m->geom_friction[3 * id] == friction[g]);
+    CHECK(m->geom_friction[3 * id + 1] == 0.1);
+    CHECK(m->geom_friction[3 * id + 2] == 0.1);
+    CHECK(m->geom_contype[id] == 1);
+    CHECK(m->geom_conaffinity[id] == 0);  // only robot-floor contacts
+    CHECK(m->geom_condim[id] == 3);
+  }
+  CHECK(m->geom_type[0] == mjGEOM_PLANE);
+  CHECK(m->geom_conaffinity[0] == 1);
+  CHECK(m->geom_condim[0] == 3);
+  CHECK(m->geom_friction[0] == 0.7);
+}
+
+TEST_CASE("Walker2d-v4: reward, termination and observation equal a hand computation, v4 quirk on the fall") {
+  auto task = make_task("Walker2d-v4");
+  const TaskInfo& ti = task->info();
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 9});
+  pool.reset();
+  Replica rep(*task);
+  rep.load(pool.save_slot(0));
+  check_walker_obs(pool.batch().obs_row(0), rep.d.get());
+  const auto acts = random_actions(ti, 1000, 4, 1.5);  // beyond the bounds: cost on raw, sim on clamped
+  int terminal_step = -1;
+  for (int t = 0; t < 1000; ++t) {
+    const auto a = row(acts, t, ti.act_dim);
+    const double x_before = rep.d->qpos[0];
+    rep.step(a, false);
+    const bool healthy = walker_healthy(rep.d.get());
+    // v4: the healthy reward is paid when healthy or terminate_when_unhealthy (here 1)
+    const double expected = (rep.d->qpos[0] - x_before) / ti.dt + 1.0 - 1e-3 * sumsq(a);
+    const Batch& b = pool.step(a);
+    CAPTURE(t);
+    CHECK(b.reward[0] == static_cast<float>(expected));
+    CHECK(b.terminated[0] == !healthy);
+    CHECK(b.truncated[0] == 0);
+    if (!healthy) {
+      check_walker_obs(b.final_obs_row(0), rep.d.get());
+      CHECK(b.episode_length[0] == t + 1);
+      terminal_step = t;
+      break;
+    }
+    check_walker_obs(b.obs_row(0), rep.d.get());
+  }
+  REQUIRE(terminal_step > 0);
+}
+
+TEST_CASE("Walker2d-v4: terminate_when_unhealthy=0 never terminates and pays no bonus when unhealthy") {
+  auto task = make_task("Walker2d-v4", {"terminate_when_unhealthy=0"});
+  const TaskInfo& ti = task->info();
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 9});
+  pool.reset();
+  Replica rep(*task);
+  rep.load(pool.save_slot(0));
+  const auto acts = random_actions(ti, 400, 4, 1.5);
+  int unhealthy_steps = 0;
+  for (int t = 0; t < 400; ++t) {
+    const auto a = row(acts, t, ti.act_dim);
+    const double x_before = rep.d->qpos[0];
+    rep.step(a, false);
+    const bool healthy = walker_healthy(rep.d.get());
+    unhealthy_steps += !healthy;
+    const double expected = (rep.d->qpos[0] - x_before) / ti.dt + (healthy ? 1.0 : 0.0) - 1e-3 * sumsq(a);
+    const Batch& b = pool.step(a);
+    CAPTURE(t);
+    CHECK(b.reward[0] == static_cast<float>(expected));
+    REQUIRE_FALSE(b.done(0));
+    check_walker_obs(b.obs_row(0), rep.d.get());
+  }
+  CHECK(unhealthy_steps > 0);
+}
+
+TEST_CASE("Walker2d-v4: no state-range test, the observation clips qvel") {
+  auto task = make_task("Walker2d-v4", {"reset_noise_scale=0"});
+  const TaskInfo& ti = task->info();
+  const std::vector<float> zero(6, 0.f);
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 2});
+  pool.reset();
+  // in the air (the feet are 0.04 above the floor), sliding forward at 150: still healthy
+  SlotRecord r = pool.save_slot(0);
+  r.mj_state[1 + 9 + 0] = 150.0;
+  pool.load_slot(0, r);
+  CHECK(pool.batch().obs[8] == 10.f);
+  Replica rep(*task);
+  rep.load(r);
+  rep.step(zero, false);
+  REQUIRE(rep.d->qvel[0] == doctest::Approx(150.0));
+  const Batch& b = pool.step(zero);
+  CHECK(b.terminated[0] == 0);
+  CHECK(b.reward[0] == static_cast<float>(rep.d->qpos[0] / ti.dt + 1.0));
+  check_walker_obs(b.obs_row(0), rep.d.get());
+}
+
+TEST_CASE("Walker2d-v4: reset noise, deterministic centre, state completeness, time limit, stability") {
+  auto task = make_task("Walker2d-v4", {"reset_noise_scale=0"});
+  const mjModel* m = task->model();
+  EnvPool pool(task, {.n_env = 2, .n_threads = 1, .seed = 1});
+  pool.reset();
+  for (int e = 0; e < 2; ++e) {
+    const SlotRecord r = pool.save_slot(e);
+    for (int i = 0; i < m->nq; ++i) CHECK(r.mj_state[1 + i] == m->qpos0[i]);
+    for (int i = 0; i < m->nv; ++i) CHECK(r.mj_state[1 + m->nq + i] == 0.0);
+  }
+  auto noisy = make_task("Walker2d-v4");
+  EnvPool p2(noisy, {.n_env = 4, .n_threads = 1, .seed = 1});
+  p2.reset();
+  for (int e = 0; e < 4; ++e) {
+    const SlotRecord s = p2.save_slot(e);
+    for (int i = 0; i < m->nq; ++i) {
+      CHECK(std::abs(s.mj_state[1 + i] - m->qpos0[i]) <= 0.005);
+      CHECK(s.mj_state[1 + i] != m->qpos0[i]);
+    }
+    for (int i = 0; i < m->nv; ++i) {
+      CHECK(std::abs(s.mj_state[1 + m->nq + i]) <= 0.005);
+      CHECK(s.mj_state[1 + m->nq + i] != 0.0);
+    }
+  }
+  check_state_completeness("Walker2d-v4");
+  check_time_limit("Walker2d-v4", 1000, {"terminate_when_unhealthy=0"});
+  EnvPool p3(noisy, {.n_env = 4, .n_threads = 1, .seed = 5});
+  p3.reset();
+  const auto acts = random_actions(noisy->info(), 4 * 1000, 11);
+  for (int t = 0; t < 1000; ++t)
+    p3.step({acts.data() + static_cast<size_t>(t) * 4 * 6, static_cast<size_t>(4 * 6)});
+  CHECK(p3.unstable_count() == 0);
+}
