@@ -147,6 +147,7 @@ void EnvPool::load_slot(int env, const SlotRecord& r) {
     // recompute derived quantities for the observation; mj_forward overwrites qacc_warmstart,
     // so the record is written once more afterwards
     mj_forward(m, d);
+    mj_rnePostConstraint(m, d);  // cfrc_ext for tasks that observe contact forces
     mj_state_load(m, d, r.mj_state);
     for (int i = 0; i < mjNWARNING; ++i) s.warnings_seen[i] = d->warning[i].number;
   }

@@ -58,7 +58,10 @@ class EnvPool {
   // steps that were unsound (warnings or non-finite state), since construction
   std::int64_t unstable_count() const { return unstable_count_; }
 
-  // save / restore one slot's complete state (restoring also rewrites that env's obs row)
+  // save / restore one slot's complete state. Restoring rewrites that env's obs row from the
+  // restored state; tasks that observe arrays MuJoCo computes inside the last substep (RK4 xpos,
+  // cinert, ...) then see the exact kinematics rather than the lagged ones (differences ~1e-7..1e-4),
+  // so a checkpoint stores the batch's observations as well. Every later step is identical.
   SlotRecord save_slot(int env) const;
   void load_slot(int env, const SlotRecord& record);
 

@@ -32,7 +32,7 @@ void ParamSet::set(std::string_view name, double value) {
     for (const auto& p : defs_) msg << ' ' << p.name;
     throw Error(msg.str());
   }
-  if (!std::isfinite(value) || value < d->lo || value > d->hi) {
+  if (std::isnan(value) || value < d->lo || value > d->hi) {
     std::ostringstream msg;
     msg << owner_ << ": parameter '" << name << "' = " << value << " is out of range [" << d->lo << ", "
         << d->hi << "]";

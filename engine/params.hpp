@@ -11,7 +11,7 @@ namespace curio {
 struct ParamDef {
   std::string name;
   double value;  // default, replaced by overrides
-  double lo;     // allowed range, inclusive
+  double lo;     // allowed range, inclusive (may be -inf / +inf)
   double hi;
   std::string doc;
 };
@@ -24,7 +24,8 @@ class ParamSet {
   // value of a declared parameter (throws curio::Error for an undeclared name: a programming error)
   double get(std::string_view name) const;
   bool flag(std::string_view name) const { return get(name) != 0.0; }
-  // set a parameter; rejects unknown names and values outside [lo, hi] or non-finite
+  // set a parameter; rejects unknown names, NaN and values outside [lo, hi] (infinite values are
+  // accepted where the range includes them, e.g. Gymnasium's +inf health bounds)
   void set(std::string_view name, double value);
   // parse "name=value" and set it
   void set_from_string(std::string_view assignment);

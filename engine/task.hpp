@@ -55,7 +55,7 @@ class Task {
   virtual ~Task() = default;
   const TaskInfo& info() const { return info_; }
   const ParamSet& params() const { return params_; }
-  // the shared model; null for native (non-MuJoCo) tasks
+  // the shared model, owned by the task (valid while the task lives); null for native tasks
   virtual const mjModel* model() const { return nullptr; }
   // make a fresh slot's simulation data (MuJoCo tasks allocate mjData here)
   virtual void init_slot(Slot& slot) const {}

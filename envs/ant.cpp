@@ -9,8 +9,9 @@
 //            "before" value is the carry recorded after the previous step / reset), a = raw action
 //   healthy = qpos and qvel all finite and healthy_z_range_low <= qpos[2] <= healthy_z_range_high
 //            (inclusive); terminated = not healthy if terminate_when_unhealthy, else never
-//   reset  qpos += U[-s, s] (all 15, quaternion not renormalised by the task;
-//          MuJoCo 2.2.2's mj_forward then normalises it in place, under Gymnasium too), qvel += s N(0, 1), s = reset_noise_scale
+//   reset  qpos += U[-s, s] (all 15, quaternion not renormalised by the task; MuJoCo 2.2.2's
+//            mj_forward then normalises it in place, as under Gymnasium), qvel += s N(0, 1),
+//            s = reset_noise_scale
 // RK4, timestep 0.01, frame_skip 5, dt 0.05. mj_rnePostConstraint (cfrc_ext) runs after the frame
 // skip only when use_contact_forces = 1: nothing else reads cfrc_ext/cacc/cfrc_int and the call does
 // not touch the state, so skipping it otherwise changes no observation, reward or trajectory.

@@ -19,8 +19,7 @@
 namespace curio {
 namespace {
 
-// a z upper bound at or above this stands for Gymnasium's +inf (ParamSet values must be finite)
-constexpr double kInfBound = 1e9;
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 class Hopper final : public MjTask {
  public:
@@ -36,7 +35,6 @@ class Hopper final : public MjTask {
     state_high_ = p.get("healthy_state_range_high");
     z_low_ = p.get("healthy_z_range_low");
     z_high_ = p.get("healthy_z_range_high");
-    if (z_high_ >= kInfBound) z_high_ = std::numeric_limits<double>::infinity();
     angle_low_ = p.get("healthy_angle_range_low");
     angle_high_ = p.get("healthy_angle_range_high");
     exclude_x_ = p.flag("exclude_current_positions_from_observation");
@@ -97,7 +95,7 @@ ParamSet hopper_params() {
       {"healthy_state_range_low", -100.0, -1e9, 1e9, "healthy needs qpos[2:] and unclipped qvel > this (strict)"},
       {"healthy_state_range_high", 100.0, -1e9, 1e9, "healthy needs qpos[2:] and unclipped qvel < this (strict)"},
       {"healthy_z_range_low", 0.7, -1e9, 1e9, "healthy needs torso height qpos[1] > this (strict)"},
-      {"healthy_z_range_high", kInfBound, -1e9, kInfBound, "healthy needs qpos[1] < this (strict); 1e9 means +inf (default)"},
+      {"healthy_z_range_high", kInf, -kInf, kInf, "healthy needs torso height qpos[1] < this (strict); default +inf"},
       {"healthy_angle_range_low", -0.2, -1e9, 1e9, "healthy needs torso angle qpos[2] > this (strict, radians)"},
       {"healthy_angle_range_high", 0.2, -1e9, 1e9, "healthy needs torso angle qpos[2] < this (strict, radians)"},
       {"reset_noise_scale", 5e-3, 0.0, 10.0, "qpos += U[-s, s], qvel += U[-s, s]; 0 starts at qpos0 / qvel0"},

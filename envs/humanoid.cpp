@@ -11,8 +11,9 @@
 //            v4 has no contact cost (v3 had one; v5 restored it)
 //   healthy = healthy_z_range_low < qpos[2] < healthy_z_range_high (strict);
 //            terminated = not healthy if terminate_when_unhealthy, else never
-//   reset  qpos += U[-s, s] (all 24, quaternion not renormalised by the task;
-//          MuJoCo 2.2.2's mj_forward then normalises it in place, under Gymnasium too), qvel += U[-s, s], s = reset_noise_scale
+//   reset  qpos += U[-s, s] (all 24, quaternion not renormalised by the task; MuJoCo 2.2.2's
+//            mj_forward then normalises it in place, as under Gymnasium), qvel += U[-s, s],
+//            s = reset_noise_scale
 // RK4, timestep 0.003, PGS solver with 50 iterations, frame_skip 5, dt 0.015; mj_rnePostConstraint
 // after every frame skip (cfrc_ext is part of the observation).
 #include "engine/error.hpp"

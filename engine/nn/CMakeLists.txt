@@ -1,7 +1,7 @@
 # nn: batched network kernels (MLP, policy heads, losses, Adam, Polyak, SAC/TD3 updates) on Eigen,
 # data-parallel with OpenMP. See engine/nn/eigen.hpp for why each Eigen setting is chosen.
-find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenMP REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE GLOBAL)
+find_package(OpenMP REQUIRED GLOBAL)
 
 # the Eigen configuration every translation unit that sees curio's kernels must share (ODR): it is
 # an INTERFACE target so the alloc test can compile the kernel sources itself with the same settings

@@ -78,7 +78,6 @@ template <class S>
 void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& b, SacMetrics& m) {
   using detail::UpdateShard;
   const int n_shards = static_cast<int>(ws.shards.size());
-  const int obs_dim = p.obs_dim;
   const S inv_batch = S(1) / static_cast<S>(p.batch_size);
   const S gamma = static_cast<S>(p.gamma);
   const S alpha = std::exp(st.log_alpha);
@@ -169,7 +168,7 @@ void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const 
   st.n_updates += 1;
 }
 
-double sac_update_flops(const SacParams& p) {
+double sac_update_flops(const SacParams& p, bool actor_step) {
   const MlpSpec actor = sac_actor_spec(p), critic = sac_critic_spec(p);
   const int bs = p.batch_size;
   // target: actor and two target critics forward
@@ -177,7 +176,8 @@ double sac_update_flops(const SacParams& p) {
   // critic step: two critics forward and backward (parameters)
   f += 2 * (mlp_forward_flops(critic, bs) + mlp_backward_flops(critic, bs, true, false));
   // actor step: actor forward, critics forward and backward to the input, actor backward
-  f += mlp_forward_flops(actor, bs) + 2 * (mlp_forward_flops(critic, bs) + mlp_backward_flops(critic, bs, false, true)) +
+  if (actor_step)
+    f += mlp_forward_flops(actor, bs) + 2 * (mlp_forward_flops(critic, bs) + mlp_backward_flops(critic, bs, false, true)) +
        mlp_backward_flops(actor, bs, true, false);
   return f;
 }

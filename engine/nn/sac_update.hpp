@@ -114,7 +114,7 @@ SacState<S> sac_init(const SacParams& p, std::uint64_t seed);
 template <class S>
 void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& batch, SacMetrics& m);
 
-// dense-product FLOPs of one update with an actor step (2 m k n per product)
-double sac_update_flops(const SacParams& p);
+// dense-product FLOPs of one update (2 m k n per product), with or without the actor step
+double sac_update_flops(const SacParams& p, bool actor_step = true);
 
 }  // namespace curio::nn

@@ -143,12 +143,13 @@ void td3_update(const Td3Params& p, Td3State<S>& st, Td3Workspace<S>& ws, const 
   st.n_updates += 1;
 }
 
-double td3_update_flops(const Td3Params& p) {
+double td3_update_flops(const Td3Params& p, bool actor_step) {
   const MlpSpec actor = td3_actor_spec(p), critic = td3_critic_spec(p);
   const int bs = p.batch_size;
   double f = mlp_forward_flops(actor, bs) + 2 * mlp_forward_flops(critic, bs);
   f += 2 * (mlp_forward_flops(critic, bs) + mlp_backward_flops(critic, bs, true, false));
-  f += mlp_forward_flops(actor, bs) + mlp_forward_flops(critic, bs) + mlp_backward_flops(critic, bs, false, true) +
+  if (actor_step)
+    f += mlp_forward_flops(actor, bs) + mlp_forward_flops(critic, bs) + mlp_backward_flops(critic, bs, false, true) +
        mlp_backward_flops(actor, bs, true, false);
   return f;
 }

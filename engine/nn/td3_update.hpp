@@ -90,7 +90,7 @@ Td3State<S> td3_init(const Td3Params& p, std::uint64_t seed);
 template <class S>
 void td3_update(const Td3Params& p, Td3State<S>& st, Td3Workspace<S>& ws, const Td3Batch<S>& batch, Td3Metrics& m);
 
-// dense-product FLOPs of one update with an actor step
-double td3_update_flops(const Td3Params& p);
+// dense-product FLOPs of one update (2 m k n per product), with or without the actor step
+double td3_update_flops(const Td3Params& p, bool actor_step = true);
 
 }  // namespace curio::nn

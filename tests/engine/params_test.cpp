@@ -1,5 +1,7 @@
 #include <doctest/doctest.h>
 
+#include <cmath>
+#include <limits>
 #include <string>
 
 #include "engine/error.hpp"
@@ -36,5 +38,9 @@ TEST_CASE("unknown names, bad values and out-of-range values are rejected with t
   CHECK(message("alpha=nan").find("alpha") != std::string::npos);
   CHECK(message("alpha=abc").find("not a number") != std::string::npos);
   CHECK(message("alpha").find("name=value") != std::string::npos);
+  CHECK(message("alpha=inf").find("out of range") != std::string::npos);
   CHECK(p.get("alpha") == 1.0);  // unchanged by the failures
+  ParamSet unbounded("T", {{"hi", 1.0, 0.0, std::numeric_limits<double>::infinity(), ""}});
+  unbounded.set_from_string("hi=inf");
+  CHECK(std::isinf(unbounded.get("hi")));
 }

@@ -59,7 +59,7 @@ TEST_CASE("Hopper-v4: dimensions, bounds, limits and documented parameters") {
   CHECK(p.get("healthy_state_range_low") == -100.0);
   CHECK(p.get("healthy_state_range_high") == 100.0);
   CHECK(p.get("healthy_z_range_low") == 0.7);
-  CHECK(p.get("healthy_z_range_high") >= 1e9);  // stands for +inf
+  CHECK(std::isinf(p.get("healthy_z_range_high")));  // Gymnasium's +inf
   CHECK(p.get("healthy_angle_range_low") == -0.2);
   CHECK(p.get("healthy_angle_range_high") == 0.2);
   CHECK(p.get("reset_noise_scale") == 5e-3);

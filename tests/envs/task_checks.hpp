@@ -1,5 +1,6 @@
 #pragma once
-// Checks shared by every task's tests: state completeness, time-limit truncation, and a replica
+// Checks shared by every task's tests (keep the task alive while using task->model():
+// make_task(id)->model() dangles once the temporary task is gone): state completeness, time-limit truncation, and a replica
 // mjData stepped by hand (the test's own mj_step calls) to compare rewards and observations with.
 #include <doctest/doctest.h>
 
@@ -94,6 +95,7 @@ struct Replica {
   void load(const SlotRecord& r) {
     mj_state_load(m, d.get(), r.mj_state);
     mj_forward(m, d.get());
+    mj_state_load(m, d.get(), r.mj_state);  // mj_forward overwrote qacc_warmstart
   }
   void step(std::span<const float> a, bool rne_post) {
     for (int j = 0; j < m->nu; ++j) {
