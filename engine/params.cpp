@@ -38,6 +38,12 @@ void ParamSet::set(std::string_view name, double value) {
         << d->hi << "]";
     throw Error(msg.str());
   }
+  if (d->kind != ParamKind::kReal && value != std::floor(value)) {
+    std::ostringstream msg;
+    msg << owner_ << ": parameter '" << name << "' = " << value << " must be "
+        << (d->kind == ParamKind::kFlag ? "0 or 1 (or true/false)" : "a whole number");
+    throw Error(msg.str());
+  }
   d->value = value;
 }
 

@@ -8,12 +8,15 @@
 
 namespace curio {
 
+enum class ParamKind { kReal, kInteger, kFlag };  // a flag is 0 or 1 ("true"/"false" accepted)
+
 struct ParamDef {
   std::string name;
   double value;  // default, replaced by overrides
   double lo;     // allowed range, inclusive (may be -inf / +inf)
   double hi;
   std::string doc;
+  ParamKind kind = ParamKind::kReal;
 };
 
 class ParamSet {

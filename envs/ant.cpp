@@ -117,17 +117,17 @@ class Ant final : public MjTask {
 ParamSet ant_params() {
   return ParamSet("Ant-v4", {
       {"ctrl_cost_weight", 0.5, 0.0, 1e6, "weight of the control cost sum(a^2) on the raw action"},
-      {"use_contact_forces", 0, 0, 1, "1: append clipped cfrc_ext of all 14 bodies (111 dims) and subtract the contact cost"},
+      {"use_contact_forces", 0, 0, 1, "1: append clipped cfrc_ext of all 14 bodies (111 dims) and subtract the contact cost", ParamKind::kFlag},
       {"contact_cost_weight", 5e-4, 0.0, 1e6, "weight of the contact cost sum(clip(cfrc_ext)^2) (only with use_contact_forces=1)"},
       {"healthy_reward", 1.0, -1e6, 1e6, "bonus per step while healthy (v4: also on the terminal step if terminate_when_unhealthy)"},
-      {"terminate_when_unhealthy", 1, 0, 1, "1: the episode terminates when the torso leaves healthy_z_range or the state is non-finite"},
+      {"terminate_when_unhealthy", 1, 0, 1, "1: the episode terminates when the torso leaves healthy_z_range or the state is non-finite", ParamKind::kFlag},
       {"healthy_z_range_low", 0.2, -1e6, 1e6, "lowest healthy torso height qpos[2] (inclusive)"},
       {"healthy_z_range_high", 1.0, -1e6, 1e6, "highest healthy torso height qpos[2] (inclusive)"},
       {"contact_force_range_low", -1.0, -1e6, 1e6, "lower clip bound of each cfrc_ext entry (observation and contact cost)"},
       {"contact_force_range_high", 1.0, -1e6, 1e6, "upper clip bound of each cfrc_ext entry (observation and contact cost)"},
       {"reset_noise_scale", 0.1, 0.0, 10.0, "qpos += U[-s, s] (quaternion not renormalised), qvel += s N(0,1); 0 starts at qpos0 / qvel0"},
-      {"exclude_current_positions_from_observation", 1, 0, 1, "1: drop torso x, y (qpos[0:2]) from the observation, 0: keep (+2 dims)"},
-      {"max_episode_steps", 1000, 1, 1e9, "time limit in env steps (sets truncated)"},
+      {"exclude_current_positions_from_observation", 1, 0, 1, "1: drop torso x, y (qpos[0:2]) from the observation, 0: keep (+2 dims)", ParamKind::kFlag},
+      {"max_episode_steps", 1000, 1, 1e9, "time limit in env steps (sets truncated)", ParamKind::kInteger},
   });
 }
 

@@ -56,8 +56,8 @@ ParamSet half_cheetah_params() {
       {"forward_reward_weight", 1.0, -1e6, 1e6, "weight of the forward velocity reward"},
       {"ctrl_cost_weight", 0.1, 0.0, 1e6, "weight of the control cost sum(a^2) on the raw action"},
       {"reset_noise_scale", 0.1, 0.0, 10.0, "qpos += U[-s, s], qvel += s N(0,1); 0 starts at qpos0 / qvel0"},
-      {"exclude_current_positions_from_observation", 1, 0, 1, "1: drop rootx from the observation (17 dims), 0: keep (18)"},
-      {"max_episode_steps", 1000, 1, 1e9, "time limit in env steps (sets truncated)"},
+      {"exclude_current_positions_from_observation", 1, 0, 1, "1: drop rootx from the observation (17 dims), 0: keep (18)", ParamKind::kFlag},
+      {"max_episode_steps", 1000, 1, 1e9, "time limit in env steps (sets truncated)", ParamKind::kInteger},
   });
 }
 

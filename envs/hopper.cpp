@@ -91,7 +91,7 @@ ParamSet hopper_params() {
       {"forward_reward_weight", 1.0, -1e6, 1e6, "weight of the forward velocity reward (x = qpos[0])"},
       {"ctrl_cost_weight", 1e-3, 0.0, 1e6, "weight of the control cost sum(a^2) on the raw action"},
       {"healthy_reward", 1.0, -1e6, 1e6, "bonus per step, paid when healthy or terminate_when_unhealthy (v4)"},
-      {"terminate_when_unhealthy", 1, 0, 1, "1: an unhealthy state terminates the episode, 0: never terminates"},
+      {"terminate_when_unhealthy", 1, 0, 1, "1: an unhealthy state terminates the episode, 0: never terminates", ParamKind::kFlag},
       {"healthy_state_range_low", -100.0, -1e9, 1e9, "healthy needs qpos[2:] and unclipped qvel > this (strict)"},
       {"healthy_state_range_high", 100.0, -1e9, 1e9, "healthy needs qpos[2:] and unclipped qvel < this (strict)"},
       {"healthy_z_range_low", 0.7, -1e9, 1e9, "healthy needs torso height qpos[1] > this (strict)"},
@@ -99,8 +99,8 @@ ParamSet hopper_params() {
       {"healthy_angle_range_low", -0.2, -1e9, 1e9, "healthy needs torso angle qpos[2] > this (strict, radians)"},
       {"healthy_angle_range_high", 0.2, -1e9, 1e9, "healthy needs torso angle qpos[2] < this (strict, radians)"},
       {"reset_noise_scale", 5e-3, 0.0, 10.0, "qpos += U[-s, s], qvel += U[-s, s]; 0 starts at qpos0 / qvel0"},
-      {"exclude_current_positions_from_observation", 1, 0, 1, "1: drop rootx from the observation (11 dims), 0: keep (12)"},
-      {"max_episode_steps", 1000, 1, 1e9, "time limit in env steps (sets truncated)"},
+      {"exclude_current_positions_from_observation", 1, 0, 1, "1: drop rootx from the observation (11 dims), 0: keep (12)", ParamKind::kFlag},
+      {"max_episode_steps", 1000, 1, 1e9, "time limit in env steps (sets truncated)", ParamKind::kInteger},
   });
 }
 

@@ -98,12 +98,12 @@ ParamSet humanoid_params() {
       {"forward_reward_weight", 1.25, -1e6, 1e6, "weight of the forward velocity of the centre of mass"},
       {"ctrl_cost_weight", 0.1, 0.0, 1e6, "weight of the control cost sum(a^2) on the raw action (v4 has no contact cost)"},
       {"healthy_reward", 5.0, -1e6, 1e6, "bonus per step while healthy (v4: also on the terminal step if terminate_when_unhealthy)"},
-      {"terminate_when_unhealthy", 1, 0, 1, "1: the episode terminates when the torso height leaves healthy_z_range"},
+      {"terminate_when_unhealthy", 1, 0, 1, "1: the episode terminates when the torso height leaves healthy_z_range", ParamKind::kFlag},
       {"healthy_z_range_low", 1.0, -1e6, 1e6, "healthy iff qpos[2] is above this (strict)"},
       {"healthy_z_range_high", 2.0, -1e6, 1e6, "healthy iff qpos[2] is below this (strict)"},
       {"reset_noise_scale", 1e-2, 0.0, 10.0, "qpos += U[-s, s] (quaternion not renormalised), qvel += U[-s, s]; 0 starts at qpos0 / qvel0"},
-      {"exclude_current_positions_from_observation", 1, 0, 1, "1: drop torso x, y (qpos[0:2]) from the observation, 0: keep (378 dims)"},
-      {"max_episode_steps", 1000, 1, 1e9, "time limit in env steps (sets truncated)"},
+      {"exclude_current_positions_from_observation", 1, 0, 1, "1: drop torso x, y (qpos[0:2]) from the observation, 0: keep (378 dims)", ParamKind::kFlag},
+      {"max_episode_steps", 1000, 1, 1e9, "time limit in env steps (sets truncated)", ParamKind::kInteger},
   });
 }
 

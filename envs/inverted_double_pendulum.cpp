@@ -68,7 +68,7 @@ ParamSet inverted_double_pendulum_params() {
       {"healthy_reward", 10.0, -1e6, 1e6, "alive bonus paid every step (the terminal step included, v4)"},
       {"min_tip_height", 1.0, -1e6, 1e6, "terminated when the tip's world z is <= this"},
       {"reset_noise_scale", 0.1, 0.0, 10.0, "qpos += U[-s, s], qvel += s N(0,1); 0 starts at qpos0 / qvel0"},
-      {"max_episode_steps", 1000, 1, 1e9, "time limit in env steps (sets truncated)"},
+      {"max_episode_steps", 1000, 1, 1e9, "time limit in env steps (sets truncated)", ParamKind::kInteger},
   });
 }
 

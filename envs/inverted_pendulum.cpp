@@ -49,7 +49,7 @@ class InvertedPendulum final : public MjTask {
 ParamSet inverted_pendulum_params() {
   return ParamSet("InvertedPendulum-v4", {
       {"reset_noise_scale", 0.01, 0.0, 10.0, "qpos += U[-s, s], qvel += U[-s, s]; 0 starts at qpos0 / qvel0"},
-      {"max_episode_steps", 1000, 1, 1e9, "time limit in env steps (sets truncated)"},
+      {"max_episode_steps", 1000, 1, 1e9, "time limit in env steps (sets truncated)", ParamKind::kInteger},
   });
 }
 

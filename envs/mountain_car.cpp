@@ -70,7 +70,7 @@ ParamSet mountain_car_params() {
       {"goal_velocity", 0.0, -0.07, 0.07, "minimum velocity at the goal for termination"},
       {"power", 0.0015, 0.0, 1.0, "force multiplier"},
       {"reset_noise_scale", 1.0, 0.0, 1.0, "multiplier on the initial position spread U[-0.6,-0.4]; 0 starts at -0.5"},
-      {"max_episode_steps", 999, 1, 1e9, "time limit in env steps (sets truncated)"},
+      {"max_episode_steps", 999, 1, 1e9, "time limit in env steps (sets truncated)", ParamKind::kInteger},
   });
 }
 

@@ -79,7 +79,7 @@ ParamSet pendulum_params() {
       {"init_theta_high", kPi, 0.0, kPi, "initial angle drawn from U[-x, x] (Gymnasium reset option x_init)"},
       {"init_thetadot_high", 1.0, 0.0, 8.0, "initial angular velocity drawn from U[-y, y] (option y_init)"},
       {"reset_noise_scale", 1.0, 0.0, 1.0, "multiplier on both initial ranges; 0 starts upright at rest"},
-      {"max_episode_steps", 200, 1, 1e9, "time limit in env steps (sets truncated)"},
+      {"max_episode_steps", 200, 1, 1e9, "time limit in env steps (sets truncated)", ParamKind::kInteger},
   });
 }
 

@@ -93,7 +93,7 @@ ParamSet pusher_params() {
       {"reward_dist_weight", 1.0, -1e6, 1e6, "weight of the pre-step object-goal distance penalty"},
       {"reward_control_weight", 0.1, 0.0, 1e6, "weight of the control cost sum(a^2) on the raw action"},
       {"reset_noise_scale", 0.005, 0.0, 10.0, "arm qvel = U[-s, s] at reset (Gymnasium's fixed 0.005); 0 starts at qpos0 / qvel0 (no object offset)"},
-      {"max_episode_steps", 100, 1, 1e9, "time limit in env steps (sets truncated)"},
+      {"max_episode_steps", 100, 1, 1e9, "time limit in env steps (sets truncated)", ParamKind::kInteger},
   });
 }
 

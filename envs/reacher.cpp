@@ -84,7 +84,7 @@ ParamSet reacher_params() {
       {"reward_control_weight", 1.0, 0.0, 1e6, "weight of the control cost sum(a^2) on the raw action"},
       {"reset_noise_scale", 0.1, 0.0, 10.0, "qpos += U[-s, s] before the goal draw; 0 starts at qpos0 / qvel0 (no goal draw)"},
       {"reset_qvel_noise_scale", 0.005, 0.0, 10.0, "arm qvel = U[-v, v] at reset (target qvel 0); unused when reset_noise_scale = 0"},
-      {"max_episode_steps", 50, 1, 1e9, "time limit in env steps (sets truncated)"},
+      {"max_episode_steps", 50, 1, 1e9, "time limit in env steps (sets truncated)", ParamKind::kInteger},
   });
 }
 

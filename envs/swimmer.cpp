@@ -57,8 +57,8 @@ ParamSet swimmer_params() {
       {"forward_reward_weight", 1.0, -1e6, 1e6, "weight of the forward velocity reward (x = qpos[0])"},
       {"ctrl_cost_weight", 1e-4, 0.0, 1e6, "weight of the control cost sum(a^2) on the raw action"},
       {"reset_noise_scale", 0.1, 0.0, 10.0, "qpos += U[-s, s], qvel += U[-s, s]; 0 starts at qpos0 / qvel0"},
-      {"exclude_current_positions_from_observation", 1, 0, 1, "1: drop the x/y slides from the observation (8 dims), 0: keep (10)"},
-      {"max_episode_steps", 1000, 1, 1e9, "time limit in env steps (sets truncated)"},
+      {"exclude_current_positions_from_observation", 1, 0, 1, "1: drop the x/y slides from the observation (8 dims), 0: keep (10)", ParamKind::kFlag},
+      {"max_episode_steps", 1000, 1, 1e9, "time limit in env steps (sets truncated)", ParamKind::kInteger},
   });
 }
 

@@ -10,7 +10,7 @@
 using namespace curio;
 
 static ParamSet sample() {
-  return ParamSet("Task-v0", {{"alpha", 1.0, 0.0, 2.0, "a"}, {"flag", 1, 0, 1, "b"}});
+  return ParamSet("Task-v0", {{"alpha", 1.0, 0.0, 2.0, "a"}, {"flag", 1, 0, 1, "b", ParamKind::kFlag}, {"steps", 5, 1, 100, "c", ParamKind::kInteger}});
 }
 
 TEST_CASE("parameters are set by name within range") {
@@ -38,6 +38,8 @@ TEST_CASE("unknown names, bad values and out-of-range values are rejected with t
   CHECK(message("alpha=nan").find("alpha") != std::string::npos);
   CHECK(message("alpha=abc").find("not a number") != std::string::npos);
   CHECK(message("alpha").find("name=value") != std::string::npos);
+  CHECK(message("flag=0.5").find("must be 0 or 1") != std::string::npos);
+  CHECK(message("steps=2.5").find("whole number") != std::string::npos);
   CHECK(message("alpha=inf").find("out of range") != std::string::npos);
   CHECK(p.get("alpha") == 1.0);  // unchanged by the failures
   ParamSet unbounded("T", {{"hi", 1.0, 0.0, std::numeric_limits<double>::infinity(), ""}});
