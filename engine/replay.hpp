@@ -1,0 +1,90 @@
+#pragma once
+// ReplayBuffer: a structure-of-arrays ring of transitions, float32, one allocation per field.
+// The only other state is the cursor, the size and the sampling stream, so a checkpoint holds
+// exactly the arrays plus three numbers.
+//
+// Rows come straight from the env pool's Batch: for env i the transition is
+// (obs_before[i], action[i], reward[i], next_obs, terminated[i], truncated[i]) where next_obs is
+// the pre-reset final observation when the episode ended in this step (never the reset one).
+// Unstable steps are never stored.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "engine/batch.hpp"
+#include "engine/rng.hpp"
+
+namespace curio {
+
+// a sampled mini-batch, preallocated once; row-major (batch_size x dim), which reads as a
+// column-major (dim x batch_size) matrix for the kernels without a copy
+struct MiniBatch {
+  int batch_size = 0;
+  int obs_dim = 0;
+  int act_dim = 0;
+  std::vector<float> obs;         // (batch_size x obs_dim)
+  std::vector<float> action;      // (batch_size x act_dim)
+  std::vector<float> reward;      // (batch_size)
+  std::vector<float> next_obs;    // (batch_size x obs_dim)
+  std::vector<float> done;        // (batch_size) 1 where terminated (no bootstrap), else 0
+  std::vector<std::int64_t> index;  // (batch_size) buffer rows sampled
+
+  void resize(int batch_size_, int obs_dim_, int act_dim_);
+};
+
+class ReplayBuffer {
+ public:
+  ReplayBuffer(std::int64_t capacity, int obs_dim, int act_dim, std::uint64_t seed);
+
+  // store one pool step: obs_before (n_env x obs_dim) are the observations the actions
+  // (n_env x act_dim) were taken in; the batch is the pool's output of that step.
+  // Returns the number of rows stored (unstable rows are skipped).
+  int add(std::span<const float> obs_before, std::span<const float> actions, const Batch& batch);
+  // store one transition
+  void add_one(const float* obs, const float* action, float reward, const float* next_obs, bool terminated,
+               bool truncated, std::int32_t env_index, std::int64_t episode_id);
+  // uniform sample (with replacement) of out.batch_size rows; allocates nothing
+  void sample(MiniBatch& out);
+
+  std::int64_t size() const { return size_; }
+  std::int64_t capacity() const { return capacity_; }
+  std::int64_t cursor() const { return cursor_; }
+  int obs_dim() const { return obs_dim_; }
+  int act_dim() const { return act_dim_; }
+  // bytes held by the arrays, and the raw bytes of what a full buffer stores
+  std::size_t allocated_bytes() const;
+  static std::size_t raw_bytes_per_transition(int obs_dim, int act_dim);
+
+  // the fields, for checkpoints and snapshots (rows [0, capacity), ring order; see cursor())
+  std::span<const float> obs() const { return obs_; }
+  std::span<const float> action() const { return action_; }
+  std::span<const float> reward() const { return reward_; }
+  std::span<const float> next_obs() const { return next_obs_; }
+  std::span<const std::uint8_t> terminated() const { return terminated_; }
+  std::span<const std::uint8_t> truncated() const { return truncated_; }
+  std::span<const std::int32_t> env_index() const { return env_index_; }
+  std::span<const std::int64_t> episode_id() const { return episode_id_; }
+  // row of the i-th oldest stored transition (chronological order)
+  std::int64_t chronological_row(std::int64_t i) const {
+    return size_ < capacity_ ? i : (cursor_ + i) % capacity_;
+  }
+  Rng& rng() { return rng_; }
+  const Rng& rng() const { return rng_; }
+
+ private:
+  std::int64_t capacity_;
+  int obs_dim_, act_dim_;
+  std::int64_t cursor_ = 0;  // next row to write
+  std::int64_t size_ = 0;    // rows holding data
+  Rng rng_;
+  std::vector<float> obs_;               // (capacity x obs_dim)
+  std::vector<float> action_;            // (capacity x act_dim)
+  std::vector<float> reward_;            // (capacity)
+  std::vector<float> next_obs_;          // (capacity x obs_dim)
+  std::vector<std::uint8_t> terminated_;  // (capacity)
+  std::vector<std::uint8_t> truncated_;   // (capacity)
+  std::vector<std::int32_t> env_index_;   // (capacity)
+  std::vector<std::int64_t> episode_id_;  // (capacity)
+};
+
+}  // namespace curio
