@@ -1,2 +1,5 @@
-# algorithms: SAC, TD3, CAE, intrinsic-reward models, OAC and the training loop (issue 4 onwards).
-# Nothing is built here yet; the module's target appears with its first algorithm.
+# algorithms: SAC, TD3 (agents on the engine's nn kernels) and the training loop as a state object
+add_library(curio_algorithms STATIC agent.cpp sac.cpp td3.cpp trainer.cpp)
+add_library(curio::algorithms ALIAS curio_algorithms)
+target_link_libraries(curio_algorithms PUBLIC curio::nn curio::engine)
+curio_target_defaults(curio_algorithms)

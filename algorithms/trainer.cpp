@@ -1,0 +1,194 @@
+#include "algorithms/trainer.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include "engine/error.hpp"
+#include "engine/nn/threads.hpp"
+
+namespace curio {
+namespace {
+
+double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+// seconds spent in a scope, added to a counter
+struct Stopwatch {
+  double& into;
+  double t0 = now();
+  explicit Stopwatch(double& d) : into(d) {}
+  ~Stopwatch() { into += now() - t0; }
+};
+
+void check_config(const TrainerConfig& c) {
+  auto require = [](bool ok, const std::string& what) {
+    if (!ok) throw Error("training configuration: " + what);
+  };
+  require(c.total_steps >= 1, "total_steps must be >= 1");
+  require(c.n_env >= 1, "n_env must be >= 1");
+  require(c.env_threads >= 1 && c.learner_threads >= 1, "thread counts must be >= 1");
+  require(c.learning_starts >= 0, "learning_starts must be >= 0");
+  require(c.updates_per_step >= 0, "updates_per_step must be >= 0");
+  require(c.buffer_capacity >= c.agent.batch_size, "buffer capacity must hold at least one mini-batch");
+  require(c.eval_interval >= 1 && c.eval_episodes >= 1, "eval_interval and eval_episodes must be >= 1");
+  require(c.log_interval >= 1, "log_interval must be >= 1");
+}
+
+constexpr std::uint64_t kEvalSeedMix = 0x9e3779b97f4a7c15ULL;
+
+}  // namespace
+
+Trainer::Trainer(const TrainerConfig& config, std::shared_ptr<const Task> task)
+    : config_((check_config(config), config)),
+      task_(std::move(task)),
+      pool_(task_, {.n_env = config.n_env, .n_threads = config.env_threads, .seed = config.seed}),
+      eval_pool_(task_, {.n_env = config.eval_episodes, .n_threads = config.env_threads, .seed = config.seed ^ kEvalSeedMix}),
+      replay_(config.buffer_capacity, task_->info().obs_dim, task_->info().act_dim, config.seed),
+      agent_(make_agent(config.agent, task_->info(), config.seed)),
+      sampler_rng_(config.seed, StreamPurpose::kEnvSample, 0),
+      learner_rng_(config.seed, StreamPurpose::kLearner, 0),
+      eval_rng_(config.seed, StreamPurpose::kEval, 0) {
+  const TaskInfo& ti = task_->info();
+  nn::set_threads(config.learner_threads);
+  batch_.resize(config.agent.batch_size, ti.obs_dim, ti.act_dim);
+  obs_ = pool_.reset().obs;
+  actions_.assign(static_cast<size_t>(config.n_env) * ti.act_dim, 0.f);
+  eval_actions_.assign(static_cast<size_t>(config.eval_episodes) * ti.act_dim, 0.f);
+  next_log_ = config.log_interval;
+  next_eval_ = config.eval_interval;
+  start_time_ = now();
+}
+
+double Trainer::wall_seconds() const { return now() - start_time_; }
+
+void Trainer::step() {
+  if (done()) return;
+  Stopwatch total(timing_.total);
+  const TaskInfo& ti = task_->info();
+  const int n_env = config_.n_env;
+
+  // actions: uniform random during warm-up, then the exploring policy
+  {
+    Stopwatch sw(timing_.act);
+    if (env_steps_ < config_.learning_starts) {
+      for (int i = 0; i < n_env; ++i)
+        for (int j = 0; j < ti.act_dim; ++j)
+          actions_[static_cast<size_t>(i) * ti.act_dim + j] =
+              static_cast<float>(sampler_rng_.uniform(ti.act_low[j], ti.act_high[j]));
+    } else {
+      agent_->act(obs_, n_env, /*explore=*/true, sampler_rng_, actions_);
+    }
+  }
+
+  // simulate
+  const Batch* b;
+  {
+    Stopwatch sw(timing_.env);
+    b = &pool_.step(actions_);
+  }
+
+  // store; the next observations (reset rows for finished envs) become the current ones
+  {
+    Stopwatch sw(timing_.store);
+    replay_.add(obs_, actions_, *b);
+    std::copy(b->obs.begin(), b->obs.end(), obs_.begin());
+    for (int i = 0; i < n_env; ++i) {
+      if (!b->done(i) || b->unstable[i]) continue;
+      ++episodes_;
+      recent_returns_.push_back(b->episode_return[i]);
+      recent_lengths_.push_back(b->episode_length[i]);
+      if (recent_returns_.size() > 100) {
+        recent_returns_.pop_front();
+        recent_lengths_.pop_front();
+      }
+    }
+  }
+  env_steps_ += n_env;
+
+  // gradient updates due at this point (update-to-data ratio, after the warm-up)
+  if (env_steps_ >= config_.learning_starts && replay_.size() >= config_.agent.batch_size) {
+    Stopwatch sw(timing_.update);
+    updates_owed_ += config_.updates_per_step * n_env;
+    while (updates_owed_ >= 1.0) {
+      replay_.sample(batch_);
+      agent_->update(batch_, learner_rng_);
+      updates_owed_ -= 1.0;
+    }
+  }
+
+  // evaluation and log rows
+  bool eval_now = false;
+  if (env_steps_ >= next_eval_ || done()) {
+    Stopwatch sw(timing_.eval);
+    last_eval_ = evaluate();
+    has_eval_ = true;
+    eval_now = true;
+    while (next_eval_ <= env_steps_) next_eval_ += config_.eval_interval;
+  }
+  if (env_steps_ >= next_log_ || eval_now || done()) {
+    emit_row(eval_now);
+    while (next_log_ <= env_steps_) next_log_ += config_.log_interval;
+  }
+}
+
+EvalResult Trainer::evaluate() {
+  const TaskInfo& ti = task_->info();
+  const int n = config_.eval_episodes;
+  EvalResult r;
+  r.returns.assign(static_cast<size_t>(n), std::numeric_limits<double>::quiet_NaN());
+  std::vector<std::uint8_t> finished(static_cast<size_t>(n), 0);
+  const Batch& first = eval_pool_.reset();
+  std::vector<float> obs(first.obs);
+  int remaining = n;
+  // every env runs its first episode to the end; later episodes are ignored
+  while (remaining > 0) {
+    agent_->act(obs, n, /*explore=*/false, eval_rng_, eval_actions_);
+    const Batch& b = eval_pool_.step(eval_actions_);
+    for (int i = 0; i < n; ++i) {
+      if (finished[i] || !b.done(i)) continue;
+      finished[i] = 1;
+      r.returns[i] = b.episode_return[i];
+      --remaining;
+    }
+    obs.assign(b.obs.begin(), b.obs.end());
+  }
+  (void)ti;
+  r.mean = std::accumulate(r.returns.begin(), r.returns.end(), 0.0) / n;
+  double var = 0;
+  for (double x : r.returns) var += (x - r.mean) * (x - r.mean);
+  r.std = std::sqrt(var / n);
+  return r;
+}
+
+void Trainer::emit_row(bool with_eval) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  LogRow row;
+  row.step = env_steps_;
+  const double wall = wall_seconds();
+  auto mean = [&](const std::deque<double>& d) {
+    return d.empty() ? nan : std::accumulate(d.begin(), d.end(), 0.0) / static_cast<double>(d.size());
+  };
+  row.values = {{"time/env_steps", static_cast<double>(env_steps_)},
+                {"time/wall_s", wall},
+                {"time/sps", wall > 0 ? static_cast<double>(env_steps_) / wall : nan},
+                {"time/updates", static_cast<double>(agent_->updates())},
+                {"time/episodes", static_cast<double>(episodes_)},
+                {"rollout/ep_return_mean", mean(recent_returns_)},
+                {"rollout/ep_len_mean", mean(recent_lengths_)},
+                {"rollout/unstable_steps", static_cast<double>(pool_.unstable_count())},
+                {"eval/return_mean", with_eval ? last_eval_.mean : nan},
+                {"eval/return_std", with_eval ? last_eval_.std : nan}};
+  const bool trained = agent_->updates() > 0;
+  for (const Metric& m : agent_->metrics()) row.values.emplace_back(std::string("train/") + m.name, trained ? m.value : nan);
+  rows_.push_back(std::move(row));
+}
+
+bool Trainer::pop_row(LogRow& row) {
+  if (rows_.empty()) return false;
+  row = std::move(rows_.front());
+  rows_.pop_front();
+  return true;
+}
+
+}  // namespace curio

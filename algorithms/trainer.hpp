@@ -1,0 +1,112 @@
+#pragma once
+// The training loop as a state object: step() does one iteration (act in every env, step the
+// pool, store the transitions, run the updates that are due, evaluate and emit log rows when
+// due). It does no I/O: the driver (io/) writes the rows it hands out, handles signals and
+// checkpoints, so the whole loop state can be saved and restored between two step() calls.
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "algorithms/agent.hpp"
+#include "engine/env_pool.hpp"
+#include "engine/replay.hpp"
+
+namespace curio {
+
+struct TrainerConfig {
+  std::string env = "Pendulum-v1";      // task id (the task itself is built by the caller)
+  std::uint64_t seed = 0;
+  std::int64_t total_steps = 10000;     // env steps (transitions over all envs)
+  int n_env = 1;                        // envs in the training pool
+  int env_threads = 1;                  // TBB arena of the pools
+  int learner_threads = 1;              // OpenMP threads of the kernels
+  std::int64_t learning_starts = 5000;  // uniform random actions (and no updates) before this step
+  double updates_per_step = 1.0;        // update-to-data ratio: gradient updates per env step
+  std::int64_t buffer_capacity = 1000000;
+  std::int64_t eval_interval = 5000;    // env steps between evaluations (and one at the end)
+  int eval_episodes = 10;               // deterministic-policy episodes per evaluation
+  std::int64_t log_interval = 1000;     // env steps between log rows
+  AgentConfig agent;
+};
+
+// one row of learning-curve values, SB3-style names ("time/env_steps", "eval/return_mean", ...)
+struct LogRow {
+  std::int64_t step = 0;
+  std::vector<std::pair<std::string, double>> values;
+};
+
+struct EvalResult {
+  double mean = 0, std = 0;
+  std::vector<double> returns;
+};
+
+// wall-time split of the loop (seconds)
+struct LoopTiming {
+  double env = 0;     // EnvPool::step
+  double act = 0;     // policy inference and random actions
+  double update = 0;  // replay sampling and gradient updates
+  double eval = 0;    // evaluation episodes
+  double store = 0;   // replay insertion
+  double total = 0;   // everything inside step()
+};
+
+class Trainer {
+ public:
+  // the task is built by the caller (io/ knows the registry; algorithms depend on engine only)
+  Trainer(const TrainerConfig& config, std::shared_ptr<const Task> task);
+
+  // one iteration over all envs; no-op once done()
+  void step();
+  bool done() const { return env_steps_ >= config_.total_steps; }
+
+  // evaluate the deterministic policy over eval_episodes episodes (one per env of the eval pool)
+  EvalResult evaluate();
+
+  // log rows produced so far and not yet taken
+  bool pop_row(LogRow& row);
+
+  const TrainerConfig& config() const { return config_; }
+  const TaskInfo& task_info() const { return pool_.info(); }
+  std::int64_t env_steps() const { return env_steps_; }
+  std::int64_t episodes() const { return episodes_; }
+  std::int64_t updates() const { return agent_->updates(); }
+  const LoopTiming& timing() const { return timing_; }
+  const EvalResult& last_eval() const { return last_eval_; }
+  bool has_eval() const { return has_eval_; }
+  Agent& agent() { return *agent_; }
+  EnvPool& pool() { return pool_; }
+  ReplayBuffer& replay() { return replay_; }
+
+ private:
+  void emit_row(bool with_eval);
+  double wall_seconds() const;
+
+  TrainerConfig config_;
+  std::shared_ptr<const Task> task_;
+  EnvPool pool_;
+  EnvPool eval_pool_;
+  ReplayBuffer replay_;
+  std::unique_ptr<Agent> agent_;
+  MiniBatch batch_;
+  Rng sampler_rng_;  // random warm-up actions and exploration noise
+  Rng learner_rng_;  // noise of the updates
+  Rng eval_rng_;     // (unused noise of deterministic acting; kept for symmetry of act())
+  std::vector<float> obs_;          // (n_env x obs_dim) observations the next actions are taken in
+  std::vector<float> actions_;      // (n_env x act_dim)
+  std::vector<float> eval_actions_;  // (eval_episodes x act_dim)
+  std::int64_t env_steps_ = 0;
+  std::int64_t episodes_ = 0;
+  double updates_owed_ = 0;         // fractional updates carried between iterations
+  std::int64_t next_log_ = 0, next_eval_ = 0;
+  std::deque<double> recent_returns_, recent_lengths_;  // last 100 finished training episodes
+  EvalResult last_eval_;
+  bool has_eval_ = false;
+  std::deque<LogRow> rows_;
+  LoopTiming timing_;
+  double start_time_ = 0;
+};
+
+}  // namespace curio
