@@ -1,5 +1,14 @@
-# io: the outside world — command-line commands, CSV, (later) HDF5, TOML config, progress, curves.
-add_library(curio_io STATIC commands.cpp csv.cpp)
+# io: the outside world — command-line commands, CSV, HDF5, TOML config, progress, curves.
+add_library(curio_io STATIC commands.cpp csv.cpp config.cpp hdf5.cpp curves.cpp progress.cpp
+  agent_file.cpp train_config.cpp train_command.cpp)
 add_library(curio::io ALIAS curio_io)
-target_link_libraries(curio_io PUBLIC curio::envs curio::engine)
+target_link_libraries(curio_io PUBLIC curio::algorithms curio::envs curio::engine)
 curio_target_defaults(curio_io)
+
+# HDF5 (C API) and toml++ are private to io/: no other module sees hdf5.h or toml++ headers.
+# FindHDF5's C component test-compiles a C file, so the C language is enabled here (no C sources).
+enable_language(C)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(tomlplusplus REQUIRED)
+target_link_libraries(curio_io PRIVATE hdf5::hdf5 tomlplusplus::tomlplusplus)
+target_compile_definitions(curio_io PRIVATE CURIO_VERSION="${PROJECT_VERSION}")

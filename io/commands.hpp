@@ -7,5 +7,7 @@ class App;
 namespace curio {
 
 void add_io_commands(CLI::App& app);
+// `curio train`, `curio eval` (io/train_command.cpp)
+void add_train_commands(CLI::App& app);
 
 }  // namespace curio

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   CLI::App app{"curio: vectorised MuJoCo simulation and off-policy RL on CPU cores"};
   app.require_subcommand(1);
   curio::add_io_commands(app);
+  curio::add_train_commands(app);
   curio::add_bench_commands(app);
   try {
     app.parse(argc, argv);

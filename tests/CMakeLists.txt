@@ -24,6 +24,7 @@ endfunction()
 
 curio_add_test(engine_rng_test SOURCES engine/rng_test.cpp LABELS unit LIBS curio::engine)
 curio_add_test(engine_params_test SOURCES engine/params_test.cpp LABELS unit LIBS curio::engine)
+curio_add_test(engine_replay_test SOURCES engine/replay_test.cpp LABELS unit LIBS curio::envs)
 curio_add_test(engine_env_pool_test SOURCES engine/env_pool_test.cpp LABELS "unit;threads" LIBS curio::envs)
 if(NOT CURIO_SANITIZE AND NOT CURIO_TSAN)
   curio_add_test(engine_env_pool_alloc_test SOURCES engine/env_pool_alloc_test.cpp LABELS alloc LIBS curio::envs)
@@ -33,5 +34,23 @@ curio_add_test(envs_mujoco_test SOURCES envs/half_cheetah_test.cpp envs/registry
 curio_add_test(envs_planar_test SOURCES envs/hopper_test.cpp envs/walker2d_test.cpp envs/swimmer_test.cpp LABELS unit LIBS curio::envs)
 curio_add_test(envs_ant_humanoid_test SOURCES envs/ant_test.cpp envs/humanoid_test.cpp LABELS unit LIBS curio::envs)
 curio_add_test(envs_small_test SOURCES envs/inverted_pendulum_test.cpp envs/inverted_double_pendulum_test.cpp envs/reacher_test.cpp envs/pusher_test.cpp LABELS unit LIBS curio::envs)
+curio_add_test(algorithms_trainer_test SOURCES algorithms/trainer_test.cpp LABELS unit LIBS curio::algorithms curio::envs)
 curio_add_test(io_cli_test SOURCES io/cli_test.cpp LABELS "unit;cli" LIBS curio::engine)
 add_dependencies(io_cli_test curio)
+
+# engine/nn: batched network kernels
+curio_add_test(engine_nn_test SOURCES engine/nn/mlp_test.cpp engine/nn/heads_test.cpp engine/nn/losses_test.cpp engine/nn/optim_test.cpp LABELS unit LIBS curio::nn)
+curio_add_test(engine_nn_update_test SOURCES engine/nn/update_test.cpp LABELS "unit;threads" LIBS curio::nn)
+if(NOT CURIO_SANITIZE AND NOT CURIO_TSAN)
+  # compiles the kernel sources itself, with EIGEN_RUNTIME_NO_MALLOC and Eigen's assertions on
+  get_target_property(_nn_sources curio_nn SOURCES)
+  get_target_property(_nn_dir curio_nn SOURCE_DIR)
+  list(TRANSFORM _nn_sources PREPEND "${_nn_dir}/")
+  curio_add_test(engine_nn_alloc_test SOURCES engine/nn/nn_alloc_test.cpp ${_nn_sources} LABELS alloc
+                 LIBS curio::engine curio_nn_config OpenMP::OpenMP_CXX)
+  target_compile_definitions(engine_nn_alloc_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+  target_compile_options(engine_nn_alloc_test PRIVATE -UNDEBUG -Wno-uninitialized)  # GCC 12 false positive in avx512fintrin.h
+endif()
+
+# io: configuration, HDF5 wrappers, curves.h5, progress.csv
+curio_add_test(io_files_test SOURCES io/config_test.cpp io/hdf5_test.cpp io/curves_test.cpp io/progress_test.cpp LABELS unit LIBS curio::io)

@@ -53,6 +53,11 @@ template <class S>
 ConstMatView<S> view(const Matrix<S>& m) {
   return ConstMatView<S>(m.data(), m.rows(), m.cols(), Eigen::OuterStride<>(m.rows()));
 }
+// read-only view of a matrix, also of a non-const one
+template <class S>
+ConstMatView<S> cview(const Matrix<S>& m) {
+  return view(m);
+}
 // rows [row0, row0 + n_rows) and columns [col0, col0 + n_cols) of a view
 template <class S>
 MatView<S> sub(MatView<S> m, Index row0, Index n_rows, Index col0, Index n_cols) {

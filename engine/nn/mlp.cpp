@@ -77,7 +77,8 @@ MlpCache<S>::MlpCache(const MlpLayout& layout, int n_cols) : cols(n_cols) {
   const int n_layers = layout.n_layers();
   for (int l = 0; l < n_layers; ++l) {
     const DenseLayout& d = layout.layer(l);
-    pre.emplace_back(Matrix<S>::Zero(d.out, n_cols));
+    const bool keep_pre = l + 1 == n_layers || d.norm;
+    pre.emplace_back(keep_pre ? Matrix<S>::Zero(d.out, n_cols) : Matrix<S>());
     if (l + 1 < n_layers) {
       act.emplace_back(Matrix<S>::Zero(d.out, n_cols));
       xhat.emplace_back(d.norm ? Matrix<S>::Zero(d.out, n_cols) : Matrix<S>());
@@ -95,18 +96,20 @@ void mlp_forward(const Mlp<S>& net, ConstMatView<S> x, MlpCache<S>& c) {
   const int n_layers = lay.n_layers();
   for (int l = 0; l < n_layers; ++l) {
     const DenseLayout& d = lay.layer(l);
-    ConstMatView<S> in = l == 0 ? x : view(static_cast<const Matrix<S>&>(c.act[static_cast<size_t>(l - 1)]));
+    ConstMatView<S> in = l == 0 ? x : cview(c.act[static_cast<size_t>(l - 1)]);
     Matrix<S>& z = c.pre[static_cast<size_t>(l)];
+    if (l + 1 < n_layers && !d.norm) {
+      // dense + relu without keeping z: h = W x, then h = max(h + b, 0) in one pass
+      Matrix<S>& h = c.act[static_cast<size_t>(l)];
+      h.noalias() = net.weight(l) * in;
+      h = (h.colwise() + net.bias(l)).cwiseMax(S(0));
+      continue;
+    }
     // dense: z = W x + b
     z.noalias() = net.weight(l) * in;
     z.colwise() += net.bias(l);
     if (l + 1 == n_layers) break;
     Matrix<S>& h = c.act[static_cast<size_t>(l)];
-    if (!d.norm) {
-      // relu
-      h = z.cwiseMax(S(0));
-      continue;
-    }
     // layernorm over features, per sample, then relu
     Matrix<S>& xh = c.xhat[static_cast<size_t>(l)];
     Vector<S>& rs = c.rstd[static_cast<size_t>(l)];
@@ -134,7 +137,7 @@ void mlp_backward(const Mlp<S>& net, ConstMatView<S> x, MlpCache<S>& c, ConstMat
   Index dz_stride = grad_output.outerStride();
   for (int l = n_layers - 1; l >= 0; --l) {
     const DenseLayout& d = lay.layer(l);
-    ConstMatView<S> in = l == 0 ? x : view(static_cast<const Matrix<S>&>(c.act[static_cast<size_t>(l - 1)]));
+    ConstMatView<S> in = l == 0 ? x : cview(c.act[static_cast<size_t>(l - 1)]);
     const ConstMatView<S> dz(dz_data, d.out, n_cols, Eigen::OuterStride<>(dz_stride));
     // parameter gradients: dW = dz x^T, db = sum over samples of dz
     if (grad) {

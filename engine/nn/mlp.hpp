@@ -105,7 +105,8 @@ struct MlpCache {
   MlpCache() = default;
   MlpCache(const MlpLayout& layout, int cols);
   int cols = 0;
-  std::vector<Matrix<S>> pre;   // per layer (out_l x cols): W x + b; the last is the output
+  std::vector<Matrix<S>> pre;   // per layer (out_l x cols): W x + b, kept for the output layer
+                                // and LayerNorm layers only (empty otherwise)
   std::vector<Matrix<S>> act;   // per hidden layer (out_l x cols): the ReLU output
   std::vector<Matrix<S>> xhat;  // per hidden layer with LayerNorm (out_l x cols): normalised z
   std::vector<Vector<S>> rstd;  // per hidden layer with LayerNorm (cols): 1 / sqrt(var + eps)

@@ -31,13 +31,15 @@ AdamStep<S> adam_begin(const AdamConfig& cfg, AdamState<S>& st) {
 
 template <class S>
 void adam_update(const AdamStep<S>& k, S* params, const S* grad, S* m, S* v, Index begin, Index end) {
-  for (Index i = begin; i < end; ++i) {
-    const S g = grad[i];
-    m[i] = k.beta1 * m[i] + k.one_minus_beta1 * g;
-    v[i] = k.beta2 * v[i] + k.one_minus_beta2 * g * g;
-    const S denom = std::sqrt(v[i]) / k.bias2_sqrt + k.eps;  // torch: (sqrt(v) / sqrt(bc2)) + eps
-    params[i] -= k.step_size * m[i] / denom;
-  }
+  // Eigen array expressions: vectorised (a plain loop with std::sqrt stays scalar without
+  // -fno-math-errno) and with the step's scalars in registers
+  const Index n = end - begin;
+  Eigen::Map<Eigen::Array<S, Eigen::Dynamic, 1>> p_(params + begin, n), m_(m + begin, n), v_(v + begin, n);
+  const Eigen::Map<const Eigen::Array<S, Eigen::Dynamic, 1>> g_(grad + begin, n);
+  m_ = k.beta1 * m_ + k.one_minus_beta1 * g_;
+  v_ = k.beta2 * v_ + k.one_minus_beta2 * g_ * g_;
+  // torch: p += -step_size * m / (sqrt(v) / sqrt(1 - beta2^t) + eps)
+  p_ -= k.step_size * m_ / (v_.sqrt() / k.bias2_sqrt + k.eps);
 }
 
 template <class S>
@@ -48,8 +50,10 @@ void adam_step(const AdamConfig& cfg, AdamState<S>& st, Vector<S>& params, const
 
 template <class S>
 void polyak_update(const S* source, S* target, S tau, Index begin, Index end) {
-  const S keep = S(1) - tau;
-  for (Index i = begin; i < end; ++i) target[i] = tau * source[i] + keep * target[i];
+  const Index n = end - begin;
+  const Eigen::Map<const Eigen::Array<S, Eigen::Dynamic, 1>> s_(source + begin, n);
+  Eigen::Map<Eigen::Array<S, Eigen::Dynamic, 1>> t_(target + begin, n);
+  t_ = tau * s_ + (S(1) - tau) * t_;
 }
 
 template <class S>

@@ -91,19 +91,23 @@ void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const 
     mlp_forward(st.actor, next_obs, sh.actor);
     tanh_gaussian_forward(ws.squash, view(sh.actor.output()), cols(b.noise_next, sh.col0, sh.cols), head);
     detail::stack_rows(sh.critic_in_pi, next_obs, head.action);
-    const auto x_next = view(static_cast<const Matrix<S>&>(sh.critic_in_pi));
+    const auto x_next = cview(sh.critic_in_pi);
     mlp_forward(st.qf1_target, x_next, sh.critic[0]);
     mlp_forward(st.qf2_target, x_next, sh.critic[1]);
     sac_target(cols(b.rewards, sh.col0, sh.cols), cols(b.dones, sh.col0, sh.cols), view(sh.critic[0].output()),
-               view(sh.critic[1].output()), view(static_cast<const Matrix<S>&>(head.log_prob)), gamma, alpha,
+               view(sh.critic[1].output()), cview(head.log_prob), gamma, alpha,
                view(sh.y));
     // the critics' input [s; a] of the mini-batch
     detail::stack_rows(sh.critic_in, cols(b.obs, sh.col0, sh.cols), cols(b.actions, sh.col0, sh.cols));
   });
 
   // twin-critic TD step
-  detail::critic_step(adam_of(p, p.q_lr), {&st.qf1, &st.qf2}, {&st.qf1_adam, &st.qf2_adam},
-                      {&ws.grad_qf[0], &ws.grad_qf[1]}, ws.shards, inv_batch);
+  // (the target critics' Polyak step is fused into its Adam pass; the actor step does not read them)
+  const bool polyak_now = st.n_updates % p.target_network_frequency == 0;
+  detail::critic_step(adam_of(p, p.q_lr), {&st.qf1, &st.qf2},
+                      polyak_now ? std::array<Mlp<S>*, 2>{&st.qf1_target, &st.qf2_target} : std::array<Mlp<S>*, 2>{},
+                      static_cast<S>(p.tau), {&st.qf1_adam, &st.qf2_adam}, {&ws.grad_qf[0], &ws.grad_qf[1]}, ws.shards,
+                      inv_batch);
   m.qf1_loss = m.qf2_loss = m.qf1_values = m.qf2_values = 0;
   for (const auto& sh : ws.shards) {
     m.qf1_loss += sh.qf_loss[0];
@@ -126,24 +130,24 @@ void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const 
       mlp_forward(st.actor, obs, sh.actor);
       tanh_gaussian_forward(ws.squash, view(sh.actor.output()), cols(b.noise_pi, sh.col0, sh.cols), head);
       detail::stack_rows(sh.critic_in_pi, obs, head.action);
-      const auto x_pi = view(static_cast<const Matrix<S>&>(sh.critic_in_pi));
+      const auto x_pi = cview(sh.critic_in_pi);
       mlp_forward(st.qf1, x_pi, sh.critic[0]);
       mlp_forward(st.qf2, x_pi, sh.critic[1]);
       // J = (1/B) sum alpha log pi - min q; dJ/da through the critics' input gradients
       head.zero_grads();
       sh.actor_loss = static_cast<double>(sac_actor_loss(view(sh.critic[0].output()), view(sh.critic[1].output()),
                                                          head, alpha, inv_batch, view(sh.g_q[0]), view(sh.g_q[1])));
-      mlp_backward(st.qf1, x_pi, sh.critic[0], view(static_cast<const Matrix<S>&>(sh.g_q[0])), static_cast<S*>(nullptr),
+      mlp_backward(st.qf1, x_pi, sh.critic[0], cview(sh.g_q[0]), static_cast<S*>(nullptr),
                    true);
-      mlp_backward(st.qf2, x_pi, sh.critic[1], view(static_cast<const Matrix<S>&>(sh.g_q[1])), static_cast<S*>(nullptr),
+      mlp_backward(st.qf2, x_pi, sh.critic[1], cview(sh.g_q[1]), static_cast<S*>(nullptr),
                    true);
       head.g_action = sh.critic[0].grad_input.bottomRows(p.act_dim) + sh.critic[1].grad_input.bottomRows(p.act_dim);
       tanh_gaussian_backward(ws.squash, head);
-      mlp_backward(st.actor, obs, sh.actor, view(static_cast<const Matrix<S>&>(head.grad_raw)), sh.grad_actor.data(),
+      mlp_backward(st.actor, obs, sh.actor, cview(head.grad_raw), sh.grad_actor.data(),
                    false);
       sh.log_prob_sum = static_cast<double>(head.log_prob.sum());
       sh.temperature_loss = static_cast<double>(
-          temperature_loss(view(static_cast<const Matrix<S>&>(head.log_prob)), st.log_alpha, target_entropy, inv_batch));
+          temperature_loss(cview(head.log_prob), st.log_alpha, target_entropy, inv_batch));
     });
     detail::reduce_adam(adam_of(p, p.policy_lr), st.actor_adam, st.actor.params(), ws.grad_actor, ws.shards,
                         [](UpdateShard<S>& sh) -> const Vector<S>& { return sh.grad_actor; });
@@ -162,9 +166,6 @@ void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const 
     }
   }
 
-  // target critics
-  if (st.n_updates % p.target_network_frequency == 0)
-    detail::polyak<S>({{&st.qf1, &st.qf1_target}, {&st.qf2, &st.qf2_target}}, static_cast<S>(p.tau));
   st.n_updates += 1;
 }
 

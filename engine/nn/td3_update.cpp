@@ -92,7 +92,7 @@ void td3_update(const Td3Params& p, Td3State<S>& st, Td3Workspace<S>& ws, const 
         head.action(i, j) = std::clamp(head.action(i, j) + n, ws.low(i), ws.high(i));
       }
     detail::stack_rows(sh.critic_in_pi, next_obs, head.action);
-    const auto x_next = view(static_cast<const Matrix<S>&>(sh.critic_in_pi));
+    const auto x_next = cview(sh.critic_in_pi);
     mlp_forward(st.qf1_target, x_next, sh.critic[0]);
     mlp_forward(st.qf2_target, x_next, sh.critic[1]);
     td3_target(cols(b.rewards, sh.col0, sh.cols), cols(b.dones, sh.col0, sh.cols), view(sh.critic[0].output()),
@@ -101,8 +101,13 @@ void td3_update(const Td3Params& p, Td3State<S>& st, Td3Workspace<S>& ws, const 
   });
 
   // twin-critic TD step
-  detail::critic_step(adam_of(p), {&st.qf1, &st.qf2}, {&st.qf1_adam, &st.qf2_adam}, {&ws.grad_qf[0], &ws.grad_qf[1]},
-                      ws.shards, inv_batch);
+  // (on delayed steps the target critics' Polyak step is fused into the critics' Adam pass: the
+  // actor step does not change the critics, so this equals CleanRL's update after the actor step)
+  m.actor_updated = st.n_updates % p.policy_frequency == 0;
+  detail::critic_step(adam_of(p), {&st.qf1, &st.qf2},
+                      m.actor_updated ? std::array<Mlp<S>*, 2>{&st.qf1_target, &st.qf2_target} : std::array<Mlp<S>*, 2>{},
+                      static_cast<S>(p.tau), {&st.qf1_adam, &st.qf2_adam}, {&ws.grad_qf[0], &ws.grad_qf[1]}, ws.shards,
+                      inv_batch);
   m.qf1_loss = m.qf2_loss = m.qf1_values = m.qf2_values = 0;
   for (const auto& sh : ws.shards) {
     m.qf1_loss += sh.qf_loss[0];
@@ -113,7 +118,6 @@ void td3_update(const Td3Params& p, Td3State<S>& st, Td3Workspace<S>& ws, const 
   m.qf_loss = 0.5 * (m.qf1_loss + m.qf2_loss);
 
   // delayed actor step and target updates
-  m.actor_updated = st.n_updates % p.policy_frequency == 0;
   if (m.actor_updated) {
     parallel_units(n_shards, [&](int s) {
       UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
@@ -123,22 +127,21 @@ void td3_update(const Td3Params& p, Td3State<S>& st, Td3Workspace<S>& ws, const 
       mlp_forward(st.actor, obs, sh.actor);
       tanh_forward(ws.squash, view(sh.actor.output()), head);
       detail::stack_rows(sh.critic_in_pi, obs, head.action);
-      const auto x_pi = view(static_cast<const Matrix<S>&>(sh.critic_in_pi));
+      const auto x_pi = cview(sh.critic_in_pi);
       mlp_forward(st.qf1, x_pi, sh.critic[0]);
       sh.actor_loss = static_cast<double>(td3_actor_loss(view(sh.critic[0].output()), inv_batch, view(sh.g_q[0])));
-      mlp_backward(st.qf1, x_pi, sh.critic[0], view(static_cast<const Matrix<S>&>(sh.g_q[0])), static_cast<S*>(nullptr),
+      mlp_backward(st.qf1, x_pi, sh.critic[0], cview(sh.g_q[0]), static_cast<S*>(nullptr),
                    true);
       head.g_action = sh.critic[0].grad_input.bottomRows(p.act_dim);
       tanh_backward(ws.squash, head);
-      mlp_backward(st.actor, obs, sh.actor, view(static_cast<const Matrix<S>&>(head.grad_raw)), sh.grad_actor.data(),
+      mlp_backward(st.actor, obs, sh.actor, cview(head.grad_raw), sh.grad_actor.data(),
                    false);
     });
     detail::reduce_adam(adam_of(p), st.actor_adam, st.actor.params(), ws.grad_actor, ws.shards,
                         [](UpdateShard<S>& sh) -> const Vector<S>& { return sh.grad_actor; });
     m.actor_loss = 0;
     for (const auto& sh : ws.shards) m.actor_loss += sh.actor_loss;
-    detail::polyak<S>({{&st.actor, &st.actor_target}, {&st.qf1, &st.qf1_target}, {&st.qf2, &st.qf2_target}},
-                      static_cast<S>(p.tau));
+    detail::polyak<S>({{&st.actor, &st.actor_target}}, static_cast<S>(p.tau));
   }
   st.n_updates += 1;
 }

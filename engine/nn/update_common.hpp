@@ -72,43 +72,56 @@ void stack_rows(Matrix<S>& dst, const A& top, const B& bottom) {
   dst.bottomRows(bottom.rows()) = bottom;
 }
 
+// sum the shards' gradients (in shard order) into sum on [b, e)
+template <class S, class GradOf>
+void reduce_range(Vector<S>& sum, std::vector<UpdateShard<S>>& shards, GradOf grad_of, std::int64_t b, std::int64_t e) {
+  S* out = sum.data();
+  const S* g0 = grad_of(shards[0]).data();
+  for (std::int64_t i = b; i < e; ++i) out[i] = g0[i];
+  for (size_t s = 1; s < shards.size(); ++s) {
+    const S* g = grad_of(shards[s]).data();
+    for (std::int64_t i = b; i < e; ++i) out[i] += g[i];
+  }
+}
+
 // sum the shards' gradients (in shard order) into sum, then one Adam step on params
 template <class S, class GradOf>
 void reduce_adam(const AdamConfig& cfg, AdamState<S>& st, Vector<S>& params, Vector<S>& sum,
                  std::vector<UpdateShard<S>>& shards, GradOf grad_of) {
   const AdamStep<S> k = adam_begin(cfg, st);
-  const int n_shards = static_cast<int>(shards.size());
   parallel_ranges(params.size(), kGrain, [&](std::int64_t b, std::int64_t e) {
-    S* out = sum.data();
-    const S* g0 = grad_of(shards[0]).data();
-    for (std::int64_t i = b; i < e; ++i) out[i] = g0[i];
-    for (int s = 1; s < n_shards; ++s) {
-      const S* g = grad_of(shards[static_cast<size_t>(s)]).data();
-      for (std::int64_t i = b; i < e; ++i) out[i] += g[i];
-    }
-    adam_update(k, params.data(), out, st.m.data(), st.v.data(), b, e);
+    reduce_range(sum, shards, grad_of, b, e);
+    adam_update(k, params.data(), sum.data(), st.m.data(), st.v.data(), b, e);
   });
 }
 
-// twin-critic TD step: per (critic, shard) forward, J = (1/B) sum (q_i - y)^2, backward; then
-// per critic the shard reduction and Adam. Needs shards' critic_in and y.
+// twin-critic TD step: per (critic, shard) forward, J = (1/B) sum (q_i - y)^2, backward; then in
+// one elementwise pass per range: the shard reduction, Adam on both critics and, when target is
+// given, the Polyak step of the target critics (fused: one pass over memory, one barrier).
+// Needs the shards' critic_in and y.
 template <class S>
-void critic_step(const AdamConfig& cfg, std::array<Mlp<S>*, 2> qf, std::array<AdamState<S>*, 2> adam,
-                 std::array<Vector<S>*, 2> grad_sum, std::vector<UpdateShard<S>>& shards, S inv_batch) {
+void critic_step(const AdamConfig& cfg, std::array<Mlp<S>*, 2> qf, std::array<Mlp<S>*, 2> target, S tau,
+                 std::array<AdamState<S>*, 2> adam, std::array<Vector<S>*, 2> grad_sum,
+                 std::vector<UpdateShard<S>>& shards, S inv_batch) {
   const int n_shards = static_cast<int>(shards.size());
   parallel_units(2 * n_shards, [&](int unit) {
     const int i = unit % 2;
     UpdateShard<S>& sh = shards[static_cast<size_t>(unit / 2)];
     MlpCache<S>& c = sh.critic[static_cast<size_t>(i)];
-    mlp_forward(*qf[i], view(static_cast<const Matrix<S>&>(sh.critic_in)), c);
-    sh.qf_loss[i] = mse_td_loss(view(c.output()), view(static_cast<const Matrix<S>&>(sh.y)), inv_batch, view(sh.g_q[i]));
+    mlp_forward(*qf[i], cview(sh.critic_in), c);
+    sh.qf_loss[i] = mse_td_loss(view(c.output()), cview(sh.y), inv_batch, view(sh.g_q[i]));
     sh.qf_value[i] = static_cast<double>(c.output().sum() * inv_batch);
-    mlp_backward(*qf[i], view(static_cast<const Matrix<S>&>(sh.critic_in)), c,
-                 view(static_cast<const Matrix<S>&>(sh.g_q[i])), sh.grad_critic[i].data(), false);
+    mlp_backward(*qf[i], cview(sh.critic_in), c, cview(sh.g_q[i]), sh.grad_critic[i].data(), false);
   });
-  for (int i = 0; i < 2; ++i)
-    reduce_adam(cfg, *adam[i], qf[i]->params(), *grad_sum[i], shards,
-                [i](UpdateShard<S>& sh) -> const Vector<S>& { return sh.grad_critic[static_cast<size_t>(i)]; });
+  const std::array<AdamStep<S>, 2> k{adam_begin(cfg, *adam[0]), adam_begin(cfg, *adam[1])};
+  parallel_ranges(qf[0]->params().size(), kGrain, [&](std::int64_t b, std::int64_t e) {
+    for (int i = 0; i < 2; ++i) {
+      reduce_range(*grad_sum[i], shards,
+                   [i](UpdateShard<S>& sh) -> const Vector<S>& { return sh.grad_critic[static_cast<size_t>(i)]; }, b, e);
+      adam_update(k[i], qf[i]->params().data(), grad_sum[i]->data(), adam[i]->m.data(), adam[i]->v.data(), b, e);
+      if (target[i]) polyak_update(qf[i]->params().data(), target[i]->params().data(), tau, b, e);
+    }
+  });
 }
 
 // target = tau source + (1 - tau) target for several networks

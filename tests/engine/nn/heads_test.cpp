@@ -36,7 +36,7 @@ TEST_CASE("tanh-Gaussian head: gradients of action and log pi (double)") {
   const Matrix<double> wl = random_matrix<double>(1, n_cols, 14);
   TanhGaussianCache<double> c(act_dim, n_cols);
   const auto loss = [&] {
-    tanh_gaussian_forward(sq, view(static_cast<const Matrix<double>&>(raw)), view(noise), c);
+    tanh_gaussian_forward(sq, cview(raw), view(noise), c);
     return (wa.array() * c.action.array()).sum() + (wl.array() * c.log_prob.array()).sum();
   };
   loss();
@@ -64,9 +64,12 @@ TEST_CASE("tanh-Gaussian head equals the per-sample textbook formulas") {
       const double t = std::tanh(u);
       CHECK(c.u(i, j) == doctest::Approx(u).epsilon(1e-12));
       CHECK(c.action(i, j) == doctest::Approx(t * sq.scale(i) + sq.bias(i)).epsilon(1e-12));
-      // CleanRL's form (without its 1e-6): log N(u) - log(scale (1 - tanh^2 u))
+      // log N(u) - log(scale (1 - tanh^2 u)), with 1 - tanh^2 u = 1 / cosh^2 u in the form
+      // -2 log cosh u = 2 (log 2 - |u| - log1p(exp(-2|u|))), exact also where tanh(u) rounds to 1
       const double z = (u - raw(i, j)) / std_;
-      lp += -0.5 * z * z - log_std - 0.5 * std::log(2 * M_PI) - std::log(sq.scale(i) * (1 - t * t));
+      const double log_sech2 = 2 * (std::log(2.0) - std::abs(u) - std::log1p(std::exp(-2 * std::abs(u))));
+      lp += -0.5 * z * z - log_std - 0.5 * std::log(2 * M_PI) - std::log(sq.scale(i)) - log_sech2;
+      if (std::abs(u) < 3) CHECK(log_sech2 == doctest::Approx(std::log(1 - t * t)).epsilon(1e-10));
     }
     CHECK(c.log_prob(0, j) == doctest::Approx(lp).epsilon(1e-9));
   }
@@ -83,8 +86,8 @@ TEST_CASE("closed-form KL and sample log-ratio: values and gradients (double)") 
   Matrix<double> out(1, n_cols);
   SUBCASE("closed form, both sides") {
     const auto loss = [&] {
-      tanh_gaussian_forward(sq, view(static_cast<const Matrix<double>&>(raw_p)), view(noise), p);
-      tanh_gaussian_stats(sq, view(static_cast<const Matrix<double>&>(raw_q)), q);
+      tanh_gaussian_forward(sq, cview(raw_p), view(noise), p);
+      tanh_gaussian_stats(sq, cview(raw_q), q);
       p.zero_grads();
       q.zero_grads();
       gaussian_kl(p, q, 1.0, true, view(out));
@@ -121,14 +124,14 @@ TEST_CASE("closed-form KL and sample log-ratio: values and gradients (double)") 
     check_gradient("kl d raw_p", raw_p.data(), raw_p.size(), gp.data(), loss);
     check_gradient("kl d raw_q", raw_q.data(), raw_q.size(), gq.data(), loss);
     // KL of a head with itself is 0
-    tanh_gaussian_stats(sq, view(static_cast<const Matrix<double>&>(raw_p)), q);
+    tanh_gaussian_stats(sq, cview(raw_p), q);
     gaussian_kl(p, q, 1.0, false, view(out));
     CHECK(out.cwiseAbs().maxCoeff() < 1e-14);
   }
   SUBCASE("sample log-ratio at p's pre-tanh sample") {
     const auto loss = [&] {
-      tanh_gaussian_forward(sq, view(static_cast<const Matrix<double>&>(raw_p)), view(noise), p);
-      tanh_gaussian_stats(sq, view(static_cast<const Matrix<double>&>(raw_q)), q);
+      tanh_gaussian_forward(sq, cview(raw_p), view(noise), p);
+      tanh_gaussian_stats(sq, cview(raw_q), q);
       p.zero_grads();
       gaussian_log_ratio(p, q, 1.0, view(out));
       return out.sum();
@@ -136,7 +139,7 @@ TEST_CASE("closed-form KL and sample log-ratio: values and gradients (double)") 
     loss();
     // equals log pi_p(a) - log pi_q(a) of the squashed policies at the same action
     Matrix<double> lq(1, n_cols);
-    tanh_gaussian_log_prob(sq, view(q.mean), view(q.log_std), view(p.u), view(lq));
+    tanh_gaussian_log_prob(sq, cview(q.mean), cview(q.log_std), cview(p.u), view(lq));
     for (int j = 0; j < n_cols; ++j) CHECK(out(0, j) == doctest::Approx(p.log_prob(0, j) - lq(0, j)).epsilon(1e-10));
     tanh_gaussian_backward(sq, p);
     const Matrix<double> gp = p.grad_raw;
@@ -151,7 +154,7 @@ TEST_CASE("tanh head (TD3): gradient (double)") {
   const Matrix<double> w = random_matrix<double>(act_dim, n_cols, 42);
   TanhCache<double> c(act_dim, n_cols);
   const auto loss = [&] {
-    tanh_forward(sq, view(static_cast<const Matrix<double>&>(raw)), c);
+    tanh_forward(sq, cview(raw), c);
     return (w.array() * c.action.array()).sum();
   };
   loss();
@@ -175,7 +178,7 @@ TEST_CASE("log pi stays finite at actions +-1 and extreme log-std (float)") {
     }
   const Matrix<float> noise = normal_matrix<float>(act_dim, n_cols, 51);
   TanhGaussianCache<float> c(act_dim, n_cols);
-  tanh_gaussian_forward(sq, view(raw), view(noise), c);
+  tanh_gaussian_forward(sq, cview(raw), view(noise), c);
   CHECK(c.log_std.maxCoeff() <= 2.0f);
   CHECK(c.log_std.minCoeff() >= -5.0f);
   CHECK(c.log_prob.allFinite());
@@ -189,7 +192,7 @@ TEST_CASE("log pi stays finite at actions +-1 and extreme log-std (float)") {
   // log pi of given pre-tanh samples where tanh(u) == +-1 exactly, against double
   Matrix<float> u(act_dim, 3), mean = Matrix<float>::Zero(act_dim, 3), log_std = Matrix<float>::Zero(act_dim, 3), out(1, 3);
   u << 20.f, -20.f, 60.f, 15.f, -80.f, 9.5f;
-  tanh_gaussian_log_prob(sq, view(mean), view(log_std), view(u), view(out));
+  tanh_gaussian_log_prob(sq, cview(mean), cview(log_std), cview(u), view(out));
   CHECK(out.allFinite());
   for (int j = 0; j < 3; ++j) {
     double ref = 0;

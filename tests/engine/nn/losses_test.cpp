@@ -18,7 +18,7 @@ TEST_CASE("TD loss, targets, temperature and TD3 actor loss: values and gradient
   const int n_cols = 5;
   const double inv_batch = 1.0 / 8;  // a shard of a batch of 8
   Matrix<double> q = random_matrix<double>(1, n_cols, 1), y = random_matrix<double>(1, n_cols, 2), g(1, n_cols);
-  const auto td = [&] { return mse_td_loss(view(static_cast<const Matrix<double>&>(q)), view(y), inv_batch, view(g)); };
+  const auto td = [&] { return mse_td_loss(cview(q), cview(y), inv_batch, view(g)); };
   const double j = td();
   CHECK(j == doctest::Approx((q - y).squaredNorm() / 8));
   const Matrix<double> gq = g;
@@ -31,9 +31,9 @@ TEST_CASE("TD loss, targets, temperature and TD3 actor loss: values and gradient
   Matrix<double> d = Matrix<double>::Zero(1, n_cols);
   d(0, 2) = 1;
   Matrix<double> ys(1, n_cols), yt(1, n_cols), ye(1, n_cols);
-  sac_target(view(r), view(d), view(q1), view(q2), view(lp), 0.9, 0.3, view(ys));
-  td3_target(view(r), view(d), view(q1), view(q2), 0.9, view(yt));
-  explorer_target(view(r), view(d), view(q1), view(q2), view(lp), view(kl), 0.9, 0.3, 2.0, view(ye));
+  sac_target(view(r), cview(d), view(q1), view(q2), view(lp), 0.9, 0.3, view(ys));
+  td3_target(view(r), cview(d), view(q1), view(q2), 0.9, view(yt));
+  explorer_target(view(r), cview(d), view(q1), view(q2), view(lp), view(kl), 0.9, 0.3, 2.0, view(ye));
   for (int c = 0; c < n_cols; ++c) {
     const double mq = std::min(q1(0, c), q2(0, c)), nd = 1 - d(0, c);
     CHECK(ys(0, c) == doctest::Approx(r(0, c) + 0.9 * nd * (mq - 0.3 * lp(0, c))));
@@ -50,7 +50,7 @@ TEST_CASE("TD loss, targets, temperature and TD3 actor loss: values and gradient
 
   // TD3 actor
   Matrix<double> qa = random_matrix<double>(1, n_cols, 8), ga(1, n_cols);
-  const auto td3 = [&] { return td3_actor_loss(view(static_cast<const Matrix<double>&>(qa)), inv_batch, view(ga)); };
+  const auto td3 = [&] { return td3_actor_loss(cview(qa), inv_batch, view(ga)); };
   td3();
   const Matrix<double> gqa = ga;
   check_gradient("td3 actor", qa.data(), qa.size(), gqa.data(), td3);
@@ -79,28 +79,28 @@ struct Chain {
   }
   // 0: SAC actor loss, 1: explorer with sample log-ratio, 2: explorer with closed-form KL
   double forward(int kind) {
-    mlp_forward(actor, view(static_cast<const Matrix<double>&>(obs)), ca);
-    tanh_gaussian_forward(sq, view(ca.output()), view(static_cast<const Matrix<double>&>(noise)), head);
-    mlp_forward(theta, view(static_cast<const Matrix<double>&>(obs)), ct);
+    mlp_forward(actor, cview(obs), ca);
+    tanh_gaussian_forward(sq, view(ca.output()), cview(noise), head);
+    mlp_forward(theta, cview(obs), ct);
     tanh_gaussian_stats(sq, view(ct.output()), head_theta);
     x_pi.topRows(4) = obs;
     x_pi.bottomRows(2) = head.action;
-    mlp_forward(q1, view(static_cast<const Matrix<double>&>(x_pi)), c1);
-    mlp_forward(q2, view(static_cast<const Matrix<double>&>(x_pi)), c2);
+    mlp_forward(q1, cview(x_pi), c1);
+    mlp_forward(q2, cview(x_pi), c2);
     head.zero_grads();
     if (kind == 0) return sac_actor_loss(view(c1.output()), view(c2.output()), head, 0.3, inv_batch, view(g1), view(g2));
     return explorer_actor_loss(view(c1.output()), view(c2.output()), head, head_theta, 0.3, 0.5, kind == 2, inv_batch,
                                view(g1), view(g2), view(kl));
   }
   Vector<double> backward() {
-    mlp_backward(q1, view(static_cast<const Matrix<double>&>(x_pi)), c1, view(static_cast<const Matrix<double>&>(g1)),
+    mlp_backward(q1, cview(x_pi), c1, cview(g1),
                  static_cast<double*>(nullptr), true);
-    mlp_backward(q2, view(static_cast<const Matrix<double>&>(x_pi)), c2, view(static_cast<const Matrix<double>&>(g2)),
+    mlp_backward(q2, cview(x_pi), c2, cview(g2),
                  static_cast<double*>(nullptr), true);
     head.g_action = c1.grad_input.bottomRows(2) + c2.grad_input.bottomRows(2);
     tanh_gaussian_backward(sq, head);
     Vector<double> g = Vector<double>::Zero(actor.params().size());
-    mlp_backward(actor, view(static_cast<const Matrix<double>&>(obs)), ca, view(static_cast<const Matrix<double>&>(head.grad_raw)),
+    mlp_backward(actor, cview(obs), ca, cview(head.grad_raw),
                  g.data(), false);
     return g;
   }

@@ -113,14 +113,14 @@ TEST_CASE("mlp gradients match finite differences (double), parameters and input
     const Matrix<double> w = random_matrix<double>(3, n_cols, 2);  // loss = sum w * output
     MlpCache<double> cache(net.layout(), n_cols);
     const auto loss = [&] {
-      mlp_forward(net, view(static_cast<const Matrix<double>&>(x)), cache);
+      mlp_forward(net, cview(x), cache);
       return (w.array() * cache.output().array()).sum();
     };
     loss();
     Vector<double> grad = Vector<double>::Zero(net.params().size());
     // twice: gradients are written, not added
-    mlp_backward(net, view(static_cast<const Matrix<double>&>(x)), cache, view(w), grad.data(), true);
-    mlp_backward(net, view(static_cast<const Matrix<double>&>(x)), cache, view(w), grad.data(), true);
+    mlp_backward(net, cview(x), cache, view(w), grad.data(), true);
+    mlp_backward(net, cview(x), cache, view(w), grad.data(), true);
     const Matrix<double> grad_x = cache.grad_input;
     // padding carries no gradient
     const Vector<double> analytic = grad;
@@ -128,7 +128,7 @@ TEST_CASE("mlp gradients match finite differences (double), parameters and input
     check_gradient("input", x.data(), x.size(), grad_x.data(), loss);
     // the backward without parameter gradients gives the same input gradient
     loss();
-    mlp_backward(net, view(static_cast<const Matrix<double>&>(x)), cache, view(w), static_cast<double*>(nullptr), true);
+    mlp_backward(net, cview(x), cache, view(w), static_cast<double*>(nullptr), true);
     CHECK((cache.grad_input - grad_x).cwiseAbs().maxCoeff() == 0.0);
   }
 }
@@ -188,7 +188,7 @@ TEST_CASE("mlp works on column ranges of a row-major batch without a copy") {
   const int batch = 10;
   std::vector<float> rows(static_cast<size_t>(batch) * 6);
   for (size_t k = 0; k < rows.size(); ++k) rows[k] = static_cast<float>(std::sin(0.37 * k));
-  const auto all = batch_view<float>(rows.data(), batch, 6);
+  const auto all = batch_view<float>(static_cast<const float*>(rows.data()), batch, 6);
   CHECK(all(2, 3) == rows[3 * 6 + 2]);
   MlpCache<float> full(net.layout(), batch), part(net.layout(), 4);
   mlp_forward(net, all, full);

@@ -114,7 +114,7 @@ TEST_CASE("SAC and TD3 updates allocate nothing after the first call (HalfCheeta
       p.obs_dim = 17;
       p.act_dim = 6;
       p.layer_norm = layer_norm;
-      Batch b(17, 6, p.batch_size);
+      const Batch b(17, 6, p.batch_size);
       const SacBatch<float> sb{view(b.obs), view(b.actions), view(b.rewards), view(b.next_obs), view(b.dones),
                                view(b.noise_next), view(b.noise_pi)};
       SacState<float> st = sac_init<float>(p, 1);

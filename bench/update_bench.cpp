@@ -1,0 +1,243 @@
+// `curio bench update`: full SAC or TD3 updates (engine/nn) on random data, with the baselines
+// measured in the same run and the same build:
+//   updates_per_s      updates per second (noise and data tables prepared outside the timing)
+//   gflops             dense-product FLOPs per update (2 m k n, counted analytically) x updates/s
+//   gemm_peak_gflops   one 1024^3 float product (Eigen, 1 thread), the per-core reference
+//   mlp_gflops         one critic's forward + backward alone at the same batch, 1 thread
+//   peak_ratio         gflops / (threads x gemm_peak_gflops)
+// The three are measured in alternating rounds (--rounds, each a slice of --seconds) and each is
+// reported as its median over the rounds, so a busy machine slows all of them alike.
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <functional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "bench/bench.hpp"
+#include "engine/nn/sac_update.hpp"
+#include "engine/nn/td3_update.hpp"
+#include "engine/nn/threads.hpp"
+#include "engine/parallel.hpp"
+#include "engine/rng.hpp"
+
+namespace curio {
+namespace {
+
+struct UpdateBenchOptions {
+  std::string algo = "sac";
+  int obs_dim = 17;
+  int act_dim = 6;
+  std::string hidden = "256,256";
+  int batch = 256;
+  int threads = 0;    // 0: every count from 1 to the number of cores
+  int shards = 2;
+  bool layer_norm = false;
+  double seconds = 2.0;
+  int repeats = 1;
+  int rounds = 5;
+  std::uint64_t seed = 0;
+};
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::vector<int> parse_widths(const std::string& s) {
+  std::vector<int> w;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    const int v = std::stoi(item);
+    if (v <= 0) throw CLI::ValidationError("--hidden", "widths must be positive, got '" + s + "'");
+    w.push_back(v);
+  }
+  if (w.empty()) throw CLI::ValidationError("--hidden", "expected comma-separated widths, got '" + s + "'");
+  return w;
+}
+
+// seconds-long loop of f(), returns calls per second
+template <class F>
+double rate(double seconds, F&& f) {
+  for (int i = 0; i < 3; ++i) f();  // warm-up: first touches, OpenMP team
+  long calls = 0;
+  const double t0 = now_seconds();
+  double t = t0;
+  while (t - t0 < seconds) {
+    f();
+    ++calls;
+    t = now_seconds();
+  }
+  return static_cast<double>(calls) / (t - t0);
+}
+
+// the per-core reference: a 1024^3 float product in this build
+double gemm_peak_gflops(double seconds) {
+  const int n = 1024;
+  nn::Matrix<float> a = nn::Matrix<float>::Random(n, n), b = nn::Matrix<float>::Random(n, n), c(n, n);
+  const double per_s = rate(seconds, [&] { c.noalias() = a * b; });
+  return per_s * 2.0 * n * n * n / 1e9;
+}
+
+// one critic-shaped MLP forward + backward (parameter gradients) at the batch, 1 thread
+double mlp_gflops(const nn::MlpSpec& spec, int batch, double seconds) {
+  nn::Mlp<float> net(spec);
+  Rng rng(1, StreamPurpose::kInit, 0);
+  net.init(rng);
+  const nn::Matrix<float> x = nn::Matrix<float>::Random(spec.in_dim, batch);
+  const nn::Matrix<float> g = nn::Matrix<float>::Random(spec.out_dim, batch);
+  nn::Vector<float> grad = nn::Vector<float>::Zero(net.params().size());
+  nn::MlpCache<float> cache(net.layout(), batch);
+  const double per_s = rate(seconds, [&] {
+    nn::mlp_forward(net, nn::view(x), cache);
+    nn::mlp_backward(net, nn::view(x), cache, nn::view(g), grad.data(), false);
+  });
+  return per_s * (nn::mlp_forward_flops(spec, batch) + nn::mlp_backward_flops(spec, batch, true, false)) / 1e9;
+}
+
+// random replay-like data: kTables mini-batches, cycled
+constexpr int kTables = 8;
+struct Tables {
+  std::vector<nn::Matrix<float>> obs, actions, rewards, next_obs, dones, noise_next, noise_pi;
+  Tables(int obs_dim, int act_dim, int batch, std::uint64_t seed) {
+    Rng rng(seed, StreamPurpose::kLearner, 0);
+    const auto make = [&](int rows, double lo, double hi, bool normal) {
+      nn::Matrix<float> m(rows, batch);
+      for (nn::Index k = 0; k < m.size(); ++k)
+        m.data()[k] = static_cast<float>(normal ? rng.normal() : rng.uniform(lo, hi));
+      return m;
+    };
+    for (int t = 0; t < kTables; ++t) {
+      obs.push_back(make(obs_dim, 0, 0, true));
+      actions.push_back(make(act_dim, -1, 1, false));
+      rewards.push_back(make(1, -1, 1, false));
+      next_obs.push_back(make(obs_dim, 0, 0, true));
+      nn::Matrix<float> d = make(1, 0, 1, false);
+      dones.push_back((d.array() < 0.02f).cast<float>().matrix());
+      noise_next.push_back(make(act_dim, 0, 0, true));
+      noise_pi.push_back(make(act_dim, 0, 0, true));
+    }
+  }
+};
+
+void run_one(const UpdateBenchOptions& o, const std::vector<int>& hidden, int n_threads) {
+  const Tables tab(o.obs_dim, o.act_dim, o.batch, o.seed);
+  const nn::MlpSpec critic{o.obs_dim + o.act_dim, hidden, 1, o.layer_norm};
+  const double slice = o.seconds / o.rounds;
+  for (int rep = 0; rep < o.repeats; ++rep) {
+    std::vector<double> peaks, mlps, rates;
+    double flops = 0, qf1_loss = 0;
+    long n_updates = 0;
+    // one update on the next table of data
+    std::function<void()> update;
+    nn::SacParams sp;
+    nn::Td3Params tp;
+    nn::SacState<float> sst;
+    nn::SacWorkspace<float> sws;
+    nn::SacMetrics sm;
+    nn::Td3State<float> tst;
+    nn::Td3Workspace<float> tws;
+    nn::Td3Metrics tm;
+    if (o.algo == "sac") {
+      sp.obs_dim = o.obs_dim;
+      sp.act_dim = o.act_dim;
+      sp.hidden = hidden;
+      sp.layer_norm = o.layer_norm;
+      sp.batch_size = o.batch;
+      sp.n_shards = o.shards;
+      sst = nn::sac_init<float>(sp, o.seed);
+      sws = nn::SacWorkspace<float>(sp);
+      update = [&] {
+        const int t = static_cast<int>(n_updates++ % kTables);
+        const nn::SacBatch<float> b{nn::view(tab.obs[t]),      nn::view(tab.actions[t]),    nn::view(tab.rewards[t]),
+                                    nn::view(tab.next_obs[t]), nn::view(tab.dones[t]),      nn::view(tab.noise_next[t]),
+                                    nn::view(tab.noise_pi[t])};
+        nn::sac_update(sp, sst, sws, b, sm);
+        qf1_loss = sm.qf1_loss;
+      };
+      const double pf = sp.policy_frequency;
+      flops = (nn::sac_update_flops(sp, true) + (pf - 1) * nn::sac_update_flops(sp, false)) / pf;
+    } else {
+      tp.obs_dim = o.obs_dim;
+      tp.act_dim = o.act_dim;
+      tp.hidden = hidden;
+      tp.layer_norm = o.layer_norm;
+      tp.batch_size = o.batch;
+      tp.n_shards = o.shards;
+      tst = nn::td3_init<float>(tp, o.seed);
+      tws = nn::Td3Workspace<float>(tp);
+      update = [&] {
+        const int t = static_cast<int>(n_updates++ % kTables);
+        const nn::Td3Batch<float> b{nn::view(tab.obs[t]),      nn::view(tab.actions[t]), nn::view(tab.rewards[t]),
+                                    nn::view(tab.next_obs[t]), nn::view(tab.dones[t]),   nn::view(tab.noise_next[t])};
+        nn::td3_update(tp, tst, tws, b, tm);
+        qf1_loss = tm.qf1_loss;
+      };
+      const double pf = tp.policy_frequency;
+      flops = (nn::td3_update_flops(tp, true) + (pf - 1) * nn::td3_update_flops(tp, false)) / pf;
+    }
+    for (int r = 0; r < o.rounds; ++r) {
+      nn::set_threads(1);
+      peaks.push_back(gemm_peak_gflops(slice / 4));
+      mlps.push_back(mlp_gflops(critic, o.batch, slice / 4));
+      nn::set_threads(n_threads);
+      rates.push_back(rate(slice / 2, update));
+    }
+    nn::set_threads(1);
+    const double peak = median(peaks), mlp = median(mlps), updates_per_s = median(rates);
+    const double gflops = updates_per_s * flops / 1e9;
+    std::string widths;
+    for (size_t i = 0; i < hidden.size(); ++i) widths += (i ? "," : "") + std::to_string(hidden[i]);
+    std::printf(
+        "{\"bench\":\"update\",\"algo\":\"%s\",\"obs_dim\":%d,\"act_dim\":%d,\"hidden\":[%s],\"batch\":%d,"
+        "\"layer_norm\":%s,\"shards\":%d,\"threads\":%d,\"seconds\":%.3f,\"rounds\":%d,\"updates_per_s\":%.2f,"
+        "\"updates_per_s_min\":%.2f,\"updates_per_s_max\":%.2f,\"mflop_per_update\":%.2f,\"gflops\":%.2f,"
+        "\"gemm_peak_gflops\":%.2f,\"peak_ratio\":%.4f,\"mlp_gflops\":%.2f,\"mlp_peak_ratio\":%.4f,\"qf1_loss\":%.6g,%s}\n",
+        o.algo.c_str(), o.obs_dim, o.act_dim, widths.c_str(), o.batch, o.layer_norm ? "true" : "false", o.shards,
+        n_threads, o.seconds, o.rounds, updates_per_s, *std::min_element(rates.begin(), rates.end()),
+        *std::max_element(rates.begin(), rates.end()), flops / 1e6, gflops, peak, gflops / (n_threads * peak), mlp,
+        mlp / peak, qf1_loss, bench_context_json().c_str());
+    std::fflush(stdout);
+  }
+}
+
+}  // namespace
+
+void add_update_bench_command(CLI::App& bench) {
+  auto o = std::make_shared<UpdateBenchOptions>();
+  auto* cmd = bench.add_subcommand("update", "full SAC / TD3 updates vs the same-run 1024^3 GEMM rate");
+  cmd->add_option("--algo", o->algo, "sac or td3")->capture_default_str()->check(CLI::IsMember({"sac", "td3"}));
+  cmd->add_option("--obs-dim", o->obs_dim, "observation size")->capture_default_str()->check(CLI::Range(1, 1 << 16));
+  cmd->add_option("--act-dim", o->act_dim, "action size")->capture_default_str()->check(CLI::Range(1, 1 << 12));
+  cmd->add_option("--hidden", o->hidden, "hidden widths, comma-separated")->capture_default_str();
+  cmd->add_option("--batch", o->batch, "mini-batch size")->capture_default_str()->check(CLI::Range(1, 1 << 16));
+  cmd->add_option("--threads", o->threads, "kernel threads (default: one line per count from 1 to the cores)")
+      ->check(CLI::Range(1, 1024));
+  cmd->add_option("--shards", o->shards, "fixed mini-batch shards")->capture_default_str()->check(CLI::Range(1, 1024));
+  cmd->add_flag("--layer-norm", o->layer_norm, "LayerNorm in the hidden layers");
+  cmd->add_option("--seconds", o->seconds, "measuring time per line (a quarter each for the two baselines)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 3600.0));
+  cmd->add_option("--repeats", o->repeats, "repeat each measurement (lines) this many times")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--rounds", o->rounds, "alternating measuring rounds per line (medians are reported)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--seed", o->seed, "seed")->capture_default_str();
+  cmd->callback([o] {
+    const std::vector<int> hidden = parse_widths(o->hidden);
+    if (o->shards > o->batch) throw CLI::ValidationError("--shards", "more shards than samples in the batch");
+    if (o->threads > 0) {
+      run_one(*o, hidden, o->threads);
+    } else {
+      for (int t = 1; t <= hardware_threads(); ++t) run_one(*o, hidden, t);
+    }
+  });
+}
+
+}  // namespace curio

@@ -1,0 +1,85 @@
+#include "io/agent_file.hpp"
+
+#include <fcntl.h>
+#include <mujoco/mujoco.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <vector>
+
+#include "engine/error.hpp"
+#include "io/hdf5.hpp"
+
+namespace curio {
+namespace {
+
+void fsync_path(const std::string& path, bool directory) {
+  const int fd = ::open(path.c_str(), directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
+  if (fd < 0) throw Error("cannot open " + path + " to fsync it");
+  const int rc = ::fsync(fd);
+  ::close(fd);
+  if (rc != 0) throw Error("fsync of " + path + " failed");
+}
+
+std::string parent_group(const std::string& path) {
+  const auto slash = path.rfind('/');
+  return slash == std::string::npos ? std::string() : path.substr(0, slash);
+}
+
+}  // namespace
+
+void save_agent(Agent& agent, const std::string& path, const std::string& config_text, const std::string& env_id) {
+  const std::string tmp = path + ".tmp";
+  {
+    h5::File f = h5::File::create(tmp);
+    h5::RootStamp stamp;
+    stamp.format = "curio.policy";
+    stamp.schema_version = 1;
+    stamp.mujoco_version = std::to_string(mj_version());
+    stamp.config = config_text;
+    h5::stamp_root(f, stamp);
+    f.write_string_attr("env", env_id);
+    f.write_string_attr("algo", agent.algo());
+    std::vector<float> row_major;
+    agent.visit(
+        [&](const std::string& name, float* data, std::int64_t rows, std::int64_t cols) {
+          const std::string p = "agent/" + name;
+          const std::string parent = parent_group(p);
+          if (!parent.empty() && !f.exists(parent)) f.create_group(parent);
+          // column-major (rows x cols) in memory -> row-major (rows, cols) in the file
+          row_major.resize(static_cast<size_t>(rows * cols));
+          for (std::int64_t r = 0; r < rows; ++r)
+            for (std::int64_t c = 0; c < cols; ++c) row_major[r * cols + c] = data[c * rows + r];
+          f.write<float>(p, row_major, {static_cast<h5::Size>(rows), static_cast<h5::Size>(cols)});
+        },
+        [&](const std::string& name, std::int64_t& v) { f.write_int_attr("agent." + name, v); });
+    f.flush();
+  }
+  fsync_path(tmp, false);
+  std::filesystem::rename(tmp, path);
+  fsync_path(std::filesystem::path(path).parent_path().empty() ? "." : std::filesystem::path(path).parent_path().string(),
+             true);
+}
+
+void load_agent(Agent& agent, const std::string& path, const std::string& env_id) {
+  h5::File f = h5::File::open_read(path);
+  h5::expect_format(f, "curio.policy", 1);
+  const std::string file_env = f.read_string_attr("env");
+  const std::string file_algo = f.read_string_attr("algo");
+  if (file_env != env_id) throw Error("policy file " + path + " is for env " + file_env + ", expected " + env_id);
+  if (file_algo != agent.algo())
+    throw Error("policy file " + path + " is for algorithm " + file_algo + ", expected " + agent.algo());
+  agent.visit(
+      [&](const std::string& name, float* data, std::int64_t rows, std::int64_t cols) {
+        const auto v = f.read<float>("agent/" + name, {static_cast<h5::Size>(rows), static_cast<h5::Size>(cols)});
+        for (float x : v)
+          if (!std::isfinite(x)) throw Error("policy file " + path + ": tensor /agent/" + name + " is not finite");
+        for (std::int64_t r = 0; r < rows; ++r)
+          for (std::int64_t c = 0; c < cols; ++c) data[c * rows + r] = v[r * cols + c];
+      },
+      [&](const std::string& name, std::int64_t& v) { v = f.read_int_attr("agent." + name); });
+}
+
+}  // namespace curio

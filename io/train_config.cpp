@@ -1,0 +1,103 @@
+#include "io/train_config.hpp"
+
+#include <sstream>
+
+#include "engine/error.hpp"
+
+namespace curio {
+
+std::vector<ConfigKey> train_schema() {
+  constexpr double kBig = 1e12;
+  return {
+      // the task
+      config_string("env.id", "Pendulum-v1", "task id as Gymnasium spells it (see `curio envs`)"),
+      config_string("env.params", "", "task parameter overrides, comma-separated name=value (see `curio envs --params`)"),
+      config_int("env.envs", 1, 1, 4096, "envs stepped together in the training pool"),
+      // the run
+      config_int("run.seed", 0, 0, 9.2e18, "seed of every random stream of the run"),
+      config_int("run.steps", 100000, 1, kBig, "training budget in env steps (transitions over all envs)"),
+      config_int("run.threads", 1, 1, 1024, "threads of the env pools (TBB arena)"),
+      config_int("run.learner_threads", 1, 1, 1024, "threads of the learning kernels (OpenMP); results do not depend on it"),
+      config_int("run.log_interval", 1000, 1, kBig, "env steps between rows of progress.csv / curves.h5"),
+      // the algorithm
+      config_enum("algo.name", "sac", {"sac", "td3"}, "off-policy algorithm"),
+      config_int_list("algo.hidden", {256, 256}, 1, 65536, "hidden layer widths of actor and critics"),
+      config_int("algo.batch_size", 256, 1, 1 << 20, "mini-batch size of each update"),
+      config_real("algo.gamma", 0.99, 0.0, 1.0, "discount factor"),
+      config_real("algo.tau", 0.005, 0.0, 1.0, "Polyak factor of the target networks"),
+      config_real("algo.policy_lr", 3e-4, 0.0, 1.0, "SAC: Adam learning rate of the actor"),
+      config_real("algo.q_lr", 1e-3, 0.0, 1.0, "SAC: Adam learning rate of the critics and the temperature"),
+      config_real("algo.learning_rate", 3e-4, 0.0, 1.0, "TD3: Adam learning rate of actor and critics"),
+      config_real("algo.alpha", 1.0, 0.0, 1e6, "SAC: initial temperature (fixed when autotune = false)"),
+      config_bool("algo.autotune", true, "SAC: learn the temperature towards the target entropy -|A|"),
+      config_int("algo.policy_frequency", 0, 0, 1000,
+                 "actor (TD3: and target) update every k updates; 0 = the algorithm's default (SAC 1, TD3 2)"),
+      config_real("algo.exploration_noise", 0.1, 0.0, 10.0, "TD3: Gaussian exploration noise, in units of the action scale"),
+      config_real("algo.policy_noise", 0.2, 0.0, 10.0, "TD3: target policy smoothing noise, in units of the action scale"),
+      config_real("algo.noise_clip", 0.5, 0.0, 10.0, "TD3: clip of the target smoothing noise"),
+      config_int("algo.shards", 2, 1, 1024, "fixed mini-batch shards of the kernels (the result depends on it, not on threads)"),
+      // data collection and updates
+      config_int("train.learning_starts", 5000, 0, kBig, "env steps of uniform random actions before learning starts"),
+      config_real("train.updates_per_step", 1.0, 0.0, 1000.0, "update-to-data ratio: gradient updates per env step"),
+      config_int("train.buffer_size", 1000000, 1, kBig, "replay buffer capacity in transitions"),
+      // evaluation
+      config_int("eval.interval", 5000, 1, kBig, "env steps between evaluations (and one at the end)"),
+      config_int("eval.episodes", 10, 1, 100000, "deterministic-policy episodes per evaluation"),
+  };
+}
+
+std::vector<std::string> env_overrides(const Config& c) {
+  std::vector<std::string> out;
+  std::stringstream in(c.get_string("env.params"));
+  for (std::string item; std::getline(in, item, ',');) {
+    const auto b = item.find_first_not_of(" \t");
+    if (b == std::string::npos) continue;
+    const auto e = item.find_last_not_of(" \t");
+    out.push_back(item.substr(b, e - b + 1));
+  }
+  return out;
+}
+
+TrainerConfig trainer_config(const Config& c) {
+  TrainerConfig t;
+  t.env = c.get_string("env.id");
+  t.n_env = static_cast<int>(c.get_int("env.envs"));
+  t.seed = static_cast<std::uint64_t>(c.get_int("run.seed"));
+  t.total_steps = c.get_int("run.steps");
+  t.env_threads = static_cast<int>(c.get_int("run.threads"));
+  t.learner_threads = static_cast<int>(c.get_int("run.learner_threads"));
+  t.log_interval = c.get_int("run.log_interval");
+  t.learning_starts = c.get_int("train.learning_starts");
+  t.updates_per_step = c.get_real("train.updates_per_step");
+  t.buffer_capacity = c.get_int("train.buffer_size");
+  t.eval_interval = c.get_int("eval.interval");
+  t.eval_episodes = static_cast<int>(c.get_int("eval.episodes"));
+  AgentConfig& a = t.agent;
+  a.algo = c.get_string("algo.name");
+  a.hidden.clear();
+  for (auto w : c.get_int_list("algo.hidden")) a.hidden.push_back(static_cast<int>(w));
+  if (a.hidden.empty()) throw Error("configuration: algo.hidden must list at least one width");
+  a.batch_size = static_cast<int>(c.get_int("algo.batch_size"));
+  a.gamma = c.get_real("algo.gamma");
+  a.tau = c.get_real("algo.tau");
+  a.policy_lr = c.get_real("algo.policy_lr");
+  a.q_lr = c.get_real("algo.q_lr");
+  a.learning_rate = c.get_real("algo.learning_rate");
+  a.alpha = c.get_real("algo.alpha");
+  a.autotune = c.get_bool("algo.autotune");
+  const auto pf = c.get_int("algo.policy_frequency");
+  a.policy_frequency = pf > 0 ? static_cast<int>(pf) : (a.algo == "td3" ? 2 : 1);
+  a.exploration_noise = c.get_real("algo.exploration_noise");
+  a.policy_noise = c.get_real("algo.policy_noise");
+  a.noise_clip = c.get_real("algo.noise_clip");
+  a.n_shards = static_cast<int>(c.get_int("algo.shards"));
+  if (a.n_shards > a.batch_size)
+    throw Error("configuration: algo.shards = " + std::to_string(a.n_shards) + " exceeds algo.batch_size = " +
+                std::to_string(a.batch_size));
+  if (t.buffer_capacity < a.batch_size)
+    throw Error("configuration: train.buffer_size = " + std::to_string(t.buffer_capacity) +
+                " is smaller than algo.batch_size = " + std::to_string(a.batch_size));
+  return t;
+}
+
+}  // namespace curio
