@@ -2,8 +2,12 @@
 // model with the same control pattern, measured in the same run.
 //   env_steps_per_s      = n_env x pool steps / s
 //   physics_steps_per_s  = env_steps_per_s x frame_skip
-//   raw_physics_steps_per_s: one mjData, plain loop of mj_step (frame_skip per control), resets
-//                        at the time limit — the physical limit of one core
+//   raw_physics_steps_per_s: one mjData, plain loop of mj_step (frame_skip per control), reset
+//                        (mj_reset_state + mj_forward, as the pool) every L env steps, L = the mean episode
+//                        length the pool had in the same measurement — the physical limit of one
+//                        core for the same mix of states and resets (without the resets, a fallen
+//                        Humanoid lying in contact with the floor costs far more per step than the
+//                        pool's standing ones, and the ratio exceeds 1)
 //   ratio                = physics_steps_per_s / (threads x raw_physics_steps_per_s)
 #include <CLI/CLI.hpp>
 
@@ -39,7 +43,7 @@ std::vector<float> action_table(const TaskInfo& ti, int n_rows, std::uint64_t se
 }
 
 // single-threaded baseline: physics steps per second of one plain stepping loop
-double raw_physics_rate(const Task& task, const std::vector<float>& table, int n_rows, double seconds) {
+double raw_physics_rate(const Task& task, const std::vector<float>& table, int n_rows, double seconds, int episode_length) {
   const TaskInfo& ti = task.info();
   const mjModel* m = task.model();
   if (m) {
@@ -56,8 +60,8 @@ double raw_physics_rate(const Task& task, const std::vector<float>& table, int n
         for (int k = 0; k < ti.frame_skip; ++k) mj_step(m, d.get());
         physics_steps += ti.frame_skip;
         row = (row + 1) % n_rows;
-        if (++episode_step >= ti.max_episode_steps) {
-          mj_resetData(m, d.get());
+        if (++episode_step >= episode_length) {
+          mj_reset_state(m, d.get());
           mj_forward(m, d.get());
           episode_step = 0;
         }
@@ -82,7 +86,7 @@ double raw_physics_rate(const Task& task, const std::vector<float>& table, int n
       const StepOutcome out = task.step(s, a);
       ++steps;
       row = (row + 1) % n_rows;
-      if (out.terminated || ++episode_step >= ti.max_episode_steps) {
+      if (out.terminated || ++episode_step >= episode_length) {
         task.reset(s);
         episode_step = 0;
       }
@@ -105,29 +109,33 @@ void run_one(const EnvBenchOptions& o, int threads) {
                 batch_actions.data() + static_cast<size_t>(r) * ti.act_dim);
 
   for (int rep = 0; rep < o.repeats; ++rep) {
-    const double raw = raw_physics_rate(*task, table, kRows, o.seconds);
     EnvPool pool(task, {.n_env = n_env, .n_threads = threads, .seed = o.seed});
     pool.reset();
     // warm up (first touches, TBB workers)
     for (int i = 0; i < 10; ++i)
       pool.step({batch_actions.data() + static_cast<size_t>(i % kRows) * ti.act_dim, static_cast<size_t>(n_env) * ti.act_dim});
-    long pool_steps = 0;
+    long pool_steps = 0, episodes = 0;
     const double t0 = now_seconds();
     double t = t0;
     while (t - t0 < o.seconds) {
       const int row = static_cast<int>(pool_steps % kRows);
-      pool.step({batch_actions.data() + static_cast<size_t>(row) * ti.act_dim, static_cast<size_t>(n_env) * ti.act_dim});
+      const Batch& b = pool.step({batch_actions.data() + static_cast<size_t>(row) * ti.act_dim, static_cast<size_t>(n_env) * ti.act_dim});
+      for (int i = 0; i < n_env; ++i) episodes += b.done(i);
       ++pool_steps;
       t = now_seconds();
     }
+    // the baseline runs episodes of the pool's mean length
+    const long env_steps = pool_steps * n_env;
+    const int episode_length = episodes > 0 ? static_cast<int>(std::max<long>(1, env_steps / episodes)) : ti.max_episode_steps;
+    const double raw = raw_physics_rate(*task, table, kRows, o.seconds, episode_length);
     const double env_rate = static_cast<double>(pool_steps) * n_env / (t - t0);
     const double physics_rate = env_rate * ti.frame_skip;
     std::printf(
         "{\"bench\":\"env\",\"env\":\"%s\",\"envs\":%d,\"threads\":%d,\"seconds\":%.3f,\"env_steps_per_s\":%.1f,"
         "\"physics_steps_per_s\":%.1f,\"raw_physics_steps_per_s\":%.1f,\"ratio\":%.4f,\"frame_skip\":%d,"
-        "\"unstable_steps\":%lld,%s}\n",
+        "\"unstable_steps\":%lld,\"mean_episode_length\":%d,%s}\n",
         ti.id.c_str(), n_env, threads, t - t0, env_rate, physics_rate, raw, physics_rate / (threads * raw),
-        ti.frame_skip, static_cast<long long>(pool.unstable_count()), bench_context_json().c_str());
+        ti.frame_skip, static_cast<long long>(pool.unstable_count()), episode_length, bench_context_json().c_str());
     std::fflush(stdout);
   }
 }

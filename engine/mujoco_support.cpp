@@ -118,4 +118,26 @@ void mj_state_load(const mjModel* m, mjData* d, std::span<const double> in) {
 #undef X
 }
 
+void mj_reset_state(const mjModel* m, mjData* d) {
+#define X(field, size)                                                                      \
+  {                                                                                         \
+    const int k = (size);                                                                   \
+    if (k) std::memset(field_ptr(d->field), 0, sizeof(double) * static_cast<size_t>(k));   \
+  }
+  CURIO_MJ_STATE_FIELDS(X)
+#undef X
+  std::memcpy(d->qpos, m->qpos0, sizeof(double) * static_cast<size_t>(m->nq));
+  // mocap bodies start at their model poses, as in mj_resetData
+  for (int b = 0; b < m->nbody; ++b) {
+    const int id = m->body_mocapid[b];
+    if (id < 0) continue;
+    std::memcpy(d->mocap_pos + 3 * id, m->body_pos + 3 * b, 3 * sizeof(double));
+    std::memcpy(d->mocap_quat + 4 * id, m->body_quat + 4 * b, 4 * sizeof(double));
+  }
+  for (int i = 0; i < mjNWARNING; ++i) {
+    d->warning[i].number = 0;
+    d->warning[i].lastinfo = 0;
+  }
+}
+
 }  // namespace curio

@@ -66,5 +66,11 @@ std::vector<std::pair<std::string, int>> mj_state_layout(const mjModel* m);
 // copy the state record out of / into d (out.size() == mj_state_size(m))
 void mj_state_save(const mjModel* m, const mjData* d, std::span<double> out);
 void mj_state_load(const mjModel* m, mjData* d, std::span<const double> in);
+// reset the state record's fields to the model defaults (time 0, qpos0, zero velocity, act, ctrl,
+// warm start and applied forces, mocap at the model's body poses) and clear the warning counters:
+// the part of mj_resetData that the future depends on, without clearing the whole arena and
+// stack (mj_resetData's memset dominated the step time of cheap tasks with frequent resets;
+// tests/engine/env_pool_test.cpp proves the trajectories equal mj_resetData's bit for bit)
+void mj_reset_state(const mjModel* m, mjData* d);
 
 }  // namespace curio

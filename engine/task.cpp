@@ -45,8 +45,8 @@ void MjTask::init_slot(Slot& slot) const { slot.data = model_->make_data(); }
 void MjTask::reset(Slot& slot) const {
   const mjModel* m = model();
   mjData* d = slot.data.get();
-  // qpos = qpos0, qvel = 0, warnings cleared
-  mj_resetData(m, d);
+  // qpos = qpos0, qvel = 0, warnings cleared (equivalent to mj_resetData for the future)
+  mj_reset_state(m, d);
   if (reset_noise_scale() != 0.0) reset_model(d, slot.rng);
   mj_forward(m, d);
   record_carry(d, slot.carry);

@@ -161,3 +161,34 @@ TEST_CASE("MuJoCo errors are reported, not fatal") {
   CHECK_THROWS_WITH_AS(SharedModel::from_xml("broken", "<mujoco><worldbody><geom type='nonsense'/></worldbody></mujoco>"),
                        doctest::Contains("model broken: MuJoCo could not compile it"), Error);
 }
+
+TEST_CASE("mj_reset_state continues exactly like mj_resetData, for every MuJoCo task") {
+  for (const auto& e : task_registry()) {
+    auto task = e.make(e.defaults());
+    const mjModel* m = task->model();
+    if (!m) continue;
+    CAPTURE(std::string(e.id));
+    MjDataPtr a(mj_makeData(m)), b(mj_makeData(m));
+    // dirty both with some stepping under random controls
+    Rng rng(1, StreamPurpose::kEnvSample, 0);
+    for (int t = 0; t < 30; ++t) {
+      for (int j = 0; j < m->nu; ++j) a->ctrl[j] = b->ctrl[j] = rng.uniform(-1, 1);
+      mj_step(m, a.get());
+      mj_step(m, b.get());
+    }
+    mj_resetData(m, a.get());
+    mj_reset_state(m, b.get());
+    mj_forward(m, a.get());
+    mj_forward(m, b.get());
+    for (int t = 0; t < 50; ++t) {
+      for (int j = 0; j < m->nu; ++j) a->ctrl[j] = b->ctrl[j] = rng.uniform(-1, 1);
+      mj_step(m, a.get());
+      mj_step(m, b.get());
+    }
+    std::vector<double> sa(static_cast<size_t>(mj_state_size(m))), sb(sa.size());
+    mj_state_save(m, a.get(), sa);
+    mj_state_save(m, b.get(), sb);
+    CHECK(sa == sb);
+    for (int i = 0; i < 3 * m->nbody; ++i) CHECK(a->xpos[i] == b->xpos[i]);
+  }
+}
