@@ -12,6 +12,8 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <chrono>
+#include <thread>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -31,6 +33,7 @@ struct EnvBenchOptions {
   double seconds = 2.0;
   std::uint64_t seed = 0;
   int repeats = 1;
+  int rounds = 4;
 };
 
 // a fixed table of uniform random actions (n_rows x act_dim), cycled by both loops
@@ -96,6 +99,12 @@ double raw_physics_rate(const Task& task, const std::vector<float>& table, int n
   return static_cast<double>(steps) / (t - t0);
 }
 
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
 void run_one(const EnvBenchOptions& o, int threads) {
   auto task = make_task(o.env);
   const TaskInfo& ti = task->info();
@@ -114,27 +123,43 @@ void run_one(const EnvBenchOptions& o, int threads) {
     // warm up (first touches, TBB workers)
     for (int i = 0; i < 10; ++i)
       pool.step({batch_actions.data() + static_cast<size_t>(i % kRows) * ti.act_dim, static_cast<size_t>(n_env) * ti.act_dim});
+    // pool and baseline alternate in rounds (each a slice of --seconds) and each is reported as
+    // its median over the rounds, so slow drifts of a shared machine hit both alike
+    std::vector<double> pool_rates, raw_rates;
     long pool_steps = 0, episodes = 0;
-    const double t0 = now_seconds();
-    double t = t0;
-    while (t - t0 < o.seconds) {
-      const int row = static_cast<int>(pool_steps % kRows);
-      const Batch& b = pool.step({batch_actions.data() + static_cast<size_t>(row) * ti.act_dim, static_cast<size_t>(n_env) * ti.act_dim});
-      for (int i = 0; i < n_env; ++i) episodes += b.done(i);
-      ++pool_steps;
-      t = now_seconds();
+    double pool_time = 0;
+    for (int round = 0; round < o.rounds; ++round) {
+      long steps = 0;
+      const double t0 = now_seconds();
+      double t = t0;
+      while (t - t0 < o.seconds / o.rounds) {
+        const int row = static_cast<int>(pool_steps % kRows);
+        const Batch& b = pool.step({batch_actions.data() + static_cast<size_t>(row) * ti.act_dim, static_cast<size_t>(n_env) * ti.act_dim});
+        for (int i = 0; i < n_env; ++i) episodes += b.done(i);
+        ++pool_steps;
+        ++steps;
+        t = now_seconds();
+      }
+      pool_time += t - t0;
+      pool_rates.push_back(static_cast<double>(steps) * n_env / (t - t0));
+      // the baseline runs episodes of the pool's mean length so far
+      const long env_steps = pool_steps * n_env;
+      const int episode_length = episodes > 0 ? static_cast<int>(std::max<long>(1, env_steps / episodes)) : ti.max_episode_steps;
+      // let the pool's TBB workers stop spinning first: a spinning worker on the other core slows
+      // the single-threaded baseline on this VM by up to 30 %
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      raw_rates.push_back(raw_physics_rate(*task, table, kRows, o.seconds / o.rounds, episode_length));
     }
-    // the baseline runs episodes of the pool's mean length
     const long env_steps = pool_steps * n_env;
     const int episode_length = episodes > 0 ? static_cast<int>(std::max<long>(1, env_steps / episodes)) : ti.max_episode_steps;
-    const double raw = raw_physics_rate(*task, table, kRows, o.seconds, episode_length);
-    const double env_rate = static_cast<double>(pool_steps) * n_env / (t - t0);
+    const double env_rate = median(pool_rates);
+    const double raw = median(raw_rates);
     const double physics_rate = env_rate * ti.frame_skip;
     std::printf(
-        "{\"bench\":\"env\",\"env\":\"%s\",\"envs\":%d,\"threads\":%d,\"seconds\":%.3f,\"env_steps_per_s\":%.1f,"
+        "{\"bench\":\"env\",\"env\":\"%s\",\"envs\":%d,\"threads\":%d,\"seconds\":%.3f,\"rounds\":%d,\"env_steps_per_s\":%.1f,"
         "\"physics_steps_per_s\":%.1f,\"raw_physics_steps_per_s\":%.1f,\"ratio\":%.4f,\"frame_skip\":%d,"
         "\"unstable_steps\":%lld,\"mean_episode_length\":%d,%s}\n",
-        ti.id.c_str(), n_env, threads, t - t0, env_rate, physics_rate, raw, physics_rate / (threads * raw),
+        ti.id.c_str(), n_env, threads, pool_time, o.rounds, env_rate, physics_rate, raw, physics_rate / (threads * raw),
         ti.frame_skip, static_cast<long long>(pool.unstable_count()), episode_length, bench_context_json().c_str());
     std::fflush(stdout);
   }
@@ -149,10 +174,13 @@ void add_env_bench_command(CLI::App& bench) {
   cmd->add_option("--envs", o->envs, "number of envs in the pool (default: 16 per thread)")->check(CLI::Range(1, 1 << 20));
   cmd->add_option("--threads", o->threads, "pool threads (default: one line per count from 1 to the cores)")
       ->check(CLI::Range(1, 1024));
-  cmd->add_option("--seconds", o->seconds, "measuring time per line (and again for the baseline)")
+  cmd->add_option("--seconds", o->seconds, "measuring time of the pool per line (the baseline gets as much again)")
       ->capture_default_str()
       ->check(CLI::Range(0.01, 3600.0));
   cmd->add_option("--repeats", o->repeats, "repeat each measurement (lines) this many times")->capture_default_str()->check(CLI::Range(1, 1000));
+  cmd->add_option("--rounds", o->rounds, "alternating pool/baseline rounds per line (medians reported)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
   cmd->add_option("--seed", o->seed, "seed")->capture_default_str();
   cmd->callback([o] {
     find_task(o->env);  // reject unknown ids before measuring anything

@@ -108,11 +108,16 @@ const Batch& EnvPool::step(std::span<const float> actions) {
   if (actions.size() != static_cast<size_t>(n_env()) * act_dim)
     throw Error("EnvPool::step: got " + std::to_string(actions.size()) + " action values, expected n_env x act_dim = " +
                 std::to_string(n_env()) + " x " + std::to_string(act_dim));
-  arena_.get().execute([&] {
-    tbb::parallel_for(tbb::blocked_range<int>(0, n_env()), [&](const tbb::blocked_range<int>& r) {
-      for (int i = r.begin(); i != r.end(); ++i) step_slot(i, actions.data() + static_cast<size_t>(i) * act_dim);
+  if (arena_.threads() == 1) {
+    // one thread: no dispatch overhead (it dominates very cheap tasks)
+    for (int i = 0; i < n_env(); ++i) step_slot(i, actions.data() + static_cast<size_t>(i) * act_dim);
+  } else {
+    arena_.get().execute([&] {
+      tbb::parallel_for(tbb::blocked_range<int>(0, n_env()), [&](const tbb::blocked_range<int>& r) {
+        for (int i = r.begin(); i != r.end(); ++i) step_slot(i, actions.data() + static_cast<size_t>(i) * act_dim);
+      });
     });
-  });
+  }
   // count unsound steps outside the parallel region (no shared counter in the hot loop)
   for (auto& u : slot_unstable_) {
     unstable_count_ += u;

@@ -1,0 +1,145 @@
+// `curio bench train`: end-to-end training speed (env stepping + acting + replay + updates) of the
+// real training loop, with the time split and, measured in the same run on the same state, the
+// two parts alone as baselines:
+//   env_steps_per_s        env steps per second after the warm-up (learning phase)
+//   training_time_s        wall time of the whole run (warm-up included, evaluation excluded)
+//   split_*                fractions of the learning phase's wall time: env, act, update, store, other
+//   loop_overhead          everything that is neither env stepping nor updating, as a fraction
+//   update_only_per_s      the same agent's updates alone on the same replay buffer
+//   env_only_steps_per_s   the same pool stepped alone with the same kind of actions
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "algorithms/trainer.hpp"
+#include "bench/bench.hpp"
+#include "engine/error.hpp"
+#include "envs/registry.hpp"
+
+namespace curio {
+namespace {
+
+struct TrainBenchOptions {
+  std::string env = "Ant-v4";
+  std::string algo = "td3";
+  std::string hidden = "256,256";
+  int batch = 256;
+  std::int64_t steps = 3000;   // measured learning steps after the warm-up
+  std::int64_t warmup = 1000;  // random-action steps (learning_starts)
+  int envs = 1;
+  int threads = 1;             // env pool and learner threads
+  double updates_per_step = 1.0;
+  std::uint64_t seed = 0;
+  int repeats = 1;
+};
+
+std::vector<int> parse_widths(const std::string& s) {
+  std::vector<int> out;
+  std::stringstream in(s);
+  for (std::string item; std::getline(in, item, ',');) {
+    try {
+      out.push_back(std::stoi(item));
+    } catch (...) {
+      throw Error("--hidden '" + s + "': expected comma-separated widths, e.g. 256,256");
+    }
+    if (out.back() < 1) throw Error("--hidden '" + s + "': widths must be >= 1");
+  }
+  if (out.empty()) throw Error("--hidden must list at least one width");
+  return out;
+}
+
+void run_once(const TrainBenchOptions& o) {
+  TrainerConfig c;
+  c.env = o.env;
+  c.seed = o.seed;
+  c.n_env = o.envs;
+  c.env_threads = o.threads;
+  c.learner_threads = o.threads;
+  c.learning_starts = o.warmup;
+  c.total_steps = o.warmup + o.steps;
+  c.updates_per_step = o.updates_per_step;
+  c.buffer_capacity = std::max<std::int64_t>(c.total_steps, o.batch);
+  c.eval_interval = c.total_steps + 1;  // only the final evaluation, excluded from the timing
+  c.eval_episodes = 1;
+  c.log_interval = c.total_steps;
+  c.agent.algo = o.algo;
+  c.agent.hidden = parse_widths(o.hidden);
+  c.agent.batch_size = o.batch;
+  c.agent.policy_frequency = o.algo == "td3" ? 2 : 1;
+  Trainer t(c, make_task(o.env));
+
+  // warm-up, then the learning phase measured on its own
+  while (t.env_steps() < o.warmup && !t.done()) t.step();
+  const LoopTiming w = t.timing();
+  const std::int64_t steps0 = t.env_steps(), updates0 = t.updates();
+  while (!t.done()) t.step();
+  LoopTiming l = t.timing();
+  const double eval = l.eval - w.eval;
+  const double total = (l.total - w.total) - eval;
+  const double env = l.env - w.env, act = l.act - w.act, update = l.update - w.update, store = l.store - w.store;
+  const double other = total - env - act - update - store;
+  const double learn_steps = static_cast<double>(t.env_steps() - steps0);
+  const double learn_updates = static_cast<double>(t.updates() - updates0);
+
+  // baselines on the same state: updates alone, env stepping alone
+  MiniBatch mb;
+  mb.resize(o.batch, t.task_info().obs_dim, t.task_info().act_dim);
+  Rng rng(o.seed, StreamPurpose::kLearner, 77);
+  const int n_base = static_cast<int>(std::min<std::int64_t>(500, std::max<std::int64_t>(50, o.steps / 4)));
+  double t0 = now_seconds();
+  for (int i = 0; i < n_base; ++i) {
+    t.replay().sample(mb);
+    t.agent().update(mb, rng);
+  }
+  const double update_only = n_base / (now_seconds() - t0);
+  std::vector<float> acts(static_cast<size_t>(o.envs) * t.task_info().act_dim, 0.f);
+  const int n_env_base = n_base * 4;
+  t0 = now_seconds();
+  for (int i = 0; i < n_env_base; ++i) {
+    for (size_t k = 0; k < acts.size(); ++k) {
+      const int j = static_cast<int>(k % t.task_info().act_dim);
+      acts[k] = static_cast<float>(rng.uniform(t.task_info().act_low[j], t.task_info().act_high[j]));
+    }
+    t.pool().step(acts);
+  }
+  const double env_only = static_cast<double>(n_env_base) * o.envs / (now_seconds() - t0);
+
+  std::printf(
+      "{\"bench\":\"train\",\"env\":\"%s\",\"algo\":\"%s\",\"hidden\":\"%s\",\"batch\":%d,\"envs\":%d,\"threads\":%d,"
+      "\"warmup_steps\":%lld,\"learning_steps\":%.0f,\"updates\":%.0f,\"env_steps_per_s\":%.1f,\"updates_per_s\":%.1f,"
+      "\"training_time_s\":%.3f,\"learning_time_s\":%.3f,\"split_env\":%.4f,\"split_act\":%.4f,\"split_update\":%.4f,"
+      "\"split_store\":%.4f,\"split_other\":%.4f,\"loop_overhead\":%.4f,\"update_only_per_s\":%.1f,"
+      "\"env_only_steps_per_s\":%.1f,\"final_eval_return\":%.2f,%s}\n",
+      o.env.c_str(), o.algo.c_str(), o.hidden.c_str(), o.batch, o.envs, o.threads, static_cast<long long>(o.warmup),
+      learn_steps, learn_updates, learn_steps / total, learn_updates / total, l.total - l.eval, total, env / total,
+      act / total, update / total, store / total, other / total, (total - env - update) / total, update_only, env_only,
+      t.last_eval().mean, bench_context_json().c_str());
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+void add_train_bench_command(CLI::App& bench) {
+  auto o = std::make_shared<TrainBenchOptions>();
+  auto* cmd = bench.add_subcommand("train", "end-to-end training speed of the real loop, with its time split");
+  cmd->add_option("--env", o->env, "task id")->capture_default_str();
+  cmd->add_option("--algo", o->algo, "sac | td3")->capture_default_str()->check(CLI::IsMember({"sac", "td3"}));
+  cmd->add_option("--hidden", o->hidden, "hidden widths")->capture_default_str();
+  cmd->add_option("--batch", o->batch, "mini-batch size")->capture_default_str()->check(CLI::Range(1, 1 << 20));
+  cmd->add_option("--steps", o->steps, "measured learning steps after the warm-up")->capture_default_str()->check(CLI::Range(1, 1 << 30));
+  cmd->add_option("--warmup", o->warmup, "random-action steps before learning")->capture_default_str()->check(CLI::Range(0, 1 << 30));
+  cmd->add_option("--envs", o->envs, "envs in the pool")->capture_default_str()->check(CLI::Range(1, 4096));
+  cmd->add_option("--threads", o->threads, "threads (pool and learner)")->capture_default_str()->check(CLI::Range(1, 1024));
+  cmd->add_option("--updates-per-step", o->updates_per_step, "update-to-data ratio")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
+  cmd->add_option("--repeats", o->repeats, "runs (lines)")->capture_default_str()->check(CLI::Range(1, 1000));
+  cmd->add_option("--seed", o->seed, "seed")->capture_default_str();
+  cmd->callback([o] {
+    find_task(o->env);
+    for (int r = 0; r < o->repeats; ++r) run_once(*o);
+  });
+}
+
+}  // namespace curio
