@@ -2,6 +2,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
 
 #include <algorithm>
 #include <cmath>
@@ -112,10 +113,16 @@ const Batch& EnvPool::step(std::span<const float> actions) {
     // one thread: no dispatch overhead (it dominates very cheap tasks)
     for (int i = 0; i < n_env(); ++i) step_slot(i, actions.data() + static_cast<size_t>(i) * act_dim);
   } else {
+    // static partitioning: each thread steps the same contiguous block of slots every step, so a
+    // slot's mjData stays in one core's cache (work stealing moved slots between cores and cost
+    // ~8 % at 2 threads on Ant)
     arena_.get().execute([&] {
-      tbb::parallel_for(tbb::blocked_range<int>(0, n_env()), [&](const tbb::blocked_range<int>& r) {
-        for (int i = r.begin(); i != r.end(); ++i) step_slot(i, actions.data() + static_cast<size_t>(i) * act_dim);
-      });
+      tbb::parallel_for(
+          tbb::blocked_range<int>(0, n_env()),
+          [&](const tbb::blocked_range<int>& r) {
+            for (int i = r.begin(); i != r.end(); ++i) step_slot(i, actions.data() + static_cast<size_t>(i) * act_dim);
+          },
+          tbb::static_partitioner());
     });
   }
   // count unsound steps outside the parallel region (no shared counter in the hot loop)

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <mujoco/mujoco.h>
 
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -105,14 +106,16 @@ void run_train(const TrainOptions& o) {
       }
       ProgressRow pr;
       CurveRow cr;
+      bool evaluated = false;
       for (const auto& [k, v] : row.values) {
         pr[k] = v;
         cr[k] = v;
+        if (k == "eval/return_mean" && !std::isnan(v)) evaluated = true;
       }
       progress->append(pr);
       curves->append(row.step, cr);
-      if (row.values.size() > 9 && !std::isnan(trainer.last_eval().mean) && trainer.has_eval())
-        save_agent(trainer.agent(), (dir / "policy.h5").string(), config_text, tc.env);
+      // the policy is saved with every evaluation (the one `curio eval` finds is the latest)
+      if (evaluated) save_agent(trainer.agent(), (dir / "policy.h5").string(), config_text, tc.env);
     }
   };
 

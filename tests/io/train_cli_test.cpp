@@ -1,0 +1,152 @@
+// `curio train` / `curio eval` end to end: configuration rejections, --print-config, the run
+// directory's files, a clean stop on SIGINT, and evaluation of a finished run.
+#include <doctest/doctest.h>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int code;
+  std::string out;
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(CURIO_BINARY) + " " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  REQUIRE(pipe);
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (size_t n = fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("curio_train_test_" + std::to_string(getpid()) + "_" + name);
+  fs::remove_all(d);
+  return d;
+}
+
+int count_lines(const fs::path& p) {
+  std::ifstream in(p);
+  int n = 0;
+  for (std::string l; std::getline(in, l);) ++n;
+  return n;
+}
+
+// a quick configuration: tiny networks, short warm-up
+const std::string kQuick =
+    " --set algo.hidden=[16,16] --set algo.batch_size=16 --set train.learning_starts=100"
+    " --set eval.episodes=2 --set eval.interval=200 --set run.log_interval=100";
+
+}  // namespace
+
+TEST_CASE("bad configuration values are rejected with the key, the value and the allowed range") {
+  Result r = run("train --env Pendulum-v1 --out /tmp/x --set algo.gamma=1.5");
+  CHECK(r.code != 0);
+  CHECK(r.out.find("algo.gamma") != std::string::npos);
+  CHECK(r.out.find("out of range [0, 1]") != std::string::npos);
+  r = run("train --env Pendulum-v1 --out /tmp/x --set algo.batch_sise=3");
+  CHECK(r.code != 0);
+  CHECK(r.out.find("did you mean algo.batch_size") != std::string::npos);
+  r = run("train --env Pendulum-v1 --out /tmp/x --set algo.name=ppo");
+  CHECK(r.code != 0);
+  CHECK(r.out.find("sac, td3") != std::string::npos);
+  r = run("train --env Pendulum-v1 --out /tmp/x --set algo.batch_size=big");
+  CHECK(r.code != 0);
+  CHECK(r.out.find("expected an integer") != std::string::npos);
+  r = run("train --env Hoper-v4 --out /tmp/x");
+  CHECK(r.code != 0);
+  CHECK(r.out.find("env 'Hoper-v4' is unknown") != std::string::npos);
+  r = run("train --env Hopper-v4 --out /tmp/x --set env.params=healthy_reward=nan");
+  CHECK(r.code != 0);
+  CHECK(r.out.find("healthy_reward") != std::string::npos);
+  const fs::path bad = fresh_dir("bad.toml");
+  std::ofstream(bad) << "[algo]\nhidden = [256, \n";
+  r = run("train --config " + bad.string() + " --out /tmp/x");
+  CHECK(r.code != 0);
+  CHECK(r.out.find("malformed TOML") != std::string::npos);
+  fs::remove(bad);
+}
+
+TEST_CASE("--print-config prints every key with its documentation, and the output reads back") {
+  const Result r = run("train --print-config --env Hopper-v4 --steps 1234 --set algo.tau=0.01");
+  REQUIRE(r.code == 0);
+  CHECK(r.out.find("[algo]") != std::string::npos);
+  CHECK(r.out.find("id = \"Hopper-v4\"") != std::string::npos);
+  CHECK(r.out.find("steps = 1234") != std::string::npos);
+  CHECK(r.out.find("tau = 0.01") != std::string::npos);
+  CHECK(r.out.find("# discount factor") != std::string::npos);
+  const fs::path cfg = fresh_dir("printed.toml");
+  std::ofstream(cfg) << r.out;
+  const Result again = run("train --print-config --config " + cfg.string());
+  CHECK(again.code == 0);
+  CHECK(again.out == r.out);
+  fs::remove(cfg);
+}
+
+TEST_CASE("a run writes config, progress, curves and policy; eval reads it back; the dir is not overwritten") {
+  const fs::path dir = fresh_dir("run");
+  Result r = run("train --env Pendulum-v1 --algo sac --steps 400 --out " + dir.string() + kQuick);
+  REQUIRE(r.code == 0);
+  CHECK(r.out.find("curves: ") != std::string::npos);
+  for (const char* f : {"config.toml", "progress.csv", "curves.h5", "policy.h5"}) CHECK(fs::exists(dir / f));
+  CHECK(count_lines(dir / "progress.csv") == 1 + 4);  // header + a row every 100 steps
+  std::ifstream header_in(dir / "progress.csv");
+  std::string header;
+  std::getline(header_in, header);
+  for (const char* col : {"time/env_steps", "time/wall_s", "time/sps", "rollout/ep_return_mean", "eval/return_mean",
+                          "eval/return_std", "train/qf1_loss", "train/actor_loss", "train/alpha"})
+    CHECK(header.find(col) != std::string::npos);
+  r = run("eval " + dir.string() + " --episodes 3");
+  CHECK(r.code == 0);
+  CHECK(r.out.find("\"episodes\":3") != std::string::npos);
+  CHECK(r.out.find("\"updates\":301") != std::string::npos);
+  r = run("train --env Pendulum-v1 --steps 400 --out " + dir.string() + kQuick);
+  CHECK(r.code != 0);
+  CHECK(r.out.find("already holds a run") != std::string::npos);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("SIGINT stops a run cleanly with its files written") {
+  const fs::path dir = fresh_dir("sigint");
+  const pid_t pid = fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    // child: a long run, silenced
+    std::freopen("/dev/null", "w", stdout);
+    std::freopen("/dev/null", "w", stderr);
+    execl(CURIO_BINARY, CURIO_BINARY, "train", "--env", "Pendulum-v1", "--steps", "100000000", "--out", dir.c_str(),
+          "--set", "algo.hidden=[16,16]", "--set", "algo.batch_size=16", "--set", "train.learning_starts=100", "--set",
+          "run.log_interval=200", nullptr);
+    _exit(127);
+  }
+  // wait until the run has written rows, then interrupt it
+  for (int i = 0; i < 200 && count_lines(dir / "progress.csv") < 3; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  CHECK(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 0);
+  CHECK(count_lines(dir / "progress.csv") >= 3);
+  CHECK(fs::exists(dir / "policy.h5"));
+  CHECK(fs::exists(dir / "curves.h5"));
+  const Result r = run("eval " + dir.string() + " --episodes 1");
+  CHECK(r.code == 0);
+  fs::remove_all(dir);
+}
