@@ -2,53 +2,15 @@
 // (malloc/calloc/realloc/free, which operator new, TBB and MuJoCo all end in) and MuJoCo's own hook.
 #include <doctest/doctest.h>
 
-#include <atomic>
-#include <cstddef>
 #include <vector>
 
 #include "engine/env_pool.hpp"
 #include "envs/registry.hpp"
 
-extern "C" {
-void* __libc_malloc(size_t);
-void* __libc_calloc(size_t, size_t);
-void* __libc_realloc(void*, size_t);
-void* __libc_memalign(size_t, size_t);
-void __libc_free(void*);
-}
+#include "support/counting_malloc.hpp"
 
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
-void note() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-extern "C" {
-void* malloc(size_t n) {
-  note();
-  return __libc_malloc(n);
-}
-void* calloc(size_t a, size_t b) {
-  note();
-  return __libc_calloc(a, b);
-}
-void* realloc(void* p, size_t n) {
-  note();
-  return __libc_realloc(p, n);
-}
-void* aligned_alloc(size_t al, size_t n) {
-  note();
-  return __libc_memalign(al, n);
-}
-int posix_memalign(void** out, size_t al, size_t n) {
-  note();
-  *out = __libc_memalign(al, n);
-  return *out ? 0 : 12;
-}
-void free(void* p) { __libc_free(p); }
-}
+using curio::test::g_allocations;
+using curio::test::g_counting;
 
 using namespace curio;
 
