@@ -26,7 +26,7 @@ struct AgentConfig {
   double policy_lr = 3e-4;           // SAC actor (TD3: actor and critics use learning_rate)
   double q_lr = 1e-3;                // SAC critics and temperature
   double learning_rate = 3e-4;       // TD3
-  double alpha = 0.2;                // SAC initial / fixed temperature
+  double alpha = 1.0;                // SAC initial / fixed temperature (autotune starts at log alpha = 0)
   bool autotune = true;              // SAC: learn the temperature towards -|A|
   int policy_frequency = 1;          // SAC: 1; TD3: 2 (delayed actor and targets)
   double exploration_noise = 0.1;    // TD3: Gaussian action noise, in units of the action scale

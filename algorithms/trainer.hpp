@@ -19,7 +19,7 @@ namespace curio {
 struct TrainerConfig {
   std::string env = "Pendulum-v1";      // task id (the task itself is built by the caller)
   std::uint64_t seed = 0;
-  std::int64_t total_steps = 10000;     // env steps (transitions over all envs)
+  std::int64_t total_steps = 100000;    // env steps (transitions over all envs)
   int n_env = 1;                        // envs in the training pool
   int env_threads = 1;                  // TBB arena of the pools
   int learner_threads = 1;              // OpenMP threads of the kernels

@@ -7,42 +7,45 @@
 namespace curio {
 
 std::vector<ConfigKey> train_schema() {
+  // defaults come from TrainerConfig / AgentConfig: one source of truth
+  const TrainerConfig d;
+  const AgentConfig& a = d.agent;
   constexpr double kBig = 1e12;
   return {
       // the task
-      config_string("env.id", "Pendulum-v1", "task id as Gymnasium spells it (see `curio envs`)"),
+      config_string("env.id", d.env, "task id as Gymnasium spells it (see `curio envs`)"),
       config_string("env.params", "", "task parameter overrides, comma-separated name=value (see `curio envs --params`)"),
-      config_int("env.envs", 1, 1, 4096, "envs stepped together in the training pool"),
+      config_int("env.envs", d.n_env, 1, 4096, "envs stepped together in the training pool"),
       // the run
-      config_int("run.seed", 0, 0, 9.2e18, "seed of every random stream of the run"),
-      config_int("run.steps", 100000, 1, kBig, "training budget in env steps (transitions over all envs)"),
-      config_int("run.threads", 1, 1, 1024, "threads of the env pools (TBB arena)"),
-      config_int("run.learner_threads", 1, 1, 1024, "threads of the learning kernels (OpenMP); results do not depend on it"),
-      config_int("run.log_interval", 1000, 1, kBig, "env steps between rows of progress.csv / curves.h5"),
+      config_int("run.seed", static_cast<std::int64_t>(d.seed), 0, 9.2e18, "seed of every random stream of the run"),
+      config_int("run.steps", d.total_steps, 1, kBig, "training budget in env steps (transitions over all envs)"),
+      config_int("run.threads", d.env_threads, 1, 1024, "threads of the env pools (TBB arena)"),
+      config_int("run.learner_threads", d.learner_threads, 1, 1024, "threads of the learning kernels (OpenMP); results do not depend on it"),
+      config_int("run.log_interval", d.log_interval, 1, kBig, "env steps between rows of progress.csv / curves.h5"),
       // the algorithm
-      config_enum("algo.name", "sac", {"sac", "td3"}, "off-policy algorithm"),
-      config_int_list("algo.hidden", {256, 256}, 1, 65536, "hidden layer widths of actor and critics"),
-      config_int("algo.batch_size", 256, 1, 1 << 20, "mini-batch size of each update"),
-      config_real("algo.gamma", 0.99, 0.0, 1.0, "discount factor"),
-      config_real("algo.tau", 0.005, 0.0, 1.0, "Polyak factor of the target networks"),
-      config_real("algo.policy_lr", 3e-4, 0.0, 1.0, "SAC: Adam learning rate of the actor"),
-      config_real("algo.q_lr", 1e-3, 0.0, 1.0, "SAC: Adam learning rate of the critics and the temperature"),
-      config_real("algo.learning_rate", 3e-4, 0.0, 1.0, "TD3: Adam learning rate of actor and critics"),
-      config_real("algo.alpha", 1.0, 0.0, 1e6, "SAC: initial temperature (fixed when autotune = false)"),
-      config_bool("algo.autotune", true, "SAC: learn the temperature towards the target entropy -|A|"),
+      config_enum("algo.name", a.algo, {"sac", "td3"}, "off-policy algorithm"),
+      config_int_list("algo.hidden", std::vector<std::int64_t>(a.hidden.begin(), a.hidden.end()), 1, 65536, "hidden layer widths of actor and critics"),
+      config_int("algo.batch_size", a.batch_size, 1, 1 << 20, "mini-batch size of each update"),
+      config_real("algo.gamma", a.gamma, 0.0, 1.0, "discount factor"),
+      config_real("algo.tau", a.tau, 0.0, 1.0, "Polyak factor of the target networks"),
+      config_real("algo.policy_lr", a.policy_lr, 0.0, 1.0, "SAC: Adam learning rate of the actor"),
+      config_real("algo.q_lr", a.q_lr, 0.0, 1.0, "SAC: Adam learning rate of the critics and the temperature"),
+      config_real("algo.learning_rate", a.learning_rate, 0.0, 1.0, "TD3: Adam learning rate of actor and critics"),
+      config_real("algo.alpha", a.alpha, 0.0, 1e6, "SAC: initial temperature (fixed when autotune = false)"),
+      config_bool("algo.autotune", a.autotune, "SAC: learn the temperature towards the target entropy -|A|"),
       config_int("algo.policy_frequency", 0, 0, 1000,
                  "actor (TD3: and target) update every k updates; 0 = the algorithm's default (SAC 1, TD3 2)"),
-      config_real("algo.exploration_noise", 0.1, 0.0, 10.0, "TD3: Gaussian exploration noise, in units of the action scale"),
-      config_real("algo.policy_noise", 0.2, 0.0, 10.0, "TD3: target policy smoothing noise, in units of the action scale"),
-      config_real("algo.noise_clip", 0.5, 0.0, 10.0, "TD3: clip of the target smoothing noise"),
-      config_int("algo.shards", 2, 1, 1024, "fixed mini-batch shards of the kernels (the result depends on it, not on threads)"),
+      config_real("algo.exploration_noise", a.exploration_noise, 0.0, 10.0, "TD3: Gaussian exploration noise, in units of the action scale"),
+      config_real("algo.policy_noise", a.policy_noise, 0.0, 10.0, "TD3: target policy smoothing noise, in units of the action scale"),
+      config_real("algo.noise_clip", a.noise_clip, 0.0, 10.0, "TD3: clip of the target smoothing noise"),
+      config_int("algo.shards", a.n_shards, 1, 1024, "fixed mini-batch shards of the kernels (the result depends on it, not on threads)"),
       // data collection and updates
-      config_int("train.learning_starts", 5000, 0, kBig, "env steps of uniform random actions before learning starts"),
-      config_real("train.updates_per_step", 1.0, 0.0, 1000.0, "update-to-data ratio: gradient updates per env step"),
-      config_int("train.buffer_size", 1000000, 1, kBig, "replay buffer capacity in transitions"),
+      config_int("train.learning_starts", d.learning_starts, 0, kBig, "env steps of uniform random actions before learning starts"),
+      config_real("train.updates_per_step", d.updates_per_step, 0.0, 1000.0, "update-to-data ratio: gradient updates per env step"),
+      config_int("train.buffer_size", d.buffer_capacity, 1, kBig, "replay buffer capacity in transitions"),
       // evaluation
-      config_int("eval.interval", 5000, 1, kBig, "env steps between evaluations (and one at the end)"),
-      config_int("eval.episodes", 10, 1, 100000, "deterministic-policy episodes per evaluation"),
+      config_int("eval.interval", d.eval_interval, 1, kBig, "env steps between evaluations (and one at the end)"),
+      config_int("eval.episodes", d.eval_episodes, 1, 100000, "deterministic-policy episodes per evaluation"),
   };
 }
 
