@@ -32,7 +32,8 @@ struct AgentConfig {
   double exploration_noise = 0.1;    // TD3: Gaussian action noise, in units of the action scale
   double policy_noise = 0.2;         // TD3: target policy smoothing
   double noise_clip = 0.5;           // TD3
-  int n_shards = 2;                  // fixed mini-batch shards (results independent of threads)
+  int n_shards = 4;                  // fixed mini-batch shards (results independent of threads);
+                                     // 4 measured fastest at 256 x 256, batch 256, on 1 and 2 threads
 };
 
 struct Metric {

@@ -33,7 +33,7 @@ struct UpdateBenchOptions {
   std::string hidden = "256,256";
   int batch = 256;
   int threads = 0;    // 0: every count from 1 to the number of cores
-  int shards = 2;
+  int shards = 4;
   bool layer_norm = false;
   double seconds = 2.0;
   int repeats = 1;

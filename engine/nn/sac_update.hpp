@@ -40,7 +40,7 @@ struct SacParams {
   std::vector<int> hidden{256, 256};   // hidden widths of actor and critics
   bool layer_norm = false;             // LayerNorm in the hidden layers of actor and critics
   int batch_size = 256;
-  int n_shards = 2;                    // fixed shards of the mini-batch (not the thread count)
+  int n_shards = 4;                    // fixed shards of the mini-batch (not the thread count)
   double gamma = 0.99;                 // discount
   double tau = 0.005;                  // target smoothing
   double policy_lr = 3e-4;             // actor Adam learning rate

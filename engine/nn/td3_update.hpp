@@ -30,7 +30,7 @@ struct Td3Params {
   std::vector<int> hidden{256, 256};   // hidden widths of actor and critics
   bool layer_norm = false;
   int batch_size = 256;
-  int n_shards = 2;                    // fixed shards of the mini-batch (not the thread count)
+  int n_shards = 4;                    // fixed shards of the mini-batch (not the thread count)
   double gamma = 0.99;
   double tau = 0.005;
   double learning_rate = 3e-4;         // actor and critics
