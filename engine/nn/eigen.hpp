@@ -2,7 +2,9 @@
 // Eigen types and views of engine/nn. Layout is features x batch, column-major: one column is one
 // sample, so an env pool's row-major (n_env x dim) batch is read as a (dim x n_env) matrix in place.
 //
-// Settings (INTERFACE definitions of curio_nn_config, so every user of these headers agrees):
+// The float MLP products run on curio's AVX-512 kernel (gemm.hpp); Eigen does the double products
+// (gradient checks), the kernel's fallbacks and the elementwise work. Settings (INTERFACE
+// definitions of curio_nn_config, so every user of these headers agrees):
 // - EIGEN_DONT_PARALLELIZE: Eigen's own threading off; parallelism is ours (threads.hpp), so two
 //   schedulers never fight.
 // - EIGEN_STACK_ALLOCATION_LIMIT = 1 MiB: Eigen's GEMM puts its packing buffers (blockA = kc x mc,
