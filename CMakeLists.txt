@@ -22,7 +22,7 @@ find_package(Threads REQUIRED)
 
 # private compile settings of curio's own targets. -march=native is applied PRIVATE here and never
 # through an INTERFACE target, so code that links curio is not silently built for this CPU.
-# No -ffast-math anywhere: NaN checks must keep working.
+# No fast-math flags anywhere: NaN checks must keep working.
 function(curio_target_defaults target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
   if(CURIO_NATIVE)
