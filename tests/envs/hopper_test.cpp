@@ -255,15 +255,9 @@ TEST_CASE("Hopper-v4: health reads the unclipped qvel, the observation the clipp
 }
 
 TEST_CASE("Hopper-v4: reset noise, deterministic centre, state completeness, time limit, stability") {
-  auto task = make_task("Hopper-v4", {"reset_noise_scale=0"});
+  check_deterministic_centre("Hopper-v4");
+  auto task = make_task("Hopper-v4");  // kept alive: m belongs to it
   const mjModel* m = task->model();
-  EnvPool pool(task, {.n_env = 2, .n_threads = 1, .seed = 1});
-  pool.reset();
-  for (int e = 0; e < 2; ++e) {
-    const SlotRecord r = pool.save_slot(e);
-    for (int i = 0; i < m->nq; ++i) CHECK(r.mj_state[1 + i] == m->qpos0[i]);
-    for (int i = 0; i < m->nv; ++i) CHECK(r.mj_state[1 + m->nq + i] == 0.0);
-  }
   // default noise: qpos within +-0.005 of qpos0, qvel within +-0.005 of 0 (both uniform)
   auto noisy = make_task("Hopper-v4");
   EnvPool p2(noisy, {.n_env = 4, .n_threads = 1, .seed = 1});

@@ -147,15 +147,9 @@ TEST_CASE("Swimmer-v4: reward and observation equal a hand computation; no conta
 }
 
 TEST_CASE("Swimmer-v4: reset noise, deterministic centre, state completeness, time limit, stability") {
-  auto task = make_task("Swimmer-v4", {"reset_noise_scale=0"});
+  check_deterministic_centre("Swimmer-v4");
+  auto task = make_task("Swimmer-v4");  // kept alive: m belongs to it
   const mjModel* m = task->model();
-  EnvPool pool(task, {.n_env = 2, .n_threads = 1, .seed = 1});
-  pool.reset();
-  for (int e = 0; e < 2; ++e) {
-    const SlotRecord r = pool.save_slot(e);
-    for (int i = 0; i < m->nq; ++i) CHECK(r.mj_state[1 + i] == m->qpos0[i]);
-    for (int i = 0; i < m->nv; ++i) CHECK(r.mj_state[1 + m->nq + i] == 0.0);
-  }
   // default noise: U[-0.1, 0.1] on qpos and qvel
   auto noisy = make_task("Swimmer-v4");
   EnvPool p2(noisy, {.n_env = 4, .n_threads = 1, .seed = 1});

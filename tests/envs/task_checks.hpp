@@ -85,6 +85,20 @@ inline void check_time_limit(const std::string& id, int limit, const std::vector
   }
 }
 
+// reset_noise_scale = 0: every env starts exactly at qpos0 with zero velocity
+inline void check_deterministic_centre(const std::string& id) {
+  CAPTURE(id);
+  auto task = make_task(id, {"reset_noise_scale=0"});
+  const mjModel* m = task->model();
+  EnvPool pool(task, {.n_env = 2, .n_threads = 1, .seed = 1});
+  pool.reset();
+  for (int e = 0; e < 2; ++e) {
+    const SlotRecord r = pool.save_slot(e);
+    for (int i = 0; i < m->nq; ++i) CHECK(r.mj_state[1 + i] == m->qpos0[i]);
+    for (int i = 0; i < m->nv; ++i) CHECK(r.mj_state[1 + m->nq + i] == 0.0);
+  }
+}
+
 // a replica of one env's simulation, stepped by the test itself from the same initial state
 struct Replica {
   const mjModel* m;

@@ -231,15 +231,9 @@ TEST_CASE("Walker2d-v4: no state-range test, the observation clips qvel") {
 }
 
 TEST_CASE("Walker2d-v4: reset noise, deterministic centre, state completeness, time limit, stability") {
-  auto task = make_task("Walker2d-v4", {"reset_noise_scale=0"});
+  check_deterministic_centre("Walker2d-v4");
+  auto task = make_task("Walker2d-v4");  // kept alive: m belongs to it
   const mjModel* m = task->model();
-  EnvPool pool(task, {.n_env = 2, .n_threads = 1, .seed = 1});
-  pool.reset();
-  for (int e = 0; e < 2; ++e) {
-    const SlotRecord r = pool.save_slot(e);
-    for (int i = 0; i < m->nq; ++i) CHECK(r.mj_state[1 + i] == m->qpos0[i]);
-    for (int i = 0; i < m->nv; ++i) CHECK(r.mj_state[1 + m->nq + i] == 0.0);
-  }
   auto noisy = make_task("Walker2d-v4");
   EnvPool p2(noisy, {.n_env = 4, .n_threads = 1, .seed = 1});
   p2.reset();
