@@ -32,9 +32,16 @@ struct AgentConfig {
   double exploration_noise = 0.1;    // TD3: Gaussian action noise, in units of the action scale
   double policy_noise = 0.2;         // TD3: target policy smoothing
   double noise_clip = 0.5;           // TD3
-  int n_shards = 4;                  // fixed mini-batch shards (results independent of threads);
-                                     // 4 measured fastest at 256 x 256, batch 256, on 1 and 2 threads
+  int n_shards = 0;                  // fixed mini-batch shards (results independent of threads);
+                                     // 0 = auto, see shards_for_batch
 };
+
+// the automatic shard count: one shard per 64 samples, 1 to 4. A function of the batch size only,
+// so a run stays a function of its configuration, never of the threads. Measured on the 2-core
+// build machine: at 256 x 256, batch 256, 4 shards run fastest on 2 threads; at 64 x 64, batch 100
+// (Pendulum), 1 shard of 100 columns runs 1.15x faster than 4 of 25 (the GEMM tiles are 8 wide)
+inline int shards_for_batch(int batch_size) { return batch_size < 64 ? 1 : batch_size / 64 > 4 ? 4 : batch_size / 64; }
+inline int resolved_shards(const AgentConfig& c) { return c.n_shards > 0 ? c.n_shards : shards_for_batch(c.batch_size); }
 
 struct Metric {
   const char* name;

@@ -42,7 +42,7 @@ class SacAgent final : public Agent {
     p_.act_dim = task.act_dim;
     p_.hidden = c.hidden;
     p_.batch_size = c.batch_size;
-    p_.n_shards = c.n_shards;
+    p_.n_shards = resolved_shards(c);
     p_.gamma = c.gamma;
     p_.tau = c.tau;
     p_.policy_lr = c.policy_lr;

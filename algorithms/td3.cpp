@@ -34,7 +34,7 @@ class Td3Agent final : public Agent {
     p_.act_dim = task.act_dim;
     p_.hidden = c.hidden;
     p_.batch_size = c.batch_size;
-    p_.n_shards = c.n_shards;
+    p_.n_shards = resolved_shards(c);
     p_.gamma = c.gamma;
     p_.tau = c.tau;
     p_.learning_rate = c.learning_rate;

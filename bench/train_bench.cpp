@@ -27,6 +27,7 @@ struct TrainBenchOptions {
   std::string algo = "td3";
   std::string hidden = "256,256";
   int batch = 256;
+  int shards = 0;              // fixed mini-batch shards of the kernels (0 = auto, as in training)
   std::int64_t steps = 3000;   // measured learning steps after the warm-up
   std::int64_t warmup = 1000;  // random-action steps (learning_starts)
   int envs = 1;
@@ -68,6 +69,7 @@ void run_once(const TrainBenchOptions& o) {
   c.agent.algo = o.algo;
   c.agent.hidden = parse_widths(o.hidden);
   c.agent.batch_size = o.batch;
+  c.agent.n_shards = o.shards;
   c.agent.policy_frequency = o.algo == "td3" ? 2 : 1;
   Trainer t(c, make_task(o.env));
 
@@ -108,12 +110,12 @@ void run_once(const TrainBenchOptions& o) {
   const double env_only = static_cast<double>(n_env_base) * o.envs / (now_seconds() - t0);
 
   std::printf(
-      "{\"bench\":\"train\",\"env\":\"%s\",\"algo\":\"%s\",\"hidden\":\"%s\",\"batch\":%d,\"envs\":%d,\"threads\":%d,"
+      "{\"bench\":\"train\",\"env\":\"%s\",\"algo\":\"%s\",\"hidden\":\"%s\",\"batch\":%d,\"shards\":%d,\"envs\":%d,\"threads\":%d,"
       "\"warmup_steps\":%lld,\"learning_steps\":%.0f,\"updates\":%.0f,\"env_steps_per_s\":%.1f,\"updates_per_s\":%.1f,"
       "\"training_time_s\":%.3f,\"learning_time_s\":%.3f,\"split_env\":%.4f,\"split_act\":%.4f,\"split_update\":%.4f,"
       "\"split_store\":%.4f,\"split_other\":%.4f,\"loop_overhead\":%.4f,\"update_only_per_s\":%.1f,"
       "\"env_only_steps_per_s\":%.1f,\"final_eval_return\":%.2f,%s}\n",
-      o.env.c_str(), o.algo.c_str(), o.hidden.c_str(), o.batch, o.envs, o.threads, static_cast<long long>(o.warmup),
+      o.env.c_str(), o.algo.c_str(), o.hidden.c_str(), o.batch, resolved_shards(c.agent), o.envs, o.threads, static_cast<long long>(o.warmup),
       learn_steps, learn_updates, learn_steps / total, learn_updates / total, l.total - l.eval, total, env / total,
       act / total, update / total, store / total, other / total, (total - env - update) / total, update_only, env_only,
       t.last_eval().mean, bench_context_json().c_str());
@@ -129,6 +131,7 @@ void add_train_bench_command(CLI::App& bench) {
   cmd->add_option("--algo", o->algo, "sac | td3")->capture_default_str()->check(CLI::IsMember({"sac", "td3"}));
   cmd->add_option("--hidden", o->hidden, "hidden widths")->capture_default_str();
   cmd->add_option("--batch", o->batch, "mini-batch size")->capture_default_str()->check(CLI::Range(1, 1 << 20));
+  cmd->add_option("--shards", o->shards, "fixed mini-batch shards (results depend on it, not on threads)")->capture_default_str()->check(CLI::Range(0, 1024));
   cmd->add_option("--steps", o->steps, "measured learning steps after the warm-up")->capture_default_str()->check(CLI::Range(1, 1 << 30));
   cmd->add_option("--warmup", o->warmup, "random-action steps before learning")->capture_default_str()->check(CLI::Range(0, 1 << 30));
   cmd->add_option("--envs", o->envs, "envs in the pool")->capture_default_str()->check(CLI::Range(1, 4096));
@@ -138,6 +141,7 @@ void add_train_bench_command(CLI::App& bench) {
   cmd->add_option("--seed", o->seed, "seed")->capture_default_str();
   cmd->callback([o] {
     find_task(o->env);
+    if (o->shards > o->batch) throw CLI::ValidationError("--shards", "more shards than samples in the batch");
     for (int r = 0; r < o->repeats; ++r) run_once(*o);
   });
 }

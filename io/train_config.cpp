@@ -38,7 +38,8 @@ std::vector<ConfigKey> train_schema() {
       config_real("algo.exploration_noise", a.exploration_noise, 0.0, 10.0, "TD3: Gaussian exploration noise, in units of the action scale"),
       config_real("algo.policy_noise", a.policy_noise, 0.0, 10.0, "TD3: target policy smoothing noise, in units of the action scale"),
       config_real("algo.noise_clip", a.noise_clip, 0.0, 10.0, "TD3: clip of the target smoothing noise"),
-      config_int("algo.shards", a.n_shards, 1, 1024, "fixed mini-batch shards of the kernels (the result depends on it, not on threads)"),
+      config_int("algo.shards", a.n_shards, 0, 1024,
+                 "fixed mini-batch shards of the kernels (the result depends on it, not on threads); 0 = auto: batch_size / 64, 1 to 4"),
       // data collection and updates
       config_int("train.learning_starts", d.learning_starts, 0, kBig, "env steps of uniform random actions before learning starts"),
       config_real("train.updates_per_step", d.updates_per_step, 0.0, 1000.0, "update-to-data ratio: gradient updates per env step"),

@@ -98,3 +98,18 @@ TEST_CASE("time-limit truncations bootstrap: they are stored as truncated, never
   t.replay().sample(mb);
   for (float d : mb.done) CHECK(d == 0.f);
 }
+
+TEST_CASE("the automatic shard count depends on the batch size only: one shard per 64 samples, 1 to 4") {
+  CHECK(shards_for_batch(1) == 1);
+  CHECK(shards_for_batch(63) == 1);
+  CHECK(shards_for_batch(100) == 1);
+  CHECK(shards_for_batch(128) == 2);
+  CHECK(shards_for_batch(256) == 4);
+  CHECK(shards_for_batch(4096) == 4);
+  AgentConfig a;
+  a.batch_size = 256;
+  CHECK(a.n_shards == 0);
+  CHECK(resolved_shards(a) == 4);
+  a.n_shards = 3;
+  CHECK(resolved_shards(a) == 3);
+}
