@@ -68,8 +68,23 @@ T ok(T result, const std::string& file, std::string_view operation, const std::s
 
 std::vector<hsize_t> to_hsize(const Shape& shape) { return std::vector<hsize_t>(shape.begin(), shape.end()); }
 
+// the enum {FALSE = 0, TRUE = 1} over int8 that h5py maps to numpy.bool_ (created once, never closed)
+hid_t bool_type() {
+  static const hid_t type = [] {
+    const hid_t t = H5Tenum_create(H5T_NATIVE_INT8);
+    signed char v = 0;
+    H5Tenum_insert(t, "FALSE", &v);
+    v = 1;
+    H5Tenum_insert(t, "TRUE", &v);
+    return t;
+  }();
+  return type;
+}
+
 hid_t native_type(Dtype dtype) {
   switch (dtype) {
+    case Dtype::kUint64: return H5T_NATIVE_UINT64;
+    case Dtype::kBool: return bool_type();
     case Dtype::kFloat32: return H5T_NATIVE_FLOAT;
     case Dtype::kFloat64: return H5T_NATIVE_DOUBLE;
     case Dtype::kInt32: return H5T_NATIVE_INT32;
@@ -81,6 +96,8 @@ hid_t native_type(Dtype dtype) {
 
 std::size_t dtype_size(Dtype dtype) {
   switch (dtype) {
+    case Dtype::kUint64: return 8;
+    case Dtype::kBool: return 1;
     case Dtype::kFloat32: return 4;
     case Dtype::kFloat64: return 8;
     case Dtype::kInt32: return 4;
@@ -112,6 +129,8 @@ std::string_view dtype_name(Dtype dtype) {
     case Dtype::kInt32: return "int32";
     case Dtype::kInt64: return "int64";
     case Dtype::kUint8: return "uint8";
+    case Dtype::kUint64: return "uint64";
+    case Dtype::kBool: return "bool";
   }
   return "?";
 }
@@ -225,6 +244,17 @@ std::optional<Dtype> Datatype::dtype() const {
     if (sign == H5T_SGN_2 && size == 4) return Dtype::kInt32;
     if (sign == H5T_SGN_2 && size == 8) return Dtype::kInt64;
     if (sign == H5T_SGN_NONE && size == 1) return Dtype::kUint8;
+    if (sign == H5T_SGN_NONE && size == 8) return Dtype::kUint64;
+  } else if (type_class == H5T_ENUM && size == 1 && H5Tget_nmembers(id_) == 2) {
+    // curio's (and h5py's) boolean: members FALSE = 0 and TRUE = 1
+    signed char v0 = -1, v1 = -1;
+    char* n0 = H5Tget_member_name(id_, 0);
+    char* n1 = H5Tget_member_name(id_, 1);
+    const bool names = n0 && n1 && std::string_view(n0) == "FALSE" && std::string_view(n1) == "TRUE";
+    H5free_memory(n0);
+    H5free_memory(n1);
+    if (names && H5Tget_member_value(id_, 0, &v0) >= 0 && H5Tget_member_value(id_, 1, &v1) >= 0 && v0 == 0 && v1 == 1)
+      return Dtype::kBool;
   }
   return std::nullopt;
 }
@@ -545,6 +575,41 @@ Dataset Location::create_dataset(std::string_view path, Dtype dtype, const Shape
                  Kind::kDataset, file_, full);
 }
 
+std::vector<std::string> Location::list(std::string_view path) const {
+  const std::string p(path);
+  const std::string full = path == "." ? path_ : child_path(path);
+  H5G_info_t info;
+  ok(H5Gget_info_by_name(id_, p.c_str(), &info, H5P_DEFAULT), file_, "list group", full);
+  std::vector<std::string> names;
+  names.reserve(info.nlinks);
+  for (hsize_t i = 0; i < info.nlinks; ++i) {
+    const ssize_t n = H5Lget_name_by_idx(id_, p.c_str(), H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
+    if (n < 0) fail(file_, "read a link name of", full);
+    std::string name(static_cast<std::size_t>(n), '\0');
+    if (H5Lget_name_by_idx(id_, p.c_str(), H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size() + 1, H5P_DEFAULT) < 0)
+      fail(file_, "read a link name of", full);
+    names.push_back(std::move(name));
+  }
+  return names;
+}
+
+Dataset Location::write_bool(std::string_view path, std::span<const std::uint8_t> data, const Shape& shape,
+                             const WriteOptions& options) {
+  for (std::uint8_t v : data)
+    if (v > 1) throw Error("file " + file_ + ": dataset " + child_path(path) + ": boolean values must be 0 or 1");
+  Dataset ds = create_dataset(path, Dtype::kBool, shape, options);
+  ds.write_all_raw(data.size(), Dtype::kBool, data.data());
+  return ds;
+}
+
+std::vector<std::uint8_t> Location::read_bool(std::string_view path, const Shape& expected_shape) const {
+  Dataset ds = open_dataset(path);
+  ds.check(Dtype::kBool, expected_shape);
+  std::vector<std::uint8_t> out(ds.element_count());
+  ds.read_all_raw(Dtype::kBool, out.data());
+  return out;
+}
+
 Dataset Location::open_dataset(std::string_view path) const {
   const std::string full = child_path(path);
   if (!exists(path)) throw Error("file " + file_ + ": dataset " + full + " is missing");
@@ -584,7 +649,14 @@ File open_existing(const std::string& path, unsigned flags, const FileOptions& o
 File File::create(const std::string& path, const FileOptions& options) {
   quiet();
   const PropertyList fapl = make_fapl(options);
-  const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.id());
+  const hid_t fcpl = H5Pcreate(H5P_FILE_CREATE);
+  if (fcpl < 0) fail(path, "create file creation properties for", "");
+  if (options.userblock > 0 && H5Pset_userblock(fcpl, options.userblock) < 0) {
+    H5Pclose(fcpl);
+    fail(path, "set a user block of " + std::to_string(options.userblock) + " bytes for", "");
+  }
+  const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl, fapl.id());
+  H5Pclose(fcpl);
   if (id < 0) fail(path, "create", "");
   return File(id, Kind::kFile, path, "/");
 }

@@ -22,7 +22,9 @@ using Hid = std::int64_t;    // hid_t of HDF5 ≥ 1.10 (checked in hdf5.cpp)
 using Size = std::uint64_t;  // hsize_t
 
 // element types curio stores; each maps to the native HDF5 type of the same C++ type
-enum class Dtype { kFloat32, kFloat64, kInt32, kInt64, kUint8 };
+// kBool is stored as HDF5's enum over int8 {FALSE = 0, TRUE = 1}, which h5py reads as numpy.bool_
+// (io-and-reliability.md §1.3); in memory it is one uint8_t (0 or 1) per element
+enum class Dtype { kFloat32, kFloat64, kInt32, kInt64, kUint8, kUint64, kBool };
 
 std::string_view dtype_name(Dtype dtype);  // "float32", ...
 
@@ -32,6 +34,7 @@ template <> constexpr Dtype dtype_of<double>() { return Dtype::kFloat64; }
 template <> constexpr Dtype dtype_of<std::int32_t>() { return Dtype::kInt32; }
 template <> constexpr Dtype dtype_of<std::int64_t>() { return Dtype::kInt64; }
 template <> constexpr Dtype dtype_of<std::uint8_t>() { return Dtype::kUint8; }
+template <> constexpr Dtype dtype_of<std::uint64_t>() { return Dtype::kUint64; }
 
 // a shape: {rows} or {rows, cols}; kAnyDim in an expected shape matches any extent
 using Shape = std::vector<Size>;
@@ -165,6 +168,12 @@ class Location : public Object {
   // an empty or initial dataset of the given dtype and shape
   Dataset create_dataset(std::string_view path, Dtype dtype, const Shape& shape, const WriteOptions& options = {});
   Dataset open_dataset(std::string_view path) const;
+  // names of the links in the group at path ("." for this one), in name order
+  std::vector<std::string> list(std::string_view path = ".") const;
+  // a boolean dataset (Dtype::kBool) from 0/1 bytes, and its read-back as 0/1 bytes
+  Dataset write_bool(std::string_view path, std::span<const std::uint8_t> data, const Shape& shape,
+                     const WriteOptions& options = {});
+  std::vector<std::uint8_t> read_bool(std::string_view path, const Shape& expected_shape = {}) const;
   // absolute path of a child, for messages: "/algo" + "actor/W0" -> "/algo/actor/W0"
   std::string child_path(std::string_view path) const;
 
@@ -181,6 +190,9 @@ struct FileOptions {
   // file locking (flock) by HDF5 1.10: nullopt keeps the library default (which honours the
   // HDF5_USE_FILE_LOCKING environment variable); false lets readers open a file a writer holds
   std::optional<bool> locking;
+  // create only: bytes reserved at the start of the file, which HDF5 skips (0 or a power of two
+  // >= 512). curio keeps the file's checksum there (io/checksum.hpp)
+  Size userblock = 0;
 };
 
 class File : public Location {
