@@ -132,6 +132,61 @@ void Trainer::step() {
   }
 }
 
+LoopState Trainer::loop_state() const {
+  LoopState s;
+  s.env_steps = env_steps_;
+  s.episodes = episodes_;
+  s.next_log = next_log_;
+  s.next_eval = next_eval_;
+  s.updates_owed = updates_owed_;
+  s.sampler = sampler_rng_.state();
+  s.learner = learner_rng_.state();
+  s.eval = eval_rng_.state();
+  s.obs = obs_;
+  s.recent_returns.assign(recent_returns_.begin(), recent_returns_.end());
+  s.recent_lengths.assign(recent_lengths_.begin(), recent_lengths_.end());
+  s.has_eval = has_eval_;
+  s.last_eval = last_eval_;
+  s.wall_s = wall_seconds();
+  return s;
+}
+
+void Trainer::set_loop_state(const LoopState& s) {
+  auto require = [](bool ok, const std::string& what) {
+    if (!ok) throw Error("loop state: " + what);
+  };
+  require(s.env_steps >= 0 && s.env_steps <= config_.total_steps && s.env_steps % config_.n_env == 0,
+          "env_steps " + std::to_string(s.env_steps) + " is not a multiple of n_env in [0, total_steps = " +
+              std::to_string(config_.total_steps) + "]");
+  require(s.episodes >= 0, "episodes " + std::to_string(s.episodes) + " is negative");
+  require(s.next_log > s.env_steps - config_.n_env && s.next_eval > s.env_steps - config_.n_env,
+          "next_log / next_eval lie in the past");
+  require(std::isfinite(s.updates_owed) && s.updates_owed >= 0 && s.updates_owed < 1.0 + config_.updates_per_step * config_.n_env,
+          "updates_owed " + std::to_string(s.updates_owed) + " is out of range");
+  require(s.obs.size() == obs_.size(), "obs has " + std::to_string(s.obs.size()) + " values, expected " +
+                                           std::to_string(obs_.size()));
+  require(s.recent_returns.size() == s.recent_lengths.size() && s.recent_returns.size() <= 100,
+          "recent episode lists have unequal or too many entries");
+  require(!s.has_eval || s.last_eval.returns.size() == static_cast<size_t>(config_.eval_episodes),
+          "last evaluation has " + std::to_string(s.last_eval.returns.size()) + " returns, expected " +
+              std::to_string(config_.eval_episodes));
+  env_steps_ = s.env_steps;
+  episodes_ = s.episodes;
+  next_log_ = s.next_log;
+  next_eval_ = s.next_eval;
+  updates_owed_ = s.updates_owed;
+  sampler_rng_.set_state(s.sampler);
+  learner_rng_.set_state(s.learner);
+  eval_rng_.set_state(s.eval);
+  obs_ = s.obs;
+  recent_returns_.assign(s.recent_returns.begin(), s.recent_returns.end());
+  recent_lengths_.assign(s.recent_lengths.begin(), s.recent_lengths.end());
+  has_eval_ = s.has_eval;
+  last_eval_ = s.last_eval;
+  rows_.clear();
+  start_time_ = now() - s.wall_s;
+}
+
 EvalResult Trainer::evaluate() {
   const TaskInfo& ti = task_->info();
   const int n = config_.eval_episodes;

@@ -53,6 +53,20 @@ struct LoopTiming {
   double total = 0;   // everything inside step()
 };
 
+// the loop's own state between two step() calls: with the agent's state (Agent::visit), the
+// replay buffer and both pools' slots it is everything that determines the rest of a run
+// (checkpoints save and restore it; io/checkpoint.cpp)
+struct LoopState {
+  std::int64_t env_steps = 0, episodes = 0, next_log = 0, next_eval = 0;
+  double updates_owed = 0;
+  RngState sampler, learner, eval;
+  std::vector<float> obs;                             // (n_env x obs_dim) current observations
+  std::vector<double> recent_returns, recent_lengths;  // last <= 100 finished training episodes
+  bool has_eval = false;
+  EvalResult last_eval;
+  double wall_s = 0;  // wall-clock seconds so far (reporting only; never affects the run)
+};
+
 class Trainer {
  public:
   // the task is built by the caller (io/ knows the registry; algorithms depend on engine only)
@@ -78,6 +92,12 @@ class Trainer {
   bool has_eval() const { return has_eval_; }
   Agent& agent() { return *agent_; }
   EnvPool& pool() { return pool_; }
+  EnvPool& eval_pool() { return eval_pool_; }
+  // the loop state (see LoopState); set_loop_state checks sizes and invariants against the
+  // configuration, throwing curio::Error naming what is wrong. The pools, replay and agent are
+  // restored through their own accessors.
+  LoopState loop_state() const;
+  void set_loop_state(const LoopState& s);
   ReplayBuffer& replay() { return replay_; }
 
  private:

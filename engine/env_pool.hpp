@@ -57,6 +57,7 @@ class EnvPool {
   int threads() const { return arena_.threads(); }
   // steps that were unsound (warnings or non-finite state), since construction
   std::int64_t unstable_count() const { return unstable_count_; }
+  void set_unstable_count(std::int64_t n) { unstable_count_ = n; }  // restore (checkpoints)
 
   // save / restore one slot's complete state. Restoring rewrites that env's obs row from the
   // restored state; tasks that observe arrays MuJoCo computes inside the last substep (RK4 xpos,

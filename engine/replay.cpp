@@ -36,6 +36,14 @@ ReplayBuffer::ReplayBuffer(std::int64_t capacity, int obs_dim, int act_dim, std:
   episode_id_.resize(c);
 }
 
+void ReplayBuffer::set_extent(std::int64_t size, std::int64_t cursor) {
+  if (size < 0 || size > capacity_ || cursor < 0 || cursor >= capacity_ || (size < capacity_ && cursor != size))
+    throw Error("replay buffer: size " + std::to_string(size) + " and cursor " + std::to_string(cursor) +
+                " are inconsistent with capacity " + std::to_string(capacity_));
+  size_ = size;
+  cursor_ = cursor;
+}
+
 void ReplayBuffer::add_one(const float* obs, const float* action, float reward, const float* next_obs, bool terminated,
                            bool truncated, std::int32_t env_index, std::int64_t episode_id) {
   const auto r = static_cast<size_t>(cursor_);

@@ -71,6 +71,19 @@ class ReplayBuffer {
   Rng& rng() { return rng_; }
   const Rng& rng() const { return rng_; }
 
+  // restore (checkpoints): the same fields, writable, and the cursor and size; throws when
+  // size > capacity, cursor >= capacity, or a buffer that is not full has cursor != size
+  struct MutableFields {
+    std::span<float> obs, action, reward, next_obs;
+    std::span<std::uint8_t> terminated, truncated;
+    std::span<std::int32_t> env_index;
+    std::span<std::int64_t> episode_id;
+  };
+  MutableFields mutable_fields() {
+    return {obs_, action_, reward_, next_obs_, terminated_, truncated_, env_index_, episode_id_};
+  }
+  void set_extent(std::int64_t size, std::int64_t cursor);
+
  private:
   std::int64_t capacity_;
   int obs_dim_, act_dim_;

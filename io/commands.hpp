@@ -9,5 +9,7 @@ namespace curio {
 void add_io_commands(CLI::App& app);
 // `curio train`, `curio eval` (io/train_command.cpp)
 void add_train_commands(CLI::App& app);
+// `curio info` (io/info_command.cpp)
+void add_info_command(CLI::App& app);
 
 }  // namespace curio

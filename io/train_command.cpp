@@ -1,6 +1,7 @@
-// `curio train` and `curio eval`: the driver around algorithms' Trainer — configuration, the run
-// directory (config.toml, progress.csv, curves.h5, policy.h5), progress on the terminal, and a
-// clean stop on SIGINT / SIGTERM that writes what the run has.
+// `curio train`, `curio resume` and `curio eval`: the driver around algorithms' Trainer —
+// configuration, the run directory (config.toml, progress.csv, curves.h5, policy.h5,
+// checkpoints/), progress on the terminal, and a clean stop on SIGINT / SIGTERM that writes a
+// checkpoint and exits with 128 + the signal number.
 #include <CLI/CLI.hpp>
 #include <mujoco/mujoco.h>
 
@@ -19,6 +20,8 @@
 #include "engine/error.hpp"
 #include "envs/registry.hpp"
 #include "io/agent_file.hpp"
+#include "io/checkpoint.hpp"
+#include "io/replay_file.hpp"
 #include "io/commands.hpp"
 #include "io/config.hpp"
 #include "io/curves.hpp"
@@ -29,7 +32,11 @@ namespace curio {
 namespace {
 
 volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) { g_stop = 1; }
+volatile std::sig_atomic_t g_stop_signal = 0;
+void on_signal(int sig) {
+  g_stop = 1;
+  g_stop_signal = sig;
+}
 
 struct TrainOptions {
   std::string config_file;
@@ -63,6 +70,130 @@ void write_text(const std::string& path, const std::string& text) {
   if (!out.flush()) throw Error("cannot write " + path);
 }
 
+// the run directory's files while a trainer runs: progress.csv, curves.h5, policy.h5,
+// checkpoints, and the curve rows so far (which every checkpoint stores)
+struct RunDriver {
+  std::filesystem::path dir;
+  TrainerConfig tc;
+  RunOutputs outputs;
+  std::string config_text;
+  std::vector<LogRow> rows;  // every row emitted so far
+  std::optional<ProgressCsv> progress;
+  std::optional<CurveWriter> curves;
+  std::optional<CheckpointDir> checkpoints;
+
+  std::string file(const char* name) const { return (dir / name).string(); }
+
+  ReplaySnapshotInfo snapshot_info(Trainer& trainer) const {
+    ReplaySnapshotInfo info;
+    info.env_id = tc.env;
+    info.algo = tc.agent.algo;
+    info.env_steps = trainer.env_steps();
+    info.n_env = tc.n_env;
+    info.config_text = config_text;
+    info.mujoco_version = std::to_string(mj_version());
+    return info;
+  }
+
+  void open_files(const std::vector<std::string>& names) {
+    progress.emplace(ProgressCsv::create(file("progress.csv"), names));
+    h5::RootStamp stamp;
+    stamp.format = "curio.curves";
+    stamp.mujoco_version = std::to_string(mj_version());
+    stamp.config = config_text;
+    curves.emplace(CurveWriter::create(file("curves.h5"), names, stamp));
+  }
+
+  void append(const LogRow& row) {
+    if (!progress) {
+      // the files are created with the first row's columns (the same names every row)
+      std::vector<std::string> names;
+      for (const auto& [k, v] : row.values) names.push_back(k);
+      open_files(names);
+    }
+    ProgressRow pr;
+    CurveRow cr;
+    for (const auto& [k, v] : row.values) {
+      pr[k] = v;
+      cr[k] = v;
+    }
+    progress->append(pr);
+    curves->append(row.step, cr);
+  }
+
+  // a resumed run: progress.csv and curves.h5 are rewritten from the checkpoint's rows, so they
+  // continue without duplicate or missing rows whatever the kill left in them
+  void restore_rows(std::vector<LogRow> saved) {
+    rows = std::move(saved);
+    progress.reset();
+    curves.reset();
+    std::error_code ec;
+    std::filesystem::remove(file("progress.csv"), ec);
+    std::filesystem::remove(file("curves.h5"), ec);
+    for (const LogRow& r : rows) append(r);
+  }
+
+  void write_rows(Trainer& trainer) {
+    LogRow row;
+    while (trainer.pop_row(row)) {
+      bool evaluated = false;
+      for (const auto& [k, v] : row.values)
+        if (k == "eval/return_mean" && !std::isnan(v)) evaluated = true;
+      append(row);
+      rows.push_back(std::move(row));
+      // the policy is saved with every evaluation (the one `curio eval` finds is the latest)
+      if (evaluated) save_agent(trainer.agent(), file("policy.h5"), config_text, tc.env);
+    }
+  }
+
+  // train to the budget or to a signal; checkpoints every interval, at the end and on a stop
+  void run(Trainer& trainer) {
+    checkpoints.emplace(dir.string(), outputs.checkpoint_keep);
+    const std::int64_t every = outputs.checkpoint_interval;
+    std::int64_t next_ckpt = every > 0 ? (trainer.env_steps() / every + 1) * every : -1;
+    ProgressLine line(tc.total_steps);
+    g_stop = 0;
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    while (!trainer.done() && !g_stop) {
+      trainer.step();
+      write_rows(trainer);
+      if (next_ckpt > 0 && trainer.env_steps() >= next_ckpt && !trainer.done()) {
+        checkpoints->publish(trainer, config_text, rows);
+        while (next_ckpt <= trainer.env_steps()) next_ckpt += every;
+      }
+      const double sps = trainer.timing().total > 0 ? trainer.env_steps() / trainer.timing().total : 0;
+      line.update(trainer.env_steps(), sps,
+                  trainer.has_eval() ? std::optional<double>(trainer.last_eval().mean) : std::nullopt);
+    }
+    line.finish();
+    write_rows(trainer);
+    save_agent(trainer.agent(), file("policy.h5"), config_text, tc.env);
+    const std::string last = checkpoints->publish(trainer, config_text, rows);
+    if (outputs.replay_snapshot) {
+      const std::string snap = file(("replay-" + std::to_string(trainer.env_steps()) + ".h5").c_str());
+      write_replay_snapshot(trainer.replay(), snap, snapshot_info(trainer));
+      std::printf("  replay snapshot: %s\n", snap.c_str());
+    }
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    const LoopTiming& t = trainer.timing();
+    if (g_stop)
+      std::fprintf(stderr, "curio train: stopped by signal at step %lld; checkpoint %s written (continue with `curio resume %s`)\n",
+                   static_cast<long long>(trainer.env_steps()), last.c_str(), dir.c_str());
+    std::printf("run: %s\n  curves: %s\n  progress: %s\n  policy: %s\n  checkpoint: %s\n", dir.c_str(),
+                file("curves.h5").c_str(), file("progress.csv").c_str(), file("policy.h5").c_str(), last.c_str());
+    if (trainer.has_eval())
+      std::printf("  last evaluation at step %lld: return %.2f +- %.2f over %d episodes\n",
+                  static_cast<long long>(trainer.env_steps()), trainer.last_eval().mean, trainer.last_eval().std,
+                  tc.eval_episodes);
+    std::printf("  time: %.1f s (env %.1f, act %.1f, update %.1f, eval %.1f, other %.1f)\n", t.total, t.env, t.act,
+                t.update, t.eval, t.total - t.env - t.act - t.update - t.eval);
+    if (curves) curves->close();
+    if (progress) progress->close();
+  }
+};
+
 void run_train(const TrainOptions& o) {
   const Config cfg = resolve(o);
   if (o.print_config) {
@@ -70,79 +201,110 @@ void run_train(const TrainOptions& o) {
     return;
   }
   if (o.out.empty()) throw Error("curio train: --out DIR is required (the run directory)");
-  const TrainerConfig tc = trainer_config(cfg);
-  auto task = make_task(tc.env, env_overrides(cfg));  // rejects unknown ids and parameters first
+  RunDriver d;
+  d.tc = trainer_config(cfg);
+  d.outputs = run_outputs(cfg);
+  auto task = make_task(d.tc.env, env_overrides(cfg));  // rejects unknown ids and parameters first
 
   // the run directory: refuse to overwrite another run
   namespace fs = std::filesystem;
-  const fs::path dir(o.out);
-  if (fs::exists(dir / "progress.csv") || fs::exists(dir / "curves.h5"))
-    throw Error("run directory " + o.out + " already holds a run (progress.csv / curves.h5); choose another --out");
-  fs::create_directories(dir);
-  const std::string config_text = cfg.to_toml();
-  write_text((dir / "config.toml").string(), config_text);
+  d.dir = fs::path(o.out);
+  if (fs::exists(d.dir / "progress.csv") || fs::exists(d.dir / "curves.h5") || fs::exists(d.dir / "checkpoints"))
+    throw Error("run directory " + o.out + " already holds a run (progress.csv / curves.h5 / checkpoints); choose another --out"
+                " or continue it with `curio resume " + o.out + "`");
+  fs::create_directories(d.dir);
+  d.config_text = cfg.to_toml();
+  write_text(d.file("config.toml"), d.config_text);
+  Trainer trainer(d.tc, task);
+  d.run(trainer);
+  if (g_stop) std::exit(128 + g_stop_signal);
+}
 
-  Trainer trainer(tc, task);
-  std::optional<ProgressCsv> progress;
-  std::optional<CurveWriter> curves;
-  ProgressLine line(tc.total_steps);
-  g_stop = 0;
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+// an existing run directory: its configuration and task
+struct ExistingRun {
+  RunDriver d;
+  std::shared_ptr<const Task> task;
+};
 
-  auto write_rows = [&] {
-    LogRow row;
-    while (trainer.pop_row(row)) {
-      // the files are created with the first row's columns (the same names every row)
-      if (!progress) {
-        std::vector<std::string> names;
-        for (const auto& [k, v] : row.values) names.push_back(k);
-        progress.emplace(ProgressCsv::create((dir / "progress.csv").string(), names));
-        h5::RootStamp stamp;
-        stamp.format = "curio.curves";
-        stamp.mujoco_version = std::to_string(mj_version());
-        stamp.config = config_text;
-        curves.emplace(CurveWriter::create((dir / "curves.h5").string(), names, stamp));
-      }
-      ProgressRow pr;
-      CurveRow cr;
-      bool evaluated = false;
-      for (const auto& [k, v] : row.values) {
-        pr[k] = v;
-        cr[k] = v;
-        if (k == "eval/return_mean" && !std::isnan(v)) evaluated = true;
-      }
-      progress->append(pr);
-      curves->append(row.step, cr);
-      // the policy is saved with every evaluation (the one `curio eval` finds is the latest)
-      if (evaluated) save_agent(trainer.agent(), (dir / "policy.h5").string(), config_text, tc.env);
+ExistingRun open_run(const std::string& run_dir) {
+  namespace fs = std::filesystem;
+  const std::string cfg_path = (fs::path(run_dir) / "config.toml").string();
+  if (!fs::exists(cfg_path)) throw Error("run directory " + run_dir + " has no config.toml (not a curio run)");
+  ConfigSources src;
+  src.file = cfg_path;
+  const Config cfg = resolve_config(train_schema(), src);
+  ExistingRun r;
+  r.d.dir = fs::path(run_dir);
+  r.d.tc = trainer_config(cfg);
+  r.d.outputs = run_outputs(cfg);
+  r.d.config_text = cfg.to_toml();
+  r.task = make_task(r.d.tc.env, env_overrides(cfg));
+  return r;
+}
+
+// a trainer restored from the newest checkpoint of the run that passes every check (damaged ones
+// are reported on stderr and skipped), with the curve rows it holds; null when the run has no
+// checkpoint at all. Throws when there are checkpoints but none is usable.
+std::unique_ptr<Trainer> load_latest(ExistingRun& r, const char* command, std::vector<LogRow>& rows) {
+  const CheckpointDir ck(r.d.dir.string(), r.d.outputs.checkpoint_keep);
+  std::string reasons;
+  for (const std::string& path : ck.candidates()) {
+    auto trainer = std::make_unique<Trainer>(r.d.tc, r.task);
+    try {
+      rows = read_checkpoint(path, *trainer, r.d.config_text);
+    } catch (const Error& e) {
+      std::fprintf(stderr, "curio %s: skipping %s: %s\n", command, path.c_str(), e.what());
+      reasons += std::string("\n  ") + e.what();
+      continue;
     }
-  };
-
-  while (!trainer.done() && !g_stop) {
-    trainer.step();
-    write_rows();
-    const double sps = trainer.timing().total > 0 ? trainer.env_steps() / trainer.timing().total : 0;
-    line.update(trainer.env_steps(), sps,
-                trainer.has_eval() ? std::optional<double>(trainer.last_eval().mean) : std::nullopt);
+    std::fprintf(stderr, "curio %s: loaded %s (step %lld)\n", command, path.c_str(),
+                 static_cast<long long>(trainer->env_steps()));
+    return trainer;
   }
-  line.finish();
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
-  write_rows();
-  save_agent(trainer.agent(), (dir / "policy.h5").string(), config_text, tc.env);
-  const LoopTiming& t = trainer.timing();
-  if (g_stop)
-    std::fprintf(stderr, "curio train: stopped by signal at step %lld; files written up to that step\n",
-                 static_cast<long long>(trainer.env_steps()));
-  std::printf("run: %s\n  curves: %s\n  progress: %s\n  policy: %s\n", o.out.c_str(), (dir / "curves.h5").c_str(),
-              (dir / "progress.csv").c_str(), (dir / "policy.h5").c_str());
-  if (trainer.has_eval())
-    std::printf("  last evaluation at step %lld: return %.2f +- %.2f over %d episodes\n",
-                static_cast<long long>(trainer.env_steps()), trainer.last_eval().mean, trainer.last_eval().std,
-                tc.eval_episodes);
-  std::printf("  time: %.1f s (env %.1f, act %.1f, update %.1f, eval %.1f, other %.1f)\n", t.total, t.env, t.act,
-              t.update, t.eval, t.total - t.env - t.act - t.update - t.eval);
+  if (!reasons.empty()) throw Error("run directory " + r.d.dir.string() + " has no usable checkpoint:" + reasons);
+  return nullptr;
+}
+
+struct ResumeOptions {
+  std::string dir;
+};
+
+void run_resume(const ResumeOptions& o) {
+  ExistingRun r = open_run(o.dir);
+  RunDriver& d = r.d;
+  const CheckpointDir ck(o.dir, d.outputs.checkpoint_keep);
+  if (const int n = ck.remove_leftovers(); n > 0)
+    std::fprintf(stderr, "curio resume: removed %d unfinished checkpoint file(s) left by a killed writer\n", n);
+  std::vector<LogRow> rows;
+  if (auto trainer = load_latest(r, "resume", rows)) {
+    d.restore_rows(std::move(rows));
+    std::fprintf(stderr, "curio resume: continuing %s from step %lld to %lld\n", o.dir.c_str(),
+                 static_cast<long long>(trainer->env_steps()), static_cast<long long>(d.tc.total_steps));
+    d.run(*trainer);
+    if (g_stop) std::exit(128 + g_stop_signal);
+    return;
+  }
+  auto task = r.task;
+  // killed before its first checkpoint: nothing to continue from, so the run starts again
+  std::fprintf(stderr, "curio resume: %s has no checkpoint yet; starting the run again from step 0\n", o.dir.c_str());
+  d.restore_rows({});
+  Trainer trainer(d.tc, task);
+  d.run(trainer);
+  if (g_stop) std::exit(128 + g_stop_signal);
+}
+
+struct ExportOptions {
+  std::string dir, out;
+};
+
+void run_export_replay(const ExportOptions& o) {
+  ExistingRun r = open_run(o.dir);
+  std::vector<LogRow> rows;
+  auto trainer = load_latest(r, "export-replay", rows);
+  if (!trainer) throw Error("run directory " + o.dir + " has no checkpoint to export the replay buffer from");
+  write_replay_snapshot(trainer->replay(), o.out, r.d.snapshot_info(*trainer));
+  std::printf("replay snapshot: %s (%lld transitions, step %lld)\n", o.out.c_str(),
+              static_cast<long long>(trainer->replay().size()), static_cast<long long>(trainer->env_steps()));
 }
 
 struct EvalOptions {
@@ -189,6 +351,17 @@ void add_train_commands(CLI::App& app) {
   train->add_option("--set", o->sets, "override any key: section.key=value (repeatable)");
   train->add_flag("--print-config", o->print_config, "print the resolved configuration with its comments and exit");
   train->callback([o] { run_train(*o); });
+
+  auto r = std::make_shared<ResumeOptions>();
+  auto* resume = app.add_subcommand("resume", "continue a run to its configured budget from its latest good checkpoint");
+  resume->add_option("dir", r->dir, "run directory")->required();
+  resume->callback([r] { run_resume(*r); });
+
+  auto x = std::make_shared<ExportOptions>();
+  auto* exp = app.add_subcommand("export-replay", "write the replay buffer of a run's latest checkpoint as a D4RL-layout HDF5 file");
+  exp->add_option("dir", x->dir, "run directory")->required();
+  exp->add_option("--out", x->out, "output file (.h5)")->required();
+  exp->callback([x] { run_export_replay(*x); });
 
   auto e = std::make_shared<EvalOptions>();
   auto* eval = app.add_subcommand("eval", "evaluate the latest policy of a run directory (deterministic policy)");

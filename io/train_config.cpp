@@ -47,7 +47,21 @@ std::vector<ConfigKey> train_schema() {
       // evaluation
       config_int("eval.interval", d.eval_interval, 1, kBig, "env steps between evaluations (and one at the end)"),
       config_int("eval.episodes", d.eval_episodes, 1, 100000, "deterministic-policy episodes per evaluation"),
+      // files that last
+      config_int("checkpoint.interval", RunOutputs{}.checkpoint_interval, 0, kBig,
+                 "env steps between checkpoints in DIR/checkpoints (0: only at the end and on SIGINT/SIGTERM)"),
+      config_int("checkpoint.keep", RunOutputs{}.checkpoint_keep, 1, 1000, "checkpoints kept (the newest)"),
+      config_bool("replay.snapshot", RunOutputs{}.replay_snapshot,
+                  "write the replay buffer as a D4RL-layout replay-<step>.h5 at the end of the run"),
   };
+}
+
+RunOutputs run_outputs(const Config& c) {
+  RunOutputs o;
+  o.checkpoint_interval = c.get_int("checkpoint.interval");
+  o.checkpoint_keep = static_cast<int>(c.get_int("checkpoint.keep"));
+  o.replay_snapshot = c.get_bool("replay.snapshot");
+  return o;
 }
 
 std::vector<std::string> env_overrides(const Config& c) {

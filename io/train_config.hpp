@@ -10,10 +10,18 @@
 
 namespace curio {
 
+// what a run writes besides its curves (the driver's settings, not the trainer's)
+struct RunOutputs {
+  std::int64_t checkpoint_interval = 10000;  // env steps; 0 = only at the end and on a stop
+  int checkpoint_keep = 3;
+  bool replay_snapshot = false;
+};
+
 // the schema of a training run's config.toml
 std::vector<ConfigKey> train_schema();
 // build the trainer's configuration (env id, task overrides and all hyper-parameters)
 TrainerConfig trainer_config(const Config& c);
+RunOutputs run_outputs(const Config& c);
 // task parameter overrides from env.params ("name=value, name=value")
 std::vector<std::string> env_overrides(const Config& c);
 

@@ -56,5 +56,5 @@ if(NOT CURIO_SANITIZE AND NOT CURIO_TSAN)
 endif()
 
 # io: configuration, HDF5 wrappers, curves.h5, progress.csv
-curio_add_test(io_files_test SOURCES io/config_test.cpp io/hdf5_test.cpp io/curves_test.cpp io/progress_test.cpp LABELS unit LIBS curio::io)
+curio_add_test(io_files_test SOURCES io/config_test.cpp io/hdf5_test.cpp io/curves_test.cpp io/progress_test.cpp io/replay_file_test.cpp LABELS unit LIBS curio::io)
 curio_add_test(engine_nn_gemm_test SOURCES engine/nn/gemm_test.cpp LABELS unit LIBS curio::nn)
