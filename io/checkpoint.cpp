@@ -197,7 +197,7 @@ void read_pool(const h5::Location& f, const std::string& g, EnvPool& pool, int m
     r.episode_step = step[static_cast<size_t>(i)];
     r.episode_return = ret[static_cast<size_t>(i)];
     r.episode_id = id[static_cast<size_t>(i)];
-    if (r.episode_step < 0 || (max_episode_steps > 0 && r.episode_step >= max_episode_steps) || r.episode_id < 0)
+    if (r.episode_step < 0 || (max_episode_steps > 0 && r.episode_step >= max_episode_steps) || r.episode_id < -1)
       throw Error("file " + f.file() + ": env " + std::to_string(i) + " of /" + g + " has episode step " +
                   std::to_string(r.episode_step) + " (time limit " + std::to_string(max_episode_steps) +
                   ") or episode id " + std::to_string(r.episode_id) + " out of range");

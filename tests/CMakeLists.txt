@@ -40,6 +40,8 @@ curio_add_test(io_cli_test SOURCES io/cli_test.cpp LABELS "unit;cli" LIBS curio:
 add_dependencies(io_cli_test curio)
 curio_add_test(io_train_cli_test SOURCES io/train_cli_test.cpp LABELS "unit;cli" LIBS curio::engine)
 add_dependencies(io_train_cli_test curio)
+curio_add_test(io_resume_test SOURCES io/resume_test.cpp LABELS cli)
+add_dependencies(io_resume_test curio)
 
 # engine/nn: batched network kernels
 curio_add_test(engine_nn_test SOURCES engine/nn/mlp_test.cpp engine/nn/heads_test.cpp engine/nn/losses_test.cpp engine/nn/optim_test.cpp LABELS unit LIBS curio::nn)

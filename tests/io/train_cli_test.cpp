@@ -142,8 +142,9 @@ TEST_CASE("SIGINT stops a run cleanly with its files written") {
   int status = 0;
   waitpid(pid, &status, 0);
   CHECK(WIFEXITED(status));
-  CHECK(WEXITSTATUS(status) == 0);
+  CHECK(WEXITSTATUS(status) == 128 + SIGINT);  // stopped by a signal, files written
   CHECK(count_lines(dir / "progress.csv") >= 3);
+  CHECK(fs::exists(dir / "checkpoints" / "LATEST"));
   CHECK(fs::exists(dir / "policy.h5"));
   CHECK(fs::exists(dir / "curves.h5"));
   const Result r = run("eval " + dir.string() + " --episodes 1");

@@ -1,0 +1,162 @@
+// Crash safety end to end: a run killed with SIGKILL at random moments (during updates, inside a
+// checkpoint write, between publishing a checkpoint and updating LATEST) and resumed with
+// `curio resume` ends in exactly the state of the same run left alone: equal state digests,
+// equal progress.csv rows (wall-clock columns aside) and equal curves.
+// CURIO_KILL_TRIALS sets the number of trials (default 5; the closing figures used 10).
+#include <doctest/doctest.h>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::vector<std::string> kRunArgs = {
+    "--env", "Hopper-v4", "--envs", "2", "--steps", "3000", "--seed", "4",
+    "--set", "algo.hidden=[32,32]", "--set", "algo.batch_size=32", "--set", "train.learning_starts=400",
+    "--set", "checkpoint.interval=300", "--set", "eval.interval=1000", "--set", "eval.episodes=2",
+    "--set", "run.log_interval=200", "--set", "train.buffer_size=5000"};
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("curio_resume_test_" + std::to_string(getpid()) + "_" + name);
+  fs::remove_all(d);
+  return d;
+}
+
+// start curio with args (stdout/stderr to a log file) and an optional CURIO_FAULT
+pid_t spawn(const std::vector<std::string>& args, const fs::path& log, const std::string& fault = "") {
+  const pid_t pid = fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    std::freopen(log.c_str(), "a", stdout);
+    std::freopen(log.c_str(), "a", stderr);
+    if (!fault.empty()) setenv("CURIO_FAULT", fault.c_str(), 1);
+    std::vector<char*> argv{const_cast<char*>(CURIO_BINARY)};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(CURIO_BINARY, argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+// wait for a child; kill it first after `kill_after` seconds when it is still running.
+// Returns the exit code, or -signal when it died of a signal.
+int finish(pid_t pid, double kill_after = -1) {
+  int status = 0;
+  if (kill_after >= 0) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(kill_after);
+    while (std::chrono::steady_clock::now() < until) {
+      if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+      std::this_thread::sleep_for(std::chrono::microseconds(500));
+    }
+    kill(pid, SIGKILL);
+  }
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string capture(const std::string& cmd) {
+  FILE* pipe = popen((cmd + " 2>&1").c_str(), "r");
+  REQUIRE(pipe);
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (size_t n = fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
+  pclose(pipe);
+  return out;
+}
+
+std::string digest(const fs::path& run) {
+  return capture(std::string(CURIO_BINARY) + " info --digest " + (run / "checkpoints" / "ckpt-000000003000.h5").string());
+}
+
+// progress.csv without the wall-clock columns (time/wall_s, time/sps: the 2nd and 3rd)
+std::string progress_rows(const fs::path& run) {
+  std::istringstream in(read_text(run / "progress.csv"));
+  std::string out;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cells;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) cells.push_back(c);
+    for (size_t i = 0; i < cells.size(); ++i)
+      if (i != 1 && i != 2) out += cells[i] + ",";
+    out += "\n";
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("SIGKILL at random moments, then curio resume: the final state is bit-identical to an uninterrupted run") {
+  const fs::path ref = fresh_dir("ref");
+  std::vector<std::string> args = {"train"};
+  args.insert(args.end(), kRunArgs.begin(), kRunArgs.end());
+  args.insert(args.end(), {"--out", ref.string()});
+  const auto t0 = std::chrono::steady_clock::now();
+  REQUIRE(finish(spawn(args, ref.string() + ".log")) == 0);
+  const double ref_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const std::string ref_digest = digest(ref);
+  REQUIRE(ref_digest.starts_with("digest: "));
+  const std::string ref_rows = progress_rows(ref);
+
+  const char* env_trials = std::getenv("CURIO_KILL_TRIALS");
+  const int trials = env_trials ? std::atoi(env_trials) : 5;
+  std::mt19937_64 gen(20261214);
+  int identical = 0;
+  for (int t = 0; t < trials; ++t) {
+    const fs::path dir = fresh_dir("trial" + std::to_string(t));
+    std::vector<std::string> a = {"train"};
+    a.insert(a.end(), kRunArgs.begin(), kRunArgs.end());
+    a.insert(a.end(), {"--out", dir.string()});
+    const fs::path log = dir.string() + ".log";
+    // the first trials kill inside a checkpoint write and between rename and LATEST; the rest
+    // at a uniformly random moment of the run
+    std::string fault;
+    double kill_after = -1;
+    if (t % 3 == 0) fault = "kill-in-checkpoint:" + std::to_string(1 + (t / 3) % 9);
+    else if (t % 3 == 1) fault = "kill-after-publish:" + std::to_string(1 + (t / 3) % 9);
+    else kill_after = std::uniform_real_distribution<double>(0.0, ref_seconds)(gen);
+    const int first = finish(spawn(a, log, fault), kill_after);
+    INFO("trial " << t << ": fault '" << fault << "', kill after " << kill_after << " s, first exit " << first);
+    // resume until the run completes; one more random kill during the first resume
+    int code = finish(spawn({"resume", dir.string()}, log),
+                      std::uniform_real_distribution<double>(0.0, ref_seconds)(gen));
+    for (int k = 0; k < 5 && code != 0; ++k) code = finish(spawn({"resume", dir.string()}, log));
+    INFO(read_text(log));
+    REQUIRE(code == 0);
+    const std::string d = digest(dir);
+    CHECK(d == ref_digest);
+    CHECK(progress_rows(dir) == ref_rows);
+    // no temporary files survive a completed resume
+    for (const auto& e : fs::directory_iterator(dir / "checkpoints"))
+      CHECK(e.path().filename().string().find(".tmp") == std::string::npos);
+    if (d == ref_digest && progress_rows(dir) == ref_rows) ++identical;
+    fs::remove_all(dir);
+    fs::remove(log);
+  }
+  MESSAGE("bit-identical after kill + resume: " << identical << " of " << trials << " trials");
+  CHECK(identical == trials);
+  fs::remove_all(ref);
+  fs::remove(ref.string() + ".log");
+}
