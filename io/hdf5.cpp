@@ -575,6 +575,11 @@ Dataset Location::create_dataset(std::string_view path, Dtype dtype, const Shape
                  Kind::kDataset, file_, full);
 }
 
+void Location::remove(std::string_view path) {
+  const std::string p(path);
+  ok(H5Ldelete(id_, p.c_str(), H5P_DEFAULT), file_, "remove", child_path(path));
+}
+
 std::vector<std::string> Location::list(std::string_view path) const {
   const std::string p(path);
   const std::string full = path == "." ? path_ : child_path(path);

@@ -168,6 +168,8 @@ class Location : public Object {
   // an empty or initial dataset of the given dtype and shape
   Dataset create_dataset(std::string_view path, Dtype dtype, const Shape& shape, const WriteOptions& options = {});
   Dataset open_dataset(std::string_view path) const;
+  // remove the link at path (the object's space is not reclaimed until the file is rewritten)
+  void remove(std::string_view path);
   // names of the links in the group at path ("." for this one), in name order
   std::vector<std::string> list(std::string_view path = ".") const;
   // a boolean dataset (Dtype::kBool) from 0/1 bytes, and its read-back as 0/1 bytes

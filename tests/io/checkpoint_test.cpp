@@ -1,0 +1,293 @@
+// Checkpoints in process: save / load / continue gives the uninterrupted run's state, and every
+// kind of bad file is rejected with a message naming the file and the problem, without a crash.
+#include <doctest/doctest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "algorithms/trainer.hpp"
+#include "engine/error.hpp"
+#include "envs/registry.hpp"
+#include "io/checkpoint.hpp"
+#include "io/checksum.hpp"
+#include "io/hdf5.hpp"
+
+using namespace curio;
+namespace fs = std::filesystem;
+
+namespace {
+
+TrainerConfig small(const std::string& env, const std::string& algo) {
+  TrainerConfig c;
+  c.env = env;
+  c.seed = 11;
+  c.total_steps = 600;
+  c.n_env = 2;
+  c.learning_starts = 100;
+  c.eval_interval = 300;
+  c.eval_episodes = 2;
+  c.log_interval = 100;
+  c.buffer_capacity = 400;  // wraps around before the end
+  c.agent.algo = algo;
+  c.agent.hidden = {16, 16};
+  c.agent.batch_size = 16;
+  c.agent.policy_frequency = algo == "td3" ? 2 : 1;
+  return c;
+}
+
+fs::path scratch(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("curio_ckpt_test_" + std::to_string(getpid()));
+  fs::create_directories(d);
+  return d / name;
+}
+
+std::vector<LogRow> run_to(Trainer& t, std::int64_t steps) {
+  std::vector<LogRow> rows;
+  LogRow r;
+  while (t.env_steps() < steps && !t.done()) {
+    t.step();
+    while (t.pop_row(r)) rows.push_back(r);
+  }
+  return rows;
+}
+
+// the message of the Error that f throws ("" when it does not throw)
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+const std::string kConfig = "# test configuration\n";
+
+// a valid checkpoint of a short SAC run on Hopper, written once
+const std::string& good_checkpoint() {
+  static const std::string path = [] {
+    const std::string p = scratch("good.h5").string();
+    Trainer t(small("Hopper-v4", "sac"), make_task("Hopper-v4"));
+    const auto rows = run_to(t, 300);
+    write_checkpoint(p, t, kConfig, rows);
+    return p;
+  }();
+  return path;
+}
+
+// a copy of the good checkpoint, modified through HDF5 and sealed again (so only the content is bad)
+std::string tampered(const std::string& name, void (*edit)(h5::File&)) {
+  const std::string p = scratch(name).string();
+  fs::copy_file(good_checkpoint(), p, fs::copy_options::overwrite_existing);
+  {
+    h5::File f = h5::File::open_rw(p);
+    edit(f);
+    f.close();
+  }
+  seal_file(p);
+  return p;
+}
+
+std::string load_error(const std::string& path, const std::string& env = "Hopper-v4", const std::string& algo = "sac",
+                       const std::string& config = kConfig) {
+  Trainer t(small(env, algo), make_task(env));
+  return error_of([&] { read_checkpoint(path, t, config); });
+}
+
+}  // namespace
+
+TEST_CASE("save, load into a fresh trainer, continue: the same state as the run left alone (SAC and TD3)") {
+  for (const char* algo : {"sac", "td3"}) {
+    for (const char* env : {"Hopper-v4", "Pendulum-v1"}) {
+      CAPTURE(algo);
+      CAPTURE(env);
+      Trainer straight(small(env, algo), make_task(env));
+      auto rows_straight = run_to(straight, 600);
+      const std::string a = scratch(std::string("straight_") + algo + env + ".h5").string();
+      write_checkpoint(a, straight, kConfig, rows_straight);
+
+      Trainer first(small(env, algo), make_task(env));
+      auto rows = run_to(first, 300);
+      const std::string mid = scratch(std::string("mid_") + algo + env + ".h5").string();
+      write_checkpoint(mid, first, kConfig, rows);
+      Trainer second(small(env, algo), make_task(env));
+      auto restored = read_checkpoint(mid, second, kConfig);
+      CHECK(restored.size() == rows.size());
+      CHECK(second.env_steps() == 300);
+      auto more = run_to(second, 600);
+      restored.insert(restored.end(), more.begin(), more.end());
+      const std::string b = scratch(std::string("resumed_") + algo + env + ".h5").string();
+      write_checkpoint(b, second, kConfig, restored);
+
+      CHECK(checkpoint_digest(a) == checkpoint_digest(b));
+      CHECK(checkpoint_digest(a) != checkpoint_digest(mid));
+      REQUIRE(restored.size() == rows_straight.size());
+      for (size_t i = 0; i < restored.size(); ++i) {
+        CHECK(restored[i].step == rows_straight[i].step);
+        for (size_t k = 0; k < restored[i].values.size(); ++k) {
+          const auto& [name, v] = restored[i].values[k];
+          if (name == "time/wall_s" || name == "time/sps") continue;
+          const double w = rows_straight[i].values[k].second;
+          CHECK(((std::isnan(v) && std::isnan(w)) || v == w));
+        }
+      }
+    }
+  }
+}
+
+TEST_CASE("the digest covers the future-determining state only, and any change to it") {
+  const std::string& good = good_checkpoint();
+  const std::string wall = tampered("wall.h5", [](h5::File& f) {
+    const double w = 12345.0;
+    f.open_dataset("meta/wall_s").write_all<double>({&w, 1});
+  });
+  CHECK(checkpoint_digest(wall) == checkpoint_digest(good));
+  const std::string rng = tampered("rng.h5", [](h5::File& f) {
+    auto v = f.read<std::uint64_t>("state/rng/learner");
+    v[0] ^= 1;
+    f.open_dataset("state/rng/learner").write_all<std::uint64_t>(v);
+  });
+  CHECK(checkpoint_digest(rng) != checkpoint_digest(good));
+}
+
+TEST_CASE("bad checkpoint files are rejected with the file and the problem named") {
+  const std::string& good = good_checkpoint();
+  CHECK(load_error(good) == "");
+
+  SUBCASE("truncated") {
+    const std::string p = scratch("truncated.h5").string();
+    fs::copy_file(good, p, fs::copy_options::overwrite_existing);
+    fs::resize_file(p, fs::file_size(p) * 6 / 10);
+    const std::string e = load_error(p);
+    CHECK(e.find(p) != std::string::npos);
+    CHECK(e.find("truncated") != std::string::npos);
+  }
+  SUBCASE("one flipped bit") {
+    const std::string p = scratch("flipped.h5").string();
+    fs::copy_file(good, p, fs::copy_options::overwrite_existing);
+    {
+      std::fstream f(p, std::ios::in | std::ios::out | std::ios::binary);
+      f.seekg(static_cast<std::streamoff>(fs::file_size(p) / 2));
+      char c = 0;
+      f.read(&c, 1);
+      c = static_cast<char>(c ^ 0x10);
+      f.seekp(static_cast<std::streamoff>(fs::file_size(p) / 2));
+      f.write(&c, 1);
+    }
+    const std::string e = load_error(p);
+    CHECK(e.find(p) != std::string::npos);
+    CHECK(e.find("checksum mismatch") != std::string::npos);
+  }
+  SUBCASE("a damaged seal") {
+    const std::string p = scratch("seal.h5").string();
+    fs::copy_file(good, p, fs::copy_options::overwrite_existing);
+    {
+      std::fstream f(p, std::ios::in | std::ios::out | std::ios::binary);
+      f.seekp(3);
+      f.write("X", 1);
+    }
+    CHECK(load_error(p).find("no valid curio seal") != std::string::npos);
+  }
+  SUBCASE("a newer schema version") {
+    const std::string p = tampered("version.h5", [](h5::File& f) { f.write_int_attr("schema_version", 99); });
+    const std::string e = load_error(p);
+    CHECK(e.find(p) != std::string::npos);
+    CHECK(e.find("99") != std::string::npos);
+  }
+  SUBCASE("another kind of curio file") {
+    const std::string p = tampered("kind.h5", [](h5::File& f) { f.write_string_attr("format", "curio.policy"); });
+    CHECK(load_error(p).find("curio.policy") != std::string::npos);
+  }
+  SUBCASE("another env") {
+    const std::string e = load_error(good, "Walker2d-v4");
+    CHECK(e.find("is for env Hopper-v4") != std::string::npos);
+    CHECK(e.find("Walker2d-v4") != std::string::npos);
+  }
+  SUBCASE("another algorithm") {
+    const std::string e = load_error(good, "Hopper-v4", "td3");
+    CHECK(e.find("is for algorithm sac") != std::string::npos);
+  }
+  SUBCASE("another configuration") {
+    const std::string e = load_error(good, "Hopper-v4", "sac", "# test configuration, edited\n");
+    CHECK(e.find("different configuration") != std::string::npos);
+  }
+  SUBCASE("NaN weights") {
+    const std::string p = tampered("nan.h5", [](h5::File& f) {
+      auto ds = f.open_dataset("state/agent/actor/W1");
+      std::vector<float> v(ds.element_count(), 0.1f);
+      v[7] = std::numeric_limits<float>::quiet_NaN();
+      ds.write_all<float>(v);
+    });
+    const std::string e = load_error(p);
+    CHECK(e.find("/state/agent/actor/W1") != std::string::npos);
+    CHECK(e.find("non-finite") != std::string::npos);
+  }
+  SUBCASE("a negative Adam second moment") {
+    const std::string p = tampered("adam.h5", [](h5::File& f) {
+      auto ds = f.open_dataset("state/agent/qf1_adam/exp_avg_sq/b0");
+      std::vector<float> v(ds.element_count(), -1.0f);
+      ds.write_all<float>(v);
+    });
+    CHECK(load_error(p).find("negative second moment") != std::string::npos);
+  }
+  SUBCASE("a dataset of the wrong shape, dtype or rank, or a missing one") {
+    const std::string shape = tampered("shape.h5", [](h5::File& f) {
+      f.remove("state/loop/obs");
+      std::vector<float> v(2 * 12, 0.f);
+      f.write<float>("state/loop/obs", v, {2, 12});
+    });
+    std::string e = load_error(shape);
+    CHECK(e.find("/state/loop/obs has shape 2x12, expected 2x11") != std::string::npos);
+    const std::string dtype = tampered("dtype.h5", [](h5::File& f) {
+      f.remove("state/agent/actor/W0");
+      std::vector<double> v(16 * 11, 0.0);
+      f.write<double>("state/agent/actor/W0", v, {16, 11});
+    });
+    e = load_error(dtype);
+    CHECK(e.find("/state/agent/actor/W0") != std::string::npos);
+    CHECK(e.find("float64") != std::string::npos);
+    const std::string rank = tampered("rank.h5", [](h5::File& f) {
+      f.remove("state/agent/actor/b0");
+      std::vector<float> v(16, 0.f);
+      f.write<float>("state/agent/actor/b0", v, {4, 4});
+    });
+    CHECK(load_error(rank).find("/state/agent/actor/b0 has shape 4x4, expected 16") != std::string::npos);
+    const std::string missing = tampered("missing_ds.h5", [](h5::File& f) { f.remove("state/replay/rewards"); });
+    CHECK(load_error(missing).find("/state/replay/rewards is missing") != std::string::npos);
+    const std::string cap = tampered("capacity.h5", [](h5::File& f) {
+      const std::int64_t c = 999;
+      f.open_dataset("state/replay/capacity").write_all<std::int64_t>({&c, 1});
+    });
+    CHECK(load_error(cap).find("replay capacity 999") != std::string::npos);
+  }
+  SUBCASE("inconsistent counters") {
+    const std::string p = tampered("counters.h5", [](h5::File& f) {
+      const std::int64_t steps = 301;
+      f.open_dataset("state/loop/env_steps").write_all<std::int64_t>({&steps, 1});
+    });
+    CHECK(load_error(p).find("env_steps") != std::string::npos);
+  }
+  SUBCASE("not an HDF5 file, an empty file, a missing file") {
+    const std::string text = scratch("text.h5").string();
+    std::ofstream(text) << "this is not a checkpoint\n";
+    CHECK(load_error(text).find("no valid curio seal") != std::string::npos);
+    CHECK(probe_file(text) == FileKind::kNotHdf5);
+    const std::string empty = scratch("empty.h5").string();
+    std::ofstream(empty).close();
+    CHECK(load_error(empty).find(empty) != std::string::npos);
+    CHECK(load_error(scratch("missing.h5").string()).find("cannot open") != std::string::npos);
+  }
+  SUBCASE("an unsealed HDF5 file (e.g. curves.h5)") {
+    const std::string p = scratch("plain.h5").string();
+    { h5::File f = h5::File::create(p); }
+    CHECK(probe_file(p) == FileKind::kHdf5);
+    CHECK(load_error(p).find("no valid curio seal") != std::string::npos);
+  }
+}
