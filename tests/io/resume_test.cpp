@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdio>
@@ -159,4 +160,75 @@ TEST_CASE("SIGKILL at random moments, then curio resume: the final state is bit-
   CHECK(identical == trials);
   fs::remove_all(ref);
   fs::remove(ref.string() + ".log");
+}
+
+TEST_CASE("resume skips a damaged latest checkpoint and continues from the one before") {
+  const fs::path dir = fresh_dir("fallback");
+  std::vector<std::string> a = {"train"};
+  a.insert(a.end(), kRunArgs.begin(), kRunArgs.end());
+  a.insert(a.end(), {"--out", dir.string(), "--set", "run.steps=1200"});
+  REQUIRE(finish(spawn(a, dir.string() + ".log")) == 0);
+  const fs::path last = dir / "checkpoints" / "ckpt-000000001200.h5";
+  REQUIRE(fs::exists(last));
+  // damage the newest checkpoint, then resume: the run is complete at 1200 steps, but resume must
+  // first get past the damaged file (reported) to the checkpoint at 900
+  {
+    std::fstream f(last, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(fs::file_size(last) - 100));
+    f.write("garbage", 7);
+  }
+  const std::string out = capture(std::string(CURIO_BINARY) + " resume " + dir.string());
+  CHECK(out.find("skipping " + last.string()) != std::string::npos);
+  CHECK(out.find("checksum mismatch") != std::string::npos);
+  CHECK(out.find("continuing " + dir.string() + " from step 900") != std::string::npos);
+  CHECK(std::count(out.begin(), out.end(), '\n') > 2);
+  fs::remove_all(dir);
+  fs::remove(dir.string() + ".log");
+}
+
+TEST_CASE("curio info: a readable summary, the digest, and clean rejection of bad files") {
+  const fs::path dir = fresh_dir("info");
+  std::vector<std::string> a = {"train"};
+  a.insert(a.end(), kRunArgs.begin(), kRunArgs.end());
+  a.insert(a.end(), {"--out", dir.string(), "--set", "run.steps=600", "--set", "replay.snapshot=true"});
+  REQUIRE(finish(spawn(a, dir.string() + ".log")) == 0);
+  const std::string ck = (dir / "checkpoints" / "ckpt-000000000600.h5").string();
+  const std::string bin = std::string(CURIO_BINARY);
+  std::string out = capture(bin + " info " + ck);
+  for (const char* s : {"curio.checkpoint (schema version 1)", "sealed, SHA-256 verified", "Hopper-v4", "sac",
+                        "env steps        600", "600 of 5000 transitions", "config:"})
+    CHECK(out.find(s) != std::string::npos);
+  out = capture(bin + " info --digest " + ck);
+  CHECK(out.size() == std::string("digest: ").size() + 64 + 1);
+  CHECK(capture(bin + " info " + (dir / "curves.h5").string()).find("curio.curves") != std::string::npos);
+  CHECK(capture(bin + " info " + (dir / "policy.h5").string()).find("curio.policy") != std::string::npos);
+  CHECK(capture(bin + " info " + (dir / "replay-600.h5").string()).find("curio.replay") != std::string::npos);
+
+  // bad files: a message naming the file and the problem, exit code 2, never a signal
+  const fs::path bad = dir / "bad.h5";
+  auto rc = [&](const std::string& args) {
+    const int status = std::system((bin + " " + args + " > /dev/null 2>&1").c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  fs::copy_file(ck, bad);
+  fs::resize_file(bad, fs::file_size(bad) / 2);
+  CHECK(capture(bin + " info " + bad.string()).find("(truncated)") != std::string::npos);
+  CHECK(rc("info " + bad.string()) == 2);
+  std::ofstream(bad, std::ios::trunc) << "random text";
+  CHECK(capture(bin + " info " + bad.string()).find("is not an HDF5 file") != std::string::npos);
+  CHECK(rc("info --digest " + bad.string()) == 2);
+  CHECK(capture(bin + " info --digest " + (dir / "curves.h5").string()).find("not sealed") != std::string::npos);
+
+  // the files read in Python the way D4RL and plotting users read them
+  if (fs::exists("/usr/bin/python3")) {
+    const std::string py = "/usr/bin/python3 " + std::string(CURIO_SOURCE_DIR) + "/scripts/";
+    out = capture(py + "check_replay.py " + (dir / "replay-600.h5").string());
+    CHECK(out.find("\"n\": 600") != std::string::npos);
+    const fs::path png = dir / "curves.png";
+    capture(py + "plot_curves.py " + dir.string() + " --out " + png.string());
+    CHECK(fs::exists(png));
+    CHECK(fs::file_size(png) > 1000);
+  }
+  fs::remove_all(dir);
+  fs::remove(dir.string() + ".log");
 }
