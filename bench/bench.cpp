@@ -15,6 +15,7 @@ namespace curio {
 void add_env_bench_command(CLI::App& bench);
 void add_update_bench_command(CLI::App& bench);
 void add_train_bench_command(CLI::App& bench);
+void add_checkpoint_bench_command(CLI::App& bench);
 
 double now_seconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -59,6 +60,7 @@ void add_bench_commands(CLI::App& app) {
   add_env_bench_command(*bench);
   add_update_bench_command(*bench);
   add_train_bench_command(*bench);
+  add_checkpoint_bench_command(*bench);
 }
 
 }  // namespace curio
