@@ -140,6 +140,10 @@ TEST_CASE("SIGKILL at random moments, then curio resume: the final state is bit-
     else kill_after = std::uniform_real_distribution<double>(0.0, ref_seconds)(gen);
     const int first = finish(spawn(a, log, fault), kill_after);
     INFO("trial " << t << ": fault '" << fault << "', kill after " << kill_after << " s, first exit " << first);
+    // what the killed run left is readable: curves.h5 up to its last flush
+    if (fs::exists(dir / "curves.h5"))
+      CHECK(capture(std::string(CURIO_BINARY) + " info " + (dir / "curves.h5").string()).find("curio.curves") !=
+            std::string::npos);
     // resume until the run completes; one more random kill during the first resume
     int code = finish(spawn({"resume", dir.string()}, log),
                       std::uniform_real_distribution<double>(0.0, ref_seconds)(gen));
@@ -149,6 +153,12 @@ TEST_CASE("SIGKILL at random moments, then curio resume: the final state is bit-
     const std::string d = digest(dir);
     CHECK(d == ref_digest);
     CHECK(progress_rows(dir) == ref_rows);
+    const auto rows_line = [](const fs::path& run) {
+      const std::string info = capture(std::string(CURIO_BINARY) + " info " + (run / "curves.h5").string());
+      const auto at = info.find("\nrows");
+      return at == std::string::npos ? std::string("?") : info.substr(at, info.find('\n', at + 1) - at);
+    };
+    CHECK(rows_line(dir) == rows_line(ref));
     // no temporary files survive a completed resume
     for (const auto& e : fs::directory_iterator(dir / "checkpoints"))
       CHECK(e.path().filename().string().find(".tmp") == std::string::npos);
@@ -219,11 +229,17 @@ TEST_CASE("curio info: a readable summary, the digest, and clean rejection of ba
   CHECK(rc("info --digest " + bad.string()) == 2);
   CHECK(capture(bin + " info --digest " + (dir / "curves.h5").string()).find("not sealed") != std::string::npos);
 
+  // export-replay writes the same rows from the newest checkpoint
+  out = capture(bin + " export-replay " + dir.string() + " --out " + (dir / "exported.h5").string());
+  CHECK(out.find("600 transitions, step 600") != std::string::npos);
+
   // the files read in Python the way D4RL and plotting users read them
   if (fs::exists("/usr/bin/python3")) {
     const std::string py = "/usr/bin/python3 " + std::string(CURIO_SOURCE_DIR) + "/scripts/";
     out = capture(py + "check_replay.py " + (dir / "replay-600.h5").string());
     CHECK(out.find("\"n\": 600") != std::string::npos);
+    const std::string exported = capture(py + "check_replay.py " + (dir / "exported.h5").string());
+    CHECK(exported.find("\"n\": 600") != std::string::npos);
     const fs::path png = dir / "curves.png";
     capture(py + "plot_curves.py " + dir.string() + " --out " + png.string());
     CHECK(fs::exists(png));
