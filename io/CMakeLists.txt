@@ -1,6 +1,6 @@
 # io: the outside world — command-line commands, CSV, HDF5, TOML config, progress, curves.
 add_library(curio_io STATIC commands.cpp csv.cpp config.cpp hdf5.cpp curves.cpp progress.cpp
-  agent_file.cpp train_config.cpp train_command.cpp checksum.cpp checkpoint.cpp replay_file.cpp info_command.cpp)
+  agent_file.cpp train_config.cpp train_command.cpp checksum.cpp checkpoint.cpp replay_file.cpp info_command.cpp atomic_file.cpp)
 add_library(curio::io ALIAS curio_io)
 target_link_libraries(curio_io PUBLIC curio::algorithms curio::envs curio::engine)
 curio_target_defaults(curio_io)

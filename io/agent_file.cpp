@@ -10,18 +10,11 @@
 #include <vector>
 
 #include "engine/error.hpp"
+#include "io/atomic_file.hpp"
 #include "io/hdf5.hpp"
 
 namespace curio {
 namespace {
-
-void fsync_path(const std::string& path, bool directory) {
-  const int fd = ::open(path.c_str(), directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
-  if (fd < 0) throw Error("cannot open " + path + " to fsync it");
-  const int rc = ::fsync(fd);
-  ::close(fd);
-  if (rc != 0) throw Error("fsync of " + path + " failed");
-}
 
 std::string parent_group(const std::string& path) {
   const auto slash = path.rfind('/');
@@ -55,12 +48,9 @@ void save_agent(Agent& agent, const std::string& path, const std::string& config
           f.write<float>(p, row_major, {static_cast<h5::Size>(rows), static_cast<h5::Size>(cols)});
         },
         [&](const std::string& name, std::int64_t& v) { f.write_int_attr("agent." + name, v); });
-    f.flush();
+    f.close();
   }
-  fsync_path(tmp, false);
-  std::filesystem::rename(tmp, path);
-  fsync_path(std::filesystem::path(path).parent_path().empty() ? "." : std::filesystem::path(path).parent_path().string(),
-             true);
+  publish_file(tmp, path);
 }
 
 void load_agent(Agent& agent, const std::string& path, const std::string& env_id) {

@@ -15,6 +15,7 @@
 
 #include "engine/error.hpp"
 #include "engine/mujoco_support.hpp"
+#include "io/atomic_file.hpp"
 #include "io/checksum.hpp"
 #include "io/hdf5.hpp"
 
@@ -29,19 +30,6 @@ constexpr int kProbeRows = 8;
 constexpr const char* kFormat = "curio.checkpoint";
 
 Size sz(std::int64_t v) { return static_cast<Size>(v); }
-
-void fsync_path(const std::string& path, bool directory) {
-  const int fd = ::open(path.c_str(), directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
-  if (fd < 0) throw Error("cannot open " + path + " to fsync it");
-  const int rc = ::fsync(fd);
-  ::close(fd);
-  if (rc != 0) throw Error("fsync of " + path + " failed");
-}
-
-std::string parent_dir(const std::string& path) {
-  const fs::path p = fs::path(path).parent_path();
-  return p.empty() ? "." : p.string();
-}
 
 // ---- small typed writes and checked reads ---------------------------------------------------
 
@@ -408,7 +396,7 @@ void write_checkpoint(const std::string& path, Trainer& t, const std::string& co
     write_curves(f, rows);
     put_f64(f, "meta/wall_s", ls.wall_s);
     f.close();
-    seal_file(tmp);
+    seal_file(tmp);  // fsyncs
     fs::rename(tmp, path);
   } catch (...) {
     std::error_code ec;

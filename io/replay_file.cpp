@@ -4,6 +4,8 @@
 // however large the buffer is.
 #include "io/replay_file.hpp"
 
+#include "io/atomic_file.hpp"
+
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -26,15 +28,6 @@ namespace {
 constexpr std::string_view kFormat = "curio.replay";
 constexpr std::int64_t kSchemaVersion = 1;
 constexpr std::int64_t kBlockRows = 65536;  // rows per H5Dwrite call
-
-void fsync_path(const std::string& path, bool directory) {
-  const int fd = ::open(path.c_str(), directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
-  if (fd < 0) throw Error("cannot open " + path + " to fsync it: " + std::strerror(errno));
-  const int rc = ::fsync(fd);
-  const int err = errno;
-  ::close(fd);
-  if (rc != 0) throw Error("fsync of " + path + " failed: " + std::strerror(err));
-}
 
 // chunked + shuffle + gzip(1) + fletcher32; an empty dataset is written contiguous (HDF5 cannot
 // chunk a fixed zero-row extent, and the wrappers leave it contiguous anyway), so say so here
@@ -163,21 +156,12 @@ void write_replay_snapshot(const ReplayBuffer& rb, const std::string& path, cons
   const std::string tmp = path + ".tmp";
   try {
     write_snapshot_file(rb, tmp, info);
-    fsync_path(tmp, false);
   } catch (...) {
     std::error_code ignored;
     std::filesystem::remove(tmp, ignored);
     throw;
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw Error("cannot rename " + tmp + " to " + path + ": " + ec.message());
-  }
-  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
-  fsync_path(parent.empty() ? "." : parent.string(), true);
+  publish_file(tmp, path);
 }
 
 ReplaySnapshotSummary read_replay_snapshot_summary(const std::string& path) {

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "support/io_support.hpp"
 #include "algorithms/trainer.hpp"
 #include "engine/error.hpp"
 #include "envs/registry.hpp"
@@ -19,6 +20,8 @@
 #include "io/hdf5.hpp"
 
 using namespace curio;
+using curio::test::contains;
+using curio::test::error_of;
 namespace fs = std::filesystem;
 
 namespace {
@@ -55,17 +58,6 @@ std::vector<LogRow> run_to(Trainer& t, std::int64_t steps) {
     while (t.pop_row(r)) rows.push_back(r);
   }
   return rows;
-}
-
-// the message of the Error that f throws ("" when it does not throw)
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 const std::string kConfig = "# test configuration\n";

@@ -7,10 +7,13 @@
 #include <fstream>
 #include <string>
 
+#include "support/io_support.hpp"
 #include "engine/error.hpp"
 #include "io/config.hpp"
 
 using namespace curio;
+using curio::test::contains;
+using curio::test::error_of;
 
 namespace {
 
@@ -45,19 +48,6 @@ struct TempToml {
     std::filesystem::remove_all(dir, ec);
   }
 };
-
-// the message of the curio::Error that `f` throws ("" when it throws nothing)
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
-bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
 }  // namespace
 

@@ -14,39 +14,21 @@
 #include <string>
 #include <vector>
 
+#include "support/io_support.hpp"
 #include "engine/error.hpp"
 #include "io/curves.hpp"
 
 using namespace curio;
+using curio::test::contains;
+using curio::test::error_of;
 
 namespace {
-
-struct TempDir {
-  std::filesystem::path dir;
-  TempDir() {
-    static int counter = 0;
-    dir = std::filesystem::temp_directory_path() /
-          ("curio_curves_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-    std::filesystem::create_directories(dir);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(dir, ec);
-  }
-  std::string file(const std::string& name) const { return (dir / name).string(); }
+struct TempDir : curio::test::TempDir {
+  TempDir() : curio::test::TempDir("curio_curves_test") {}
 };
+}  // namespace
 
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
-bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+namespace {
 
 const std::vector<std::string> kMetrics = {"eval/return_mean", "eval/return_std", "train/qf1_loss", "train/alpha"};
 

@@ -12,42 +12,23 @@
 #include <string>
 #include <vector>
 
+#include "support/io_support.hpp"
 #include "engine/error.hpp"
 #include "engine/replay.hpp"
 #include "io/hdf5.hpp"
 #include "io/replay_file.hpp"
 
 using namespace curio;
+using curio::test::contains;
+using curio::test::error_of;
 
 namespace {
-
-// a fresh temporary directory, removed afterwards
-struct TempDir {
-  std::filesystem::path dir;
-  TempDir() {
-    static int counter = 0;
-    dir = std::filesystem::temp_directory_path() /
-          ("curio_replay_file_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-    std::filesystem::create_directories(dir);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(dir, ec);
-  }
-  std::string file(const std::string& name) const { return (dir / name).string(); }
+struct TempDir : curio::test::TempDir {
+  TempDir() : curio::test::TempDir("curio_replay_file_test") {}
 };
+}  // namespace
 
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
-bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+namespace {
 
 // the k-th transition added to a buffer (distinct, exact float values, including -0 and a
 // subnormal so that only a bitwise copy compares equal)

@@ -1,0 +1,18 @@
+#pragma once
+// Publishing files atomically (io-and-reliability.md §2.4): a file is written under a temporary
+// name in its final directory, closed and fsynced, then renamed over the final name, and the
+// directory is fsynced so that the rename itself survives a power cut. Readers see the old file
+// or the new one, never a torn one.
+#include <string>
+
+namespace curio {
+
+// fsync a file or (directory = true) a directory; throws curio::Error naming the path
+void fsync_path(const std::string& path, bool directory);
+// the directory holding path ("." for a bare file name)
+std::string parent_dir(const std::string& path);
+// fsync tmp, rename it over path and fsync the directory; on failure tmp is removed and
+// curio::Error names both paths. tmp must be closed and in path's directory.
+void publish_file(const std::string& tmp, const std::string& path);
+
+}  // namespace curio

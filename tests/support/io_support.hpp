@@ -1,0 +1,44 @@
+#pragma once
+// Helpers shared by the io tests: a temporary directory removed afterwards, the message of a
+// curio::Error a call throws, and substring search.
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
+
+#include "engine/error.hpp"
+
+namespace curio::test {
+
+// a fresh directory under the system's temporary directory, removed with everything in it
+struct TempDir {
+  std::filesystem::path dir;
+  explicit TempDir(const std::string& prefix = "curio_test") {
+    static int counter = 0;
+    dir = std::filesystem::temp_directory_path() /
+          (prefix + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    std::filesystem::create_directories(dir);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
+  }
+  std::string file(const std::string& name) const { return (dir / name).string(); }
+};
+
+// the message of the curio::Error that f throws ("" when it throws none)
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+inline bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+}  // namespace curio::test
