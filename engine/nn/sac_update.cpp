@@ -83,6 +83,10 @@ void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const 
   const S alpha = std::exp(st.log_alpha);
   m.alpha = static_cast<double>(alpha);
 
+  // Units of work: a network on a shard. The twin critics of a shard are separate units wherever
+  // both run on the same input (target, critic step, actor step), so that even one shard keeps
+  // two cores busy (small networks, Pendulum) and many shards balance better.
+
   // soft TD target from the target critics at a fresh sample a' ~ pi(.|s'), no gradient
   parallel_units(n_shards, [&](int s) {
     UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
@@ -91,15 +95,18 @@ void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const 
     mlp_forward(st.actor, next_obs, sh.actor);
     tanh_gaussian_forward(ws.squash, view(sh.actor.output()), cols(b.noise_next, sh.col0, sh.cols), head);
     detail::stack_rows(sh.critic_in_pi, next_obs, head.action);
-    const auto x_next = cview(sh.critic_in_pi);
-    mlp_forward(st.qf1_target, x_next, sh.critic[0]);
-    mlp_forward(st.qf2_target, x_next, sh.critic[1]);
-    sac_target(cols(b.rewards, sh.col0, sh.cols), cols(b.dones, sh.col0, sh.cols), view(sh.critic[0].output()),
-               view(sh.critic[1].output()), cview(head.log_prob), gamma, alpha,
-               view(sh.y));
     // the critics' input [s; a] of the mini-batch
     detail::stack_rows(sh.critic_in, cols(b.obs, sh.col0, sh.cols), cols(b.actions, sh.col0, sh.cols));
   });
+  parallel_units(2 * n_shards, [&](int unit) {
+    UpdateShard<S>& sh = ws.shards[static_cast<size_t>(unit / 2)];
+    mlp_forward(unit % 2 == 0 ? st.qf1_target : st.qf2_target, cview(sh.critic_in_pi), sh.critic[unit % 2]);
+  });
+  for (int s = 0; s < n_shards; ++s) {
+    UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
+    sac_target(cols(b.rewards, sh.col0, sh.cols), cols(b.dones, sh.col0, sh.cols), view(sh.critic[0].output()),
+               view(sh.critic[1].output()), cview(ws.heads[static_cast<size_t>(s)].log_prob), gamma, alpha, view(sh.y));
+  }
 
   // twin-critic TD step
   // (the target critics' Polyak step is fused into its Adam pass; the actor step does not read them)
@@ -122,25 +129,37 @@ void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const 
   if (m.actor_updated) {
     const S target_entropy =
         static_cast<S>(std::isnan(p.target_entropy) ? -static_cast<double>(p.act_dim) : p.target_entropy);
+    // a = tanh-Gaussian sample at s, through both critics
+    parallel_units(n_shards, [&](int s) {
+      UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
+      const auto obs = cols(b.obs, sh.col0, sh.cols);
+      mlp_forward(st.actor, obs, sh.actor);
+      tanh_gaussian_forward(ws.squash, view(sh.actor.output()), cols(b.noise_pi, sh.col0, sh.cols),
+                            ws.heads[static_cast<size_t>(s)]);
+      detail::stack_rows(sh.critic_in_pi, obs, ws.heads[static_cast<size_t>(s)].action);
+    });
+    parallel_units(2 * n_shards, [&](int unit) {
+      UpdateShard<S>& sh = ws.shards[static_cast<size_t>(unit / 2)];
+      mlp_forward(unit % 2 == 0 ? st.qf1 : st.qf2, cview(sh.critic_in_pi), sh.critic[unit % 2]);
+    });
+    // J = (1/B) sum alpha log pi - min q; dJ/da through the critics' input gradients
+    for (int s = 0; s < n_shards; ++s) {
+      UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
+      TanhGaussianCache<S>& head = ws.heads[static_cast<size_t>(s)];
+      head.zero_grads();
+      sh.actor_loss = static_cast<double>(sac_actor_loss(view(sh.critic[0].output()), view(sh.critic[1].output()),
+                                                         head, alpha, inv_batch, view(sh.g_q[0]), view(sh.g_q[1])));
+    }
+    parallel_units(2 * n_shards, [&](int unit) {
+      UpdateShard<S>& sh = ws.shards[static_cast<size_t>(unit / 2)];
+      const int i = unit % 2;
+      mlp_backward(i == 0 ? st.qf1 : st.qf2, cview(sh.critic_in_pi), sh.critic[i], cview(sh.g_q[i]),
+                   static_cast<S*>(nullptr), true);
+    });
     parallel_units(n_shards, [&](int s) {
       UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
       TanhGaussianCache<S>& head = ws.heads[static_cast<size_t>(s)];
       const auto obs = cols(b.obs, sh.col0, sh.cols);
-      // a = tanh-Gaussian sample at s, through both critics
-      mlp_forward(st.actor, obs, sh.actor);
-      tanh_gaussian_forward(ws.squash, view(sh.actor.output()), cols(b.noise_pi, sh.col0, sh.cols), head);
-      detail::stack_rows(sh.critic_in_pi, obs, head.action);
-      const auto x_pi = cview(sh.critic_in_pi);
-      mlp_forward(st.qf1, x_pi, sh.critic[0]);
-      mlp_forward(st.qf2, x_pi, sh.critic[1]);
-      // J = (1/B) sum alpha log pi - min q; dJ/da through the critics' input gradients
-      head.zero_grads();
-      sh.actor_loss = static_cast<double>(sac_actor_loss(view(sh.critic[0].output()), view(sh.critic[1].output()),
-                                                         head, alpha, inv_batch, view(sh.g_q[0]), view(sh.g_q[1])));
-      mlp_backward(st.qf1, x_pi, sh.critic[0], cview(sh.g_q[0]), static_cast<S*>(nullptr),
-                   true);
-      mlp_backward(st.qf2, x_pi, sh.critic[1], cview(sh.g_q[1]), static_cast<S*>(nullptr),
-                   true);
       head.g_action = sh.critic[0].grad_input.bottomRows(p.act_dim) + sh.critic[1].grad_input.bottomRows(p.act_dim);
       tanh_gaussian_backward(ws.squash, head);
       mlp_backward(st.actor, obs, sh.actor, cview(head.grad_raw), sh.grad_actor.data(),
