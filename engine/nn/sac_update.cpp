@@ -48,7 +48,12 @@ SacWorkspace<S>::SacWorkspace(const SacParams& p)
     : squash(squash_of<S>(p)),
       shards(detail::make_shards<S>(p.batch_size, p.n_shards, p.obs_dim, p.act_dim, MlpLayout(sac_actor_spec(p)),
                                     MlpLayout(sac_critic_spec(p)))) {
-  for (const auto& sh : shards) heads.emplace_back(p.act_dim, sh.cols);
+  for (const auto& sh : shards) {
+    heads.emplace_back(p.act_dim, sh.cols);
+    heads_pi.emplace_back(p.act_dim, sh.cols);
+    actor_pi.emplace_back(MlpLayout(sac_actor_spec(p)), sh.cols);
+    critic_in_actor.push_back(Matrix<S>::Zero(p.obs_dim + p.act_dim, sh.cols));
+  }
   const Index n_critic = MlpLayout(sac_critic_spec(p)).n_params();
   grad_qf = {Vector<S>::Zero(n_critic), Vector<S>::Zero(n_critic)};
   grad_actor = Vector<S>::Zero(MlpLayout(sac_actor_spec(p)).n_params());
@@ -87,9 +92,21 @@ void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const 
   // both run on the same input (target, critic step, actor step), so that even one shard keeps
   // two cores busy (small networks, Pendulum) and many shards balance better.
 
-  // soft TD target from the target critics at a fresh sample a' ~ pi(.|s'), no gradient
-  parallel_units(n_shards, [&](int s) {
+  // the actor's samples: a' ~ pi(.|s') for the target and, on actor updates, a ~ pi(.|s) for the
+  // actor step (the same actor parameters; two units per shard)
+  m.actor_updated = st.n_updates % p.policy_frequency == 0;
+  parallel_units((m.actor_updated ? 2 : 1) * n_shards, [&](int unit) {
+    const int s = m.actor_updated ? unit / 2 : unit;
     UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
+    if (m.actor_updated && unit % 2 == 1) {
+      const auto obs = cols(b.obs, sh.col0, sh.cols);
+      TanhGaussianCache<S>& head = ws.heads_pi[static_cast<size_t>(s)];
+      MlpCache<S>& cache = ws.actor_pi[static_cast<size_t>(s)];
+      mlp_forward(st.actor, obs, cache);
+      tanh_gaussian_forward(ws.squash, view(cache.output()), cols(b.noise_pi, sh.col0, sh.cols), head);
+      detail::stack_rows(ws.critic_in_actor[static_cast<size_t>(s)], obs, head.action);
+      return;
+    }
     TanhGaussianCache<S>& head = ws.heads[static_cast<size_t>(s)];
     const auto next_obs = cols(b.next_obs, sh.col0, sh.cols);
     mlp_forward(st.actor, next_obs, sh.actor);
@@ -98,6 +115,7 @@ void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const 
     // the critics' input [s; a] of the mini-batch
     detail::stack_rows(sh.critic_in, cols(b.obs, sh.col0, sh.cols), cols(b.actions, sh.col0, sh.cols));
   });
+  // soft TD target from the target critics at a', no gradient
   parallel_units(2 * n_shards, [&](int unit) {
     UpdateShard<S>& sh = ws.shards[static_cast<size_t>(unit / 2)];
     mlp_forward(unit % 2 == 0 ? st.qf1_target : st.qf2_target, cview(sh.critic_in_pi), sh.critic[unit % 2]);
@@ -125,27 +143,19 @@ void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const 
   m.qf_loss = 0.5 * (m.qf1_loss + m.qf2_loss);
 
   // actor and temperature, with the updated critics
-  m.actor_updated = st.n_updates % p.policy_frequency == 0;
   if (m.actor_updated) {
     const S target_entropy =
         static_cast<S>(std::isnan(p.target_entropy) ? -static_cast<double>(p.act_dim) : p.target_entropy);
-    // a = tanh-Gaussian sample at s, through both critics
-    parallel_units(n_shards, [&](int s) {
-      UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
-      const auto obs = cols(b.obs, sh.col0, sh.cols);
-      mlp_forward(st.actor, obs, sh.actor);
-      tanh_gaussian_forward(ws.squash, view(sh.actor.output()), cols(b.noise_pi, sh.col0, sh.cols),
-                            ws.heads[static_cast<size_t>(s)]);
-      detail::stack_rows(sh.critic_in_pi, obs, ws.heads[static_cast<size_t>(s)].action);
-    });
+    // a = the tanh-Gaussian sample at s drawn above, through both (updated) critics
     parallel_units(2 * n_shards, [&](int unit) {
       UpdateShard<S>& sh = ws.shards[static_cast<size_t>(unit / 2)];
-      mlp_forward(unit % 2 == 0 ? st.qf1 : st.qf2, cview(sh.critic_in_pi), sh.critic[unit % 2]);
+      mlp_forward(unit % 2 == 0 ? st.qf1 : st.qf2, cview(ws.critic_in_actor[static_cast<size_t>(unit / 2)]),
+                  sh.critic[unit % 2]);
     });
     // J = (1/B) sum alpha log pi - min q; dJ/da through the critics' input gradients
     for (int s = 0; s < n_shards; ++s) {
       UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
-      TanhGaussianCache<S>& head = ws.heads[static_cast<size_t>(s)];
+      TanhGaussianCache<S>& head = ws.heads_pi[static_cast<size_t>(s)];
       head.zero_grads();
       sh.actor_loss = static_cast<double>(sac_actor_loss(view(sh.critic[0].output()), view(sh.critic[1].output()),
                                                          head, alpha, inv_batch, view(sh.g_q[0]), view(sh.g_q[1])));
@@ -153,16 +163,16 @@ void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const 
     parallel_units(2 * n_shards, [&](int unit) {
       UpdateShard<S>& sh = ws.shards[static_cast<size_t>(unit / 2)];
       const int i = unit % 2;
-      mlp_backward(i == 0 ? st.qf1 : st.qf2, cview(sh.critic_in_pi), sh.critic[i], cview(sh.g_q[i]),
-                   static_cast<S*>(nullptr), true);
+      mlp_backward(i == 0 ? st.qf1 : st.qf2, cview(ws.critic_in_actor[static_cast<size_t>(unit / 2)]), sh.critic[i],
+                   cview(sh.g_q[i]), static_cast<S*>(nullptr), true);
     });
     parallel_units(n_shards, [&](int s) {
       UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
-      TanhGaussianCache<S>& head = ws.heads[static_cast<size_t>(s)];
+      TanhGaussianCache<S>& head = ws.heads_pi[static_cast<size_t>(s)];
       const auto obs = cols(b.obs, sh.col0, sh.cols);
       head.g_action = sh.critic[0].grad_input.bottomRows(p.act_dim) + sh.critic[1].grad_input.bottomRows(p.act_dim);
       tanh_gaussian_backward(ws.squash, head);
-      mlp_backward(st.actor, obs, sh.actor, cview(head.grad_raw), sh.grad_actor.data(),
+      mlp_backward(st.actor, obs, ws.actor_pi[static_cast<size_t>(s)], cview(head.grad_raw), sh.grad_actor.data(),
                    false);
       sh.log_prob_sum = static_cast<double>(head.log_prob.sum());
       sh.temperature_loss = static_cast<double>(

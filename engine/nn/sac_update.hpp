@@ -98,7 +98,12 @@ struct SacWorkspace {
   explicit SacWorkspace(const SacParams& p);
   SquashSpec<S> squash;
   std::vector<detail::UpdateShard<S>> shards;
-  std::vector<TanhGaussianCache<S>> heads;  // per shard
+  std::vector<TanhGaussianCache<S>> heads;  // per shard: the sample a' ~ pi(.|s') of the target
+  // per shard, the actor step's sample a ~ pi(.|s), drawn alongside the target's (both read the
+  // actor before it changes): its head, actor activations and critic input [s; a]
+  std::vector<TanhGaussianCache<S>> heads_pi;
+  std::vector<MlpCache<S>> actor_pi;
+  std::vector<Matrix<S>> critic_in_actor;
   std::array<Vector<S>, 2> grad_qf;         // (n_critic_params) reduced critic gradients
   Vector<S> grad_actor;                     // (n_actor_params) reduced actor gradient
   S grad_log_alpha = 0;

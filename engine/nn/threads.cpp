@@ -1,19 +1,133 @@
 #include "engine/nn/threads.hpp"
 
+#include <immintrin.h>
 #include <omp.h>
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
 
+// Two backends run the kernels' parallel units, with the same static assignment (unit u on thread
+// u mod T, or one contiguous range per thread), so both give the same bits:
+//  - "pool" (default): persistent workers that spin briefly on an atomic generation counter, then
+//    sleep on a condition variable. Dispatch and completion cost one cache-line round trip. Measured
+//    on the 2-core build VM: 0.3-0.5 us per dispatch against 3.1-3.6 us per OpenMP parallel region
+//    (libgomp, spinning workers; 21-23 us with OMP_WAIT_POLICY=passive). A SAC update has ~10 such
+//    regions, which at Pendulum's sizes (~110 us per update) decided whether a second core helps.
+//  - "openmp": one `omp parallel` per call (CURIO_NN_BACKEND=openmp), kept for comparison.
 namespace curio::nn {
 namespace {
+
 std::atomic<int> g_threads{1};
+
+bool use_openmp() {
+  static const bool v = [] {
+    const char* b = std::getenv("CURIO_NN_BACKEND");
+    return b && std::strcmp(b, "openmp") == 0;
+  }();
+  return v;
 }
+
+// spin this long for new work before sleeping (covers the gaps inside an update and between the
+// updates of small networks; long gaps, e.g. MuJoCo stepping on the same cores, sleep)
+constexpr auto kSpin = std::chrono::microseconds(50);
+
+class Pool {
+ public:
+  explicit Pool(int n_threads) : n_threads_(n_threads) {
+    for (int k = 1; k < n_threads; ++k) workers_.emplace_back([this, k] { work(k); });
+  }
+  ~Pool() {
+    {
+      std::lock_guard<std::mutex> lk(m_);
+      stop_ = true;
+      generation_.fetch_add(1);
+    }
+    cv_.notify_all();
+    for (auto& w : workers_) w.join();
+  }
+  int threads() const { return n_threads_; }
+
+  // run part(k) for k in [0, n_threads) with k = 0 on the calling thread; returns when all are done
+  void run(void (*part)(void*, int), void* ctx) {
+    part_ = part;
+    ctx_ = ctx;
+    pending_.store(n_threads_ - 1);
+    generation_.fetch_add(1);  // seq_cst: ordered before the read of sleepers_ below
+    if (sleepers_.load() > 0) {
+      std::lock_guard<std::mutex> lk(m_);
+      cv_.notify_all();
+    }
+    part(ctx, 0);
+    while (pending_.load(std::memory_order_acquire) != 0) _mm_pause();
+  }
+
+ private:
+  void work(int k) {
+    std::uint64_t seen = 0;
+    for (;;) {
+      // wait for a new generation: spin, then sleep
+      const auto until = std::chrono::steady_clock::now() + kSpin;
+      int spins = 0;
+      while (generation_.load(std::memory_order_acquire) == seen) {
+        _mm_pause();
+        if (++spins % 64 == 0 && std::chrono::steady_clock::now() > until) {
+          std::unique_lock<std::mutex> lk(m_);
+          sleepers_.fetch_add(1);
+          cv_.wait(lk, [&] { return generation_.load() != seen; });
+          sleepers_.fetch_sub(1);
+          break;
+        }
+      }
+      seen = generation_.load(std::memory_order_acquire);
+      if (stop_) return;
+      part_(ctx_, k);
+      pending_.fetch_sub(1, std::memory_order_release);
+    }
+  }
+
+  const int n_threads_;
+  std::vector<std::thread> workers_;
+  alignas(64) std::atomic<std::uint64_t> generation_{0};
+  alignas(64) std::atomic<int> pending_{0};
+  alignas(64) std::atomic<int> sleepers_{0};
+  void (*part_)(void*, int) = nullptr;
+  void* ctx_ = nullptr;
+  bool stop_ = false;
+  std::mutex m_;
+  std::condition_variable cv_;
+};
+
+std::mutex g_pool_mutex;
+std::unique_ptr<Pool> g_pool;
+
+Pool& pool() {
+  // rebuilt only when the thread count changes (set_threads); the hot path takes no lock after
+  // the pool exists with the right size
+  Pool* p = g_pool.get();
+  if (p && p->threads() == g_threads.load(std::memory_order_relaxed)) return *p;
+  std::lock_guard<std::mutex> lk(g_pool_mutex);
+  if (!g_pool || g_pool->threads() != g_threads.load()) {
+    g_pool.reset();
+    g_pool = std::make_unique<Pool>(g_threads.load());
+  }
+  return *g_pool;
+}
+
+}  // namespace
 
 void set_threads(int n_threads) {
   g_threads.store(std::max(1, n_threads));
   // a fixed team: the runtime never picks fewer threads behind our back
   omp_set_dynamic(0);
+  if (!use_openmp() && g_threads.load() > 1) pool();  // start the workers now, not inside an update
 }
 
 int threads() { return g_threads.load(std::memory_order_relaxed); }
@@ -26,8 +140,23 @@ void run_units(int n_units, void (*fn)(void*, int), void* ctx) {
     for (int u = 0; u < n_units; ++u) fn(ctx, u);
     return;
   }
+  if (use_openmp()) {
 #pragma omp parallel for num_threads(n_threads) schedule(static, 1)
-  for (int u = 0; u < n_units; ++u) fn(ctx, u);
+    for (int u = 0; u < n_units; ++u) fn(ctx, u);
+    return;
+  }
+  Pool& p = pool();
+  struct Job {
+    int n_units, stride;
+    void (*fn)(void*, int);
+    void* ctx;
+  } job{n_units, p.threads(), fn, ctx};
+  p.run(
+      [](void* c, int k) {
+        const Job& j = *static_cast<Job*>(c);
+        for (int u = k; u < j.n_units; u += j.stride) j.fn(j.ctx, u);
+      },
+      &job);
 }
 
 void run_ranges(std::int64_t n, std::int64_t grain, void (*fn)(void*, std::int64_t, std::int64_t), void* ctx) {
@@ -37,14 +166,32 @@ void run_ranges(std::int64_t n, std::int64_t grain, void (*fn)(void*, std::int64
     if (n > 0) fn(ctx, 0, n);
     return;
   }
+  if (use_openmp()) {
 #pragma omp parallel num_threads(n_threads)
-  {
-    const std::int64_t t = omp_get_thread_num();
-    const std::int64_t per = (n_grains + n_threads - 1) / n_threads;
-    const std::int64_t b = std::min(n, t * per * grain);
-    const std::int64_t e = std::min(n, (t + 1) * per * grain);
-    if (b < e) fn(ctx, b, e);
+    {
+      const std::int64_t t = omp_get_thread_num();
+      const std::int64_t per = (n_grains + n_threads - 1) / n_threads;
+      const std::int64_t b = std::min(n, t * per * grain);
+      const std::int64_t e = std::min(n, (t + 1) * per * grain);
+      if (b < e) fn(ctx, b, e);
+    }
+    return;
   }
+  // the cut depends on n_threads = min(threads, n_grains), as in the OpenMP form; pool threads
+  // beyond it get empty ranges
+  struct Job {
+    std::int64_t n, grain, per;
+    void (*fn)(void*, std::int64_t, std::int64_t);
+    void* ctx;
+  } job{n, grain, (n_grains + n_threads - 1) / n_threads, fn, ctx};
+  pool().run(
+      [](void* c, int k) {
+        const Job& j = *static_cast<Job*>(c);
+        const std::int64_t b = std::min(j.n, k * j.per * j.grain);
+        const std::int64_t e = std::min(j.n, (k + 1) * j.per * j.grain);
+        if (b < e) j.fn(j.ctx, b, e);
+      },
+      &job);
 }
 
 }  // namespace detail

@@ -6,6 +6,7 @@
 // on one shard and writes only its own buffers; shard gradients are summed in shard order; the
 // elementwise passes (reduction + Adam, Polyak) do not depend on how [0, n) is cut. So the thread
 // count changes the speed, never a bit of the result.
+#include <algorithm>
 #include <array>
 #include <vector>
 
@@ -114,13 +115,22 @@ void critic_step(const AdamConfig& cfg, std::array<Mlp<S>*, 2> qf, std::array<Ml
     mlp_backward(*qf[i], cview(sh.critic_in), c, cview(sh.g_q[i]), sh.grad_critic[i].data(), false);
   });
   const std::array<AdamStep<S>, 2> k{adam_begin(cfg, *adam[0]), adam_begin(cfg, *adam[1])};
-  parallel_ranges(qf[0]->params().size(), kGrain, [&](std::int64_t b, std::int64_t e) {
-    for (int i = 0; i < 2; ++i) {
-      reduce_range(*grad_sum[i], shards,
-                   [i](UpdateShard<S>& sh) -> const Vector<S>& { return sh.grad_critic[static_cast<size_t>(i)]; }, b, e);
-      adam_update(k[i], qf[i]->params().data(), grad_sum[i]->data(), adam[i]->m.data(), adam[i]->v.data(), b, e);
-      if (target[i]) polyak_update(qf[i]->params().data(), target[i]->params().data(), tau, b, e);
-    }
+  // units (critic i, range r of R): with unit u on thread u mod T, critic i's parameters, moments
+  // and targets stay on the core that ran its forward and backward passes (units 2 s + i above),
+  // instead of every range crossing both critics and both cores
+  const std::int64_t n = qf[0]->params().size();
+  const int n_ranges = std::max(1, threads() / 2);
+  const std::int64_t n_grains = (n + kGrain - 1) / kGrain;
+  const std::int64_t per = (n_grains + n_ranges - 1) / n_ranges;
+  parallel_units(2 * n_ranges, [&](int unit) {
+    const int i = unit % 2;
+    const std::int64_t r = unit / 2;
+    const std::int64_t b = std::min(n, r * per * kGrain), e = std::min(n, (r + 1) * per * kGrain);
+    if (b >= e) return;
+    reduce_range(*grad_sum[i], shards,
+                 [i](UpdateShard<S>& sh) -> const Vector<S>& { return sh.grad_critic[static_cast<size_t>(i)]; }, b, e);
+    adam_update(k[i], qf[i]->params().data(), grad_sum[i]->data(), adam[i]->m.data(), adam[i]->v.data(), b, e);
+    if (target[i]) polyak_update(qf[i]->params().data(), target[i]->params().data(), tau, b, e);
   });
 }
 
