@@ -1,5 +1,7 @@
-# nn: batched network kernels (MLP, policy heads, losses, Adam, Polyak, SAC/TD3 updates) on Eigen,
-# data-parallel with OpenMP. See engine/nn/eigen.hpp for why each Eigen setting is chosen.
+# nn: batched network kernels (MLP, policy heads, losses, Adam, Polyak, SAC/TD3 updates) on Eigen
+# and curio's AVX-512 sgemm, data-parallel over fixed units on a spinning worker pool (OpenMP as the
+# alternative backend, CURIO_NN_BACKEND=openmp; engine/nn/threads.cpp says why). See
+# engine/nn/eigen.hpp for why each Eigen setting is chosen.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE GLOBAL)
 find_package(OpenMP REQUIRED GLOBAL)
 
@@ -8,7 +10,7 @@ find_package(OpenMP REQUIRED GLOBAL)
 add_library(curio_nn_config INTERFACE)
 target_link_libraries(curio_nn_config INTERFACE Eigen3::Eigen)
 target_compile_definitions(curio_nn_config INTERFACE
-  EIGEN_DONT_PARALLELIZE                 # one scheduler only: OpenMP regions in engine/nn
+  EIGEN_DONT_PARALLELIZE                 # one scheduler only: engine/nn's own parallel units
   EIGEN_STACK_ALLOCATION_LIMIT=1048576)  # GEMM blocking buffers on the stack (eigen.hpp)
 # GCC 12 reports false 'may be used uninitialized' warnings inside avx512fintrin.h for Eigen's
 # AVX-512 packet code; they drown real warnings

@@ -1,5 +1,6 @@
 #pragma once
-// Threads of the learning kernels: OpenMP, set here and only here. Work is cut into units whose
+// Threads of the learning kernels, set here and only here (a worker pool, or OpenMP with
+// CURIO_NN_BACKEND=openmp; see threads.cpp). Work is cut into units whose
 // results do not depend on which thread runs them (a network on a fixed mini-batch shard, or a
 // fixed range of parameters), so the thread count changes speed, never results.
 #include <cstdint>
