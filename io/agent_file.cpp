@@ -11,6 +11,7 @@
 
 #include "engine/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/checksum.hpp"
 #include "io/hdf5.hpp"
 
 namespace curio {
@@ -26,7 +27,9 @@ std::string parent_group(const std::string& path) {
 void save_agent(Agent& agent, const std::string& path, const std::string& config_text, const std::string& env_id) {
   const std::string tmp = path + ".tmp";
   {
-    h5::File f = h5::File::create(tmp);
+    h5::FileOptions fo;
+    fo.userblock = kSealBytes;  // sealed like checkpoints: verified before libhdf5 reads it
+    h5::File f = h5::File::create(tmp, fo);
     h5::RootStamp stamp;
     stamp.format = "curio.policy";
     stamp.schema_version = 1;
@@ -50,10 +53,12 @@ void save_agent(Agent& agent, const std::string& path, const std::string& config
         [&](const std::string& name, std::int64_t& v) { f.write_int_attr("agent." + name, v); });
     f.close();
   }
+  seal_file(tmp);
   publish_file(tmp, path);
 }
 
 void load_agent(Agent& agent, const std::string& path, const std::string& env_id) {
+  verify_seal(path);
   h5::File f = h5::File::open_read(path);
   h5::expect_format(f, "curio.policy", 1);
   const std::string file_env = f.read_string_attr("env");

@@ -194,7 +194,7 @@ void verify_seal(const std::string& path) {
   Mapping m(path, /*writable=*/false);
   Seal s;
   if (m.size < kSealBytes || !parse_seal(m.bytes(), m.size, s))
-    throw Error("file " + path + ": has no valid curio seal (not a curio checkpoint, or its header is damaged)");
+    throw Error("file " + path + ": has no valid curio seal (not a curio checkpoint or policy file, or its header is damaged)");
   if (s.bytes != m.size)
     throw Error("file " + path + ": is " + std::to_string(m.size) + " bytes but was written with " +
                 std::to_string(s.bytes) + (m.size < s.bytes ? " (truncated)" : " (extended)"));
