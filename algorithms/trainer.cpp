@@ -81,11 +81,16 @@ void Trainer::step() {
     }
   }
 
-  // simulate
+  // simulate. When stepping takes long (MuJoCo tasks) the kernels' spinning workers are told to
+  // sleep first, so that they do not take cores from the env pool's threads; for cheap steps
+  // (Pendulum) they keep spinning and the next update starts without a wake-up
   const Batch* b;
   {
     Stopwatch sw(timing_.env);
+    if (last_env_seconds_ > 20e-6) nn::park_threads();
+    const double t0 = now();
     b = &pool_.step(actions_);
+    last_env_seconds_ = now() - t0;
   }
 
   // store; the next observations (reset rows for finished envs) become the current ones

@@ -127,6 +127,7 @@ class Trainer {
   std::deque<LogRow> rows_;
   LoopTiming timing_;
   double start_time_ = 0;
+  double last_env_seconds_ = 0;  // duration of the last pool step (timing only, never results)
 };
 
 }  // namespace curio

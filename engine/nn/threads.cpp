@@ -37,7 +37,13 @@ bool use_openmp() {
 
 // spin this long for new work before sleeping (covers the gaps inside an update and between the
 // updates of small networks; long gaps, e.g. MuJoCo stepping on the same cores, sleep)
-constexpr auto kSpin = std::chrono::microseconds(50);
+std::chrono::microseconds spin_time() {
+  static const std::chrono::microseconds v = [] {
+    const char* s = std::getenv("CURIO_NN_SPIN_US");
+    return std::chrono::microseconds(s ? std::max(0, std::atoi(s)) : 50);
+  }();
+  return v;
+}
 
 class Pool {
  public:
@@ -54,11 +60,13 @@ class Pool {
     for (auto& w : workers_) w.join();
   }
   int threads() const { return n_threads_; }
+  void park() { park_.store(true, std::memory_order_relaxed); }
 
   // run part(k) for k in [0, n_threads) with k = 0 on the calling thread; returns when all are done
   void run(void (*part)(void*, int), void* ctx) {
     part_ = part;
     ctx_ = ctx;
+    park_.store(false, std::memory_order_relaxed);
     pending_.store(n_threads_ - 1);
     generation_.fetch_add(1);  // seq_cst: ordered before the read of sleepers_ below
     if (sleepers_.load() > 0) {
@@ -74,11 +82,12 @@ class Pool {
     std::uint64_t seen = 0;
     for (;;) {
       // wait for a new generation: spin, then sleep
-      const auto until = std::chrono::steady_clock::now() + kSpin;
+      const auto until = std::chrono::steady_clock::now() + spin_time();
       int spins = 0;
       while (generation_.load(std::memory_order_acquire) == seen) {
         _mm_pause();
-        if (++spins % 64 == 0 && std::chrono::steady_clock::now() > until) {
+        if (park_.load(std::memory_order_relaxed) ||
+            (++spins % 64 == 0 && std::chrono::steady_clock::now() > until)) {
           std::unique_lock<std::mutex> lk(m_);
           sleepers_.fetch_add(1);
           cv_.wait(lk, [&] { return generation_.load() != seen; });
@@ -98,6 +107,7 @@ class Pool {
   alignas(64) std::atomic<std::uint64_t> generation_{0};
   alignas(64) std::atomic<int> pending_{0};
   alignas(64) std::atomic<int> sleepers_{0};
+  std::atomic<bool> park_{false};
   void (*part_)(void*, int) = nullptr;
   void* ctx_ = nullptr;
   bool stop_ = false;
@@ -131,6 +141,11 @@ void set_threads(int n_threads) {
 }
 
 int threads() { return g_threads.load(std::memory_order_relaxed); }
+
+void park_threads() {
+  Pool* p = g_pool.get();
+  if (p) p->park();
+}
 
 namespace detail {
 

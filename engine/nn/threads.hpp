@@ -11,6 +11,9 @@ namespace curio::nn {
 // threads used by the kernels' parallel regions (default 1); n_threads >= 1
 void set_threads(int n_threads);
 int threads();
+// let the pool's workers sleep now instead of spinning for more work: called before other
+// work that needs the cores (the env pool's MuJoCo steps); costs a wake-up at the next dispatch
+void park_threads();
 
 namespace detail {
 void run_units(int n_units, void (*fn)(void*, int), void* ctx);
