@@ -2,6 +2,9 @@
 """Same-run baseline for `curio bench update --algo sac`: the same SAC update in PyTorch (Debian's
 python3-torch 1.13, which runs on libtorch 1.13), on random data, one JSON line per run.
 
+Needs `apt-get install python3-torch libopenblas0-pthread` (not part of curio's dependencies;
+without OpenBLAS, Debian's torch falls back to the reference BLAS and runs ~10x slower).
+
     /usr/bin/python3 scripts/torch_sac_bench.py [--threads T] [--seconds S] [--obs-dim 17] [--act-dim 6]
                                                 [--hidden 256,256] [--batch 256]
 
