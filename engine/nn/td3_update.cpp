@@ -92,13 +92,18 @@ void td3_update(const Td3Params& p, Td3State<S>& st, Td3Workspace<S>& ws, const 
         head.action(i, j) = std::clamp(head.action(i, j) + n, ws.low(i), ws.high(i));
       }
     detail::stack_rows(sh.critic_in_pi, next_obs, head.action);
-    const auto x_next = cview(sh.critic_in_pi);
-    mlp_forward(st.qf1_target, x_next, sh.critic[0]);
-    mlp_forward(st.qf2_target, x_next, sh.critic[1]);
-    td3_target(cols(b.rewards, sh.col0, sh.cols), cols(b.dones, sh.col0, sh.cols), view(sh.critic[0].output()),
-               view(sh.critic[1].output()), gamma, view(sh.y));
     detail::stack_rows(sh.critic_in, cols(b.obs, sh.col0, sh.cols), cols(b.actions, sh.col0, sh.cols));
   });
+  // the target critics as separate units (target critic i on the core that updates it)
+  parallel_units(2 * n_shards, [&](int unit) {
+    UpdateShard<S>& sh = ws.shards[static_cast<size_t>(unit / 2)];
+    mlp_forward(unit % 2 == 0 ? st.qf1_target : st.qf2_target, cview(sh.critic_in_pi), sh.critic[unit % 2]);
+  });
+  for (int s = 0; s < n_shards; ++s) {
+    UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
+    td3_target(cols(b.rewards, sh.col0, sh.cols), cols(b.dones, sh.col0, sh.cols), view(sh.critic[0].output()),
+               view(sh.critic[1].output()), gamma, view(sh.y));
+  }
 
   // twin-critic TD step
   // (on delayed steps the target critics' Polyak step is fused into the critics' Adam pass: the
