@@ -81,13 +81,14 @@ void Trainer::step() {
     }
   }
 
-  // simulate. When stepping takes long (MuJoCo tasks) the kernels' spinning workers are told to
-  // sleep first, so that they do not take cores from the env pool's threads; for cheap steps
-  // (Pendulum) they keep spinning and the next update starts without a wake-up
+  // simulate. When stepping takes long (MuJoCo tasks) on several of the pool's threads, the
+  // kernels' spinning workers are told to sleep first, so that they do not take cores from the
+  // env pool; for cheap steps (Pendulum) or a single env (one core busy, the other free) they keep
+  // spinning and the next update starts without a wake-up
   const Batch* b;
   {
     Stopwatch sw(timing_.env);
-    if (last_env_seconds_ > 20e-6) nn::park_threads();
+    if (last_env_seconds_ > 20e-6 && pool_.threads() > 1 && n_env > 1) nn::park_threads();
     const double t0 = now();
     b = &pool_.step(actions_);
     last_env_seconds_ = now() - t0;

@@ -35,12 +35,13 @@ bool use_openmp() {
   return v;
 }
 
-// spin this long for new work before sleeping (covers the gaps inside an update and between the
-// updates of small networks; long gaps, e.g. MuJoCo stepping on the same cores, sleep)
+// spin this long for new work before sleeping (CURIO_NN_SPIN_US, default 1 ms): covers the gaps
+// inside an update and between updates (a single MuJoCo env's step, ~0.2 ms for Ant); the trainer
+// parks the workers explicitly before env steps that use every core (park_threads)
 std::chrono::microseconds spin_time() {
   static const std::chrono::microseconds v = [] {
     const char* s = std::getenv("CURIO_NN_SPIN_US");
-    return std::chrono::microseconds(s ? std::max(0, std::atoi(s)) : 50);
+    return std::chrono::microseconds(s ? std::max(0, std::atoi(s)) : 1000);
   }();
   return v;
 }
