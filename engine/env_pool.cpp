@@ -13,7 +13,9 @@
 namespace curio {
 
 EnvPool::EnvPool(std::shared_ptr<const Task> task, const EnvPoolOptions& options)
-    : task_(std::move(task)), arena_(std::max(1, options.n_threads)) {
+    // never more threads than envs: a single env runs inline, with no TBB worker spinning beside
+    // the learner's threads (Pendulum, or a single MuJoCo env)
+    : task_(std::move(task)), arena_(std::max(1, std::min(options.n_threads, options.n_env))) {
   if (!task_) throw Error("EnvPool: no task given");
   if (options.n_env < 1) throw Error("EnvPool: n_env = " + std::to_string(options.n_env) + " must be >= 1");
   if (options.n_threads < 1)

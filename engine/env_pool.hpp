@@ -54,7 +54,7 @@ class EnvPool {
   const Task& task() const { return *task_; }
   const TaskInfo& info() const { return task_->info(); }
   int n_env() const { return static_cast<int>(slots_.size()); }
-  int threads() const { return arena_.threads(); }
+  int threads() const { return arena_.threads(); }  // min(n_threads, n_env)
   // steps that were unsound (warnings or non-finite state), since construction
   std::int64_t unstable_count() const { return unstable_count_; }
   void set_unstable_count(std::int64_t n) { unstable_count_ = n; }  // restore (checkpoints)
