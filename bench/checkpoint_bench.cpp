@@ -34,6 +34,7 @@ struct CheckpointBenchOptions {
   std::int64_t transitions = 1000000;
   int repeats = 3;
   std::string dir = "curio-bench-checkpoint";
+  bool keep = false;  // leave the last checkpoint in --dir (for `curio info` or h5py)
 };
 
 double median(std::vector<double> v) {
@@ -167,7 +168,7 @@ void run(const CheckpointBenchOptions& o) {
       }
     }
   }
-  if (!std::getenv("CURIO_BENCH_KEEP")) fs::remove(ck);
+  if (!o.keep) fs::remove(ck);
   fs::remove(raw);
   const double wc = median(w_ck), wr = median(w_raw), lch = median(l_ck_hot), lrh = median(l_raw_hot),
                lcc = median(l_ck_cold), lrc = median(l_raw_cold), lct = median(l_ck_touch), lrt = median(l_raw_touch);
@@ -192,6 +193,7 @@ void add_checkpoint_bench_command(CLI::App& bench) {
   cmd->add_option("--transitions", o->transitions, "replay transitions in the checkpoint")->capture_default_str()->check(CLI::Range(0, 1 << 30));
   cmd->add_option("--repeats", o->repeats, "measurements, in alternating order (medians reported)")->capture_default_str()->check(CLI::Range(1, 100));
   cmd->add_option("--dir", o->dir, "directory for the files (on the disk to measure)")->capture_default_str();
+  cmd->add_flag("--keep", o->keep, "keep the last checkpoint file in --dir");
   cmd->callback([o] {
     find_task(o->env);
     run(*o);
