@@ -407,7 +407,27 @@ void write_checkpoint(const std::string& path, Trainer& t, const std::string& co
   maybe_fault("kill-after-publish");
 }
 
-std::vector<LogRow> read_checkpoint(const std::string& path, Trainer& t, const std::string& config_text) {
+namespace {
+// the configuration without its thread counts (run.threads, run.learner_threads): a run's results
+// do not depend on them, so a run may be resumed with others (`curio resume DIR --threads T`)
+std::string without_thread_keys(const std::string& text) {
+  std::string out;
+  std::size_t b = 0;
+  while (b < text.size()) {
+    std::size_t e = text.find('\n', b);
+    if (e == std::string::npos) e = text.size();
+    const std::string_view line(text.data() + b, e - b);
+    if (!line.starts_with("threads = ") && !line.starts_with("learner_threads = ")) {
+      out.append(line);
+      out.push_back('\n');
+    }
+    b = e + 1;
+  }
+  return out;
+}
+}  // namespace
+
+std::vector<LogRow> read_checkpoint(const std::string& path, Trainer& t, const std::string& config_text_in) {
   verify_seal(path);
   const h5::File f = h5::File::open_read(path);
   h5::expect_format(f, kFormat, kCheckpointSchemaVersion);
@@ -417,7 +437,10 @@ std::vector<LogRow> read_checkpoint(const std::string& path, Trainer& t, const s
   const std::string env = f.read_string_attr("env"), algo = f.read_string_attr("algo");
   if (env != c.env) throw Error("checkpoint " + path + " is for env " + env + ", the run trains " + c.env);
   if (algo != agent.algo()) throw Error("checkpoint " + path + " is for algorithm " + algo + ", the run uses " + agent.algo());
-  const h5::RootStamp stamp = h5::read_root_stamp(f);
+  const h5::RootStamp stamp_in = h5::read_root_stamp(f);
+  h5::RootStamp stamp = stamp_in;
+  stamp.config = without_thread_keys(stamp_in.config);
+  const std::string config_text = without_thread_keys(config_text_in);
   if (stamp.config != config_text) {
     // name the first line that differs
     std::size_t i = 0;

@@ -226,12 +226,16 @@ struct ExistingRun {
   std::shared_ptr<const Task> task;
 };
 
-ExistingRun open_run(const std::string& run_dir) {
+ExistingRun open_run(const std::string& run_dir, std::optional<std::int64_t> threads = std::nullopt) {
   namespace fs = std::filesystem;
   const std::string cfg_path = (fs::path(run_dir) / "config.toml").string();
   if (!fs::exists(cfg_path)) throw Error("run directory " + run_dir + " has no config.toml (not a curio run)");
   ConfigSources src;
   src.file = cfg_path;
+  if (threads) {  // results do not depend on thread counts, so a run may continue with others
+    src.flags.emplace_back("run.threads", *threads);
+    src.flags.emplace_back("run.learner_threads", *threads);
+  }
   const Config cfg = resolve_config(train_schema(), src);
   ExistingRun r;
   r.d.dir = fs::path(run_dir);
@@ -267,10 +271,11 @@ std::unique_ptr<Trainer> load_latest(ExistingRun& r, const char* command, std::v
 
 struct ResumeOptions {
   std::string dir;
+  std::optional<std::int64_t> threads;
 };
 
 void run_resume(const ResumeOptions& o) {
-  ExistingRun r = open_run(o.dir);
+  ExistingRun r = open_run(o.dir, o.threads);
   RunDriver& d = r.d;
   const CheckpointDir ck(o.dir, d.outputs.checkpoint_keep);
   if (const int n = ck.remove_leftovers(); n > 0)
@@ -355,6 +360,9 @@ void add_train_commands(CLI::App& app) {
   auto r = std::make_shared<ResumeOptions>();
   auto* resume = app.add_subcommand("resume", "continue a run to its configured budget from its latest good checkpoint");
   resume->add_option("dir", r->dir, "run directory")->required();
+  resume->add_option("--threads", r->threads,
+                     "continue with this many env-pool and kernel threads (the results do not change)")
+      ->check(CLI::Range(1, 1024));
   resume->callback([r] { run_resume(*r); });
 
   auto x = std::make_shared<ExportOptions>();

@@ -19,8 +19,8 @@ std::vector<ConfigKey> train_schema() {
       // the run
       config_int("run.seed", static_cast<std::int64_t>(d.seed), 0, 9.2e18, "seed of every random stream of the run"),
       config_int("run.steps", d.total_steps, 1, kBig, "training budget in env steps (transitions over all envs)"),
-      config_int("run.threads", d.env_threads, 1, 1024, "threads of the env pools (TBB arena)"),
-      config_int("run.learner_threads", d.learner_threads, 1, 1024, "threads of the learning kernels (OpenMP); results do not depend on it"),
+      config_int("run.threads", d.env_threads, 1, 1024, "threads of the env pools (TBB arena); results do not depend on it"),
+      config_int("run.learner_threads", d.learner_threads, 1, 1024, "threads of the learning kernels; results do not depend on it"),
       config_int("run.log_interval", d.log_interval, 1, kBig, "env steps between rows of progress.csv / curves.h5"),
       // the algorithm
       config_enum("algo.name", a.algo, {"sac", "td3"}, "off-policy algorithm"),

@@ -248,3 +248,24 @@ TEST_CASE("curio info: a readable summary, the digest, and clean rejection of ba
   fs::remove_all(dir);
   fs::remove(dir.string() + ".log");
 }
+
+TEST_CASE("a run killed on 1 thread and resumed with --threads 2 ends in the 1-thread run's state") {
+  const fs::path ref = fresh_dir("threads_ref"), dir = fresh_dir("threads_resumed");
+  std::vector<std::string> a = {"train"};
+  a.insert(a.end(), kRunArgs.begin(), kRunArgs.end());
+  std::vector<std::string> b = a;
+  a.insert(a.end(), {"--out", ref.string()});
+  b.insert(b.end(), {"--out", dir.string()});
+  REQUIRE(finish(spawn(a, ref.string() + ".log")) == 0);
+  CHECK(finish(spawn(b, dir.string() + ".log", "kill-after-publish:3")) == -SIGKILL);
+  REQUIRE(finish(spawn({"resume", dir.string(), "--threads", "2"}, dir.string() + ".log")) == 0);
+  CHECK(digest(dir) == digest(ref));
+  CHECK(progress_rows(dir) == progress_rows(ref));
+  // the checkpoint written by the resumed process records the threads it ran with
+  CHECK(capture(std::string(CURIO_BINARY) + " info " + (dir / "checkpoints" / "ckpt-000000003000.h5").string())
+            .find("learner_threads = 2") != std::string::npos);
+  for (const auto& p : {ref, dir}) {
+    fs::remove_all(p);
+    fs::remove(p.string() + ".log");
+  }
+}
