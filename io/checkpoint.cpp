@@ -17,7 +17,9 @@
 #include "engine/mujoco_support.hpp"
 #include "io/atomic_file.hpp"
 #include "io/checksum.hpp"
+#include "io/config.hpp"
 #include "io/hdf5.hpp"
+#include "io/train_config.hpp"
 
 namespace curio {
 namespace {
@@ -408,9 +410,19 @@ void write_checkpoint(const std::string& path, Trainer& t, const std::string& co
 }
 
 namespace {
-// the configuration without its thread counts (run.threads, run.learner_threads): a run's results
-// do not depend on them, so a run may be resumed with others (`curio resume DIR --threads T`)
-std::string without_thread_keys(const std::string& text) {
+// a training configuration in canonical form (resolved through the schema, so that keys added by
+// a later build compare at their defaults) and without its thread counts (run.threads,
+// run.learner_threads): a run's results do not depend on them, so a run may be resumed with
+// others (`curio resume DIR --threads T`). Text that is not a training configuration (tests)
+// compares as it is.
+std::string without_thread_keys(const std::string& raw) {
+  std::string text = raw;
+  try {
+    Config c(train_schema());
+    c.load_toml(raw, "checkpoint configuration");
+    text = c.to_toml();
+  } catch (const Error&) {
+  }
   std::string out;
   std::size_t b = 0;
   while (b < text.size()) {

@@ -6,6 +6,7 @@
 #include <mujoco/mujoco.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -148,6 +149,8 @@ struct RunDriver {
 
   // train to the budget or to a signal; checkpoints every interval, at the end and on a stop
   void run(Trainer& trainer) {
+    // HDF5 reads HDF5_USE_FILE_LOCKING at every file open: the one switch for all of the run's files
+    if (outputs.file_locking != "auto") ::setenv("HDF5_USE_FILE_LOCKING", outputs.file_locking == "on" ? "TRUE" : "FALSE", 1);
     checkpoints.emplace(dir.string(), outputs.checkpoint_keep);
     const std::int64_t every = outputs.checkpoint_interval;
     std::int64_t next_ckpt = every > 0 ? (trainer.env_steps() / every + 1) * every : -1;

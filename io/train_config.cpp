@@ -53,6 +53,9 @@ std::vector<ConfigKey> train_schema() {
       config_int("checkpoint.keep", RunOutputs{}.checkpoint_keep, 1, 1000, "checkpoints kept (the newest)"),
       config_bool("replay.snapshot", RunOutputs{}.replay_snapshot,
                   "write the replay buffer as a D4RL-layout replay-<step>.h5 at the end of the run"),
+      config_enum("io.file_locking", RunOutputs{}.file_locking, {"auto", "on", "off"},
+                  "HDF5 file locking (flock) of the run's files: off is needed on file systems without flock "
+                  "(NFS, Lustre: errno 37/38/524); auto keeps HDF5's default (HDF5_USE_FILE_LOCKING)"),
   };
 }
 
@@ -61,6 +64,7 @@ RunOutputs run_outputs(const Config& c) {
   o.checkpoint_interval = c.get_int("checkpoint.interval");
   o.checkpoint_keep = static_cast<int>(c.get_int("checkpoint.keep"));
   o.replay_snapshot = c.get_bool("replay.snapshot");
+  o.file_locking = c.get_string("io.file_locking");
   return o;
 }
 

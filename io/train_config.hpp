@@ -15,6 +15,7 @@ struct RunOutputs {
   std::int64_t checkpoint_interval = 10000;  // env steps; 0 = only at the end and on a stop
   int checkpoint_keep = 3;
   bool replay_snapshot = false;
+  std::string file_locking = "auto";  // HDF5 flock: auto (HDF5's default / HDF5_USE_FILE_LOCKING), on, off
 };
 
 // the schema of a training run's config.toml

@@ -60,7 +60,8 @@ std::vector<LogRow> run_to(Trainer& t, std::int64_t steps) {
   return rows;
 }
 
-const std::string kConfig = "# test configuration\n";
+// a training configuration as TOML (keys not named take their defaults)
+const std::string kConfig = "[run]\nseed = 11\n";
 
 // a valid checkpoint of a short SAC run on Hopper, written once
 const std::string& good_checkpoint() {
@@ -207,8 +208,12 @@ TEST_CASE("bad checkpoint files are rejected with the file and the problem named
     CHECK(e.find("is for algorithm sac") != std::string::npos);
   }
   SUBCASE("another configuration") {
-    const std::string e = load_error(good, "Hopper-v4", "sac", "# test configuration, edited\n");
+    const std::string e = load_error(good, "Hopper-v4", "sac", "[run]\nseed = 12\n");
     CHECK(e.find("different configuration") != std::string::npos);
+    CHECK(e.find("seed = 11") != std::string::npos);
+    CHECK(e.find("seed = 12") != std::string::npos);
+    // the same configuration written differently, or with other thread counts, is accepted
+    CHECK(load_error(good, "Hopper-v4", "sac", "# a comment\n[run]\nseed = 11\nthreads = 2\nlearner_threads = 2\n") == "");
   }
   SUBCASE("NaN weights") {
     const std::string p = tampered("nan.h5", [](h5::File& f) {
