@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <mujoco/mujoco.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <csignal>
@@ -154,6 +155,9 @@ struct RunDriver {
     checkpoints.emplace(dir.string(), outputs.checkpoint_keep);
     const std::int64_t every = outputs.checkpoint_interval;
     std::int64_t next_ckpt = every > 0 ? (trainer.env_steps() / every + 1) * every : -1;
+    using Clock = std::chrono::steady_clock;
+    const auto period = std::chrono::duration<double>(60.0 * outputs.checkpoint_minutes);
+    auto last_ckpt_time = Clock::now();
     ProgressLine line(tc.total_steps);
     g_stop = 0;
     std::signal(SIGINT, on_signal);
@@ -161,9 +165,12 @@ struct RunDriver {
     while (!trainer.done() && !g_stop) {
       trainer.step();
       write_rows(trainer);
-      if (next_ckpt > 0 && trainer.env_steps() >= next_ckpt && !trainer.done()) {
+      const bool by_steps = next_ckpt > 0 && trainer.env_steps() >= next_ckpt;
+      const bool by_time = outputs.checkpoint_minutes > 0 && Clock::now() - last_ckpt_time >= period;
+      if ((by_steps || by_time) && !trainer.done()) {
         checkpoints->publish(trainer, config_text, rows);
-        while (next_ckpt <= trainer.env_steps()) next_ckpt += every;
+        last_ckpt_time = Clock::now();
+        while (next_ckpt > 0 && next_ckpt <= trainer.env_steps()) next_ckpt += every;
       }
       const double sps = trainer.timing().total > 0 ? trainer.env_steps() / trainer.timing().total : 0;
       line.update(trainer.env_steps(), sps,

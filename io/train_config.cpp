@@ -50,6 +50,9 @@ std::vector<ConfigKey> train_schema() {
       // files that last
       config_int("checkpoint.interval", RunOutputs{}.checkpoint_interval, 0, kBig,
                  "env steps between checkpoints in DIR/checkpoints (0: only at the end and on SIGINT/SIGTERM)"),
+      config_real("checkpoint.minutes", RunOutputs{}.checkpoint_minutes, 0.0, 1e6,
+                  "also checkpoint when this many wall-clock minutes have passed since the last one (0: off); "
+                  "which steps get checkpoints then varies, the run's results never do"),
       config_int("checkpoint.keep", RunOutputs{}.checkpoint_keep, 1, 1000, "checkpoints kept (the newest)"),
       config_bool("replay.snapshot", RunOutputs{}.replay_snapshot,
                   "write the replay buffer as a D4RL-layout replay-<step>.h5 at the end of the run"),
@@ -63,6 +66,7 @@ RunOutputs run_outputs(const Config& c) {
   RunOutputs o;
   o.checkpoint_interval = c.get_int("checkpoint.interval");
   o.checkpoint_keep = static_cast<int>(c.get_int("checkpoint.keep"));
+  o.checkpoint_minutes = c.get_real("checkpoint.minutes");
   o.replay_snapshot = c.get_bool("replay.snapshot");
   o.file_locking = c.get_string("io.file_locking");
   return o;

@@ -13,6 +13,7 @@ namespace curio {
 // what a run writes besides its curves (the driver's settings, not the trainer's)
 struct RunOutputs {
   std::int64_t checkpoint_interval = 10000;  // env steps; 0 = only at the end and on a stop
+  double checkpoint_minutes = 0;          // wall-clock minutes between checkpoints; 0 = by steps only
   int checkpoint_keep = 3;
   bool replay_snapshot = false;
   std::string file_locking = "auto";  // HDF5 flock: auto (HDF5's default / HDF5_USE_FILE_LOCKING), on, off

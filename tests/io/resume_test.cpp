@@ -269,3 +269,26 @@ TEST_CASE("a run killed on 1 thread and resumed with --threads 2 ends in the 1-t
     fs::remove(p.string() + ".log");
   }
 }
+
+TEST_CASE("wall-clock checkpoints (checkpoint.minutes) resume to the same state as step-based ones") {
+  const fs::path ref = fresh_dir("minutes_ref"), dir = fresh_dir("minutes_resumed");
+  std::vector<std::string> a = {"train"};
+  a.insert(a.end(), kRunArgs.begin(), kRunArgs.end());
+  std::vector<std::string> b = a;
+  a.insert(a.end(), {"--out", ref.string()});
+  b.insert(b.end(), {"--out", dir.string(), "--set", "checkpoint.interval=0", "--set", "checkpoint.minutes=0.0005",
+                     "--set", "checkpoint.keep=1000"});
+  REQUIRE(finish(spawn(a, ref.string() + ".log")) == 0);
+  CHECK(finish(spawn(b, dir.string() + ".log", "kill-after-publish:2")) == -SIGKILL);
+  // the two time-based checkpoints are at steps no interval would pick
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(dir / "checkpoints")) n += e.path().extension() == ".h5";
+  CHECK(n == 2);
+  REQUIRE(finish(spawn({"resume", dir.string()}, dir.string() + ".log")) == 0);
+  CHECK(digest(dir) == digest(ref));
+  CHECK(progress_rows(dir) == progress_rows(ref));
+  for (const auto& p : {ref, dir}) {
+    fs::remove_all(p);
+    fs::remove(p.string() + ".log");
+  }
+}
