@@ -116,10 +116,7 @@ void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const 
     detail::stack_rows(sh.critic_in, cols(b.obs, sh.col0, sh.cols), cols(b.actions, sh.col0, sh.cols));
   });
   // soft TD target from the target critics at a', no gradient
-  parallel_units(2 * n_shards, [&](int unit) {
-    UpdateShard<S>& sh = ws.shards[static_cast<size_t>(unit / 2)];
-    mlp_forward(unit % 2 == 0 ? st.qf1_target : st.qf2_target, cview(sh.critic_in_pi), sh.critic[unit % 2]);
-  });
+  detail::twin_forward_pi(st.qf1_target, st.qf2_target, ws.shards);
   for (int s = 0; s < n_shards; ++s) {
     UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
     sac_target(cols(b.rewards, sh.col0, sh.cols), cols(b.dones, sh.col0, sh.cols), view(sh.critic[0].output()),

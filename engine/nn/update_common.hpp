@@ -96,6 +96,16 @@ void reduce_adam(const AdamConfig& cfg, AdamState<S>& st, Vector<S>& params, Vec
   });
 }
 
+// both (target) critics on every shard's critic_in_pi into the shards' critic caches, as units
+// (shard s, critic i) = 2 s + i, so critic i runs on the core that runs its other passes and Adam
+template <class S>
+void twin_forward_pi(const Mlp<S>& q1, const Mlp<S>& q2, std::vector<UpdateShard<S>>& shards) {
+  parallel_units(2 * static_cast<int>(shards.size()), [&](int unit) {
+    UpdateShard<S>& sh = shards[static_cast<size_t>(unit / 2)];
+    mlp_forward(unit % 2 == 0 ? q1 : q2, cview(sh.critic_in_pi), sh.critic[static_cast<size_t>(unit % 2)]);
+  });
+}
+
 // twin-critic TD step: per (critic, shard) forward, J = (1/B) sum (q_i - y)^2, backward; then in
 // one elementwise pass per range: the shard reduction, Adam on both critics and, when target is
 // given, the Polyak step of the target critics (fused: one pass over memory, one barrier).
