@@ -268,16 +268,7 @@ TEST_CASE("Humanoid-v4: reward, termination and observation equal a hand computa
 TEST_CASE("Humanoid-v4: reset noise, deterministic centre, state completeness, time limit") {
   auto base_task = make_task("Humanoid-v4");
   const mjModel* m = base_task->model();
-  {
-    auto task = make_task("Humanoid-v4", {"reset_noise_scale=0"});
-    EnvPool pool(task, {.n_env = 2, .n_threads = 1, .seed = 1});
-    pool.reset();
-    for (int e = 0; e < 2; ++e) {
-      const SlotRecord r = pool.save_slot(e);
-      for (int i = 0; i < m->nq; ++i) CHECK(r.mj_state[1 + i] == m->qpos0[i]);
-      for (int i = 0; i < m->nv; ++i) CHECK(r.mj_state[1 + m->nq + i] == 0.0);
-    }
-  }
+  check_deterministic_centre("Humanoid-v4");
   // default noise: U[-0.01, 0.01] on qpos (quaternion too) and qvel, drawn from env e's reset
   // stream; the reset's mj_forward then normalises the quaternion in place (MuJoCo 2.2.2 does so in
   // mj_kinematics, for Gymnasium too), so the stored state is rebuilt the same way

@@ -131,16 +131,7 @@ TEST_CASE("InvertedDoublePendulum-v4: the slider limit shows in the observation"
 TEST_CASE("InvertedDoublePendulum-v4: reset noise, deterministic centre, state completeness, time limit, stability") {
   auto base_task = make_task("InvertedDoublePendulum-v4");
   const mjModel* m = base_task->model();
-  {
-    auto task = make_task("InvertedDoublePendulum-v4", {"reset_noise_scale=0"});
-    EnvPool pool(task, {.n_env = 2, .n_threads = 1, .seed = 1});
-    pool.reset();
-    for (int e = 0; e < 2; ++e) {
-      const SlotRecord r = pool.save_slot(e);
-      for (int i = 0; i < m->nq; ++i) CHECK(r.mj_state[1 + i] == m->qpos0[i]);
-      for (int i = 0; i < m->nv; ++i) CHECK(r.mj_state[1 + m->nq + i] == 0.0);
-    }
-  }
+  check_deterministic_centre("InvertedDoublePendulum-v4");
   {
     // default noise: qpos U[-0.1, 0.1], qvel 0.1 N(0,1) (so some |qvel| exceed 0.1)
     auto task = make_task("InvertedDoublePendulum-v4");

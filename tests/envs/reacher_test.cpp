@@ -172,18 +172,7 @@ TEST_CASE("Reacher-v4: reset distribution") {
 }
 
 TEST_CASE("Reacher-v4: deterministic centre, state completeness, time limit, stability") {
-  auto base_task = make_task("Reacher-v4");
-  const mjModel* m = base_task->model();
-  {
-    auto task = make_task("Reacher-v4", {"reset_noise_scale=0"});
-    EnvPool pool(task, {.n_env = 2, .n_threads = 1, .seed = 1});
-    pool.reset();
-    for (int e = 0; e < 2; ++e) {
-      const SlotRecord r = pool.save_slot(e);
-      for (int i = 0; i < m->nq; ++i) CHECK(r.mj_state[1 + i] == m->qpos0[i]);
-      for (int i = 0; i < m->nv; ++i) CHECK(r.mj_state[1 + m->nq + i] == 0.0);
-    }
-  }
+  check_deterministic_centre("Reacher-v4");
   check_state_completeness("Reacher-v4");
   check_time_limit("Reacher-v4", 50);
   {
