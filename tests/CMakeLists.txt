@@ -41,7 +41,7 @@ add_dependencies(io_cli_test curio)
 curio_add_test(io_train_cli_test SOURCES io/train_cli_test.cpp LABELS "unit;cli" LIBS curio::engine)
 add_dependencies(io_train_cli_test curio)
 curio_add_test(io_checkpoint_test SOURCES io/checkpoint_test.cpp LABELS unit LIBS curio::io)
-curio_add_test(io_resume_test SOURCES io/resume_test.cpp LABELS cli)
+curio_add_test(io_resume_test SOURCES io/resume_test.cpp LABELS cli LIBS curio::engine)
 add_dependencies(io_resume_test curio)
 
 # engine/nn: batched network kernels

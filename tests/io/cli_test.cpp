@@ -1,6 +1,8 @@
 // The curio executable end to end: exit codes, messages and the rollout CSV format.
 #include <doctest/doctest.h>
 
+#include "support/io_support.hpp"
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -13,21 +15,10 @@
 
 namespace {
 
-struct Result {
-  int code;
-  std::string out;  // stdout + stderr
-};
+using Result = curio::test::CommandResult;
 
-Result run(const std::string& args) {
-  const std::string cmd = std::string(CURIO_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  REQUIRE(pipe);
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (size_t n = fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+// curio with arguments: exit code and stdout + stderr
+Result run(const std::string& args) { return curio::test::run_command(std::string(CURIO_BINARY) + " " + args); }
 
 std::string temp_file(const std::string& name, const std::string& content) {
   const std::string path = "/tmp/curio_cli_test_" + std::to_string(getpid()) + "_" + name;

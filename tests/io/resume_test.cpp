@@ -5,6 +5,8 @@
 // CURIO_KILL_TRIALS sets the number of trials (default 5; the closing figures used 10).
 #include <doctest/doctest.h>
 
+#include "support/io_support.hpp"
+
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -78,15 +80,8 @@ std::string read_text(const fs::path& p) {
   return s.str();
 }
 
-std::string capture(const std::string& cmd) {
-  FILE* pipe = popen((cmd + " 2>&1").c_str(), "r");
-  REQUIRE(pipe);
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (size_t n = fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
-  pclose(pipe);
-  return out;
-}
+// stdout + stderr of a shell command
+std::string capture(const std::string& cmd) { return curio::test::run_command(cmd).out; }
 
 std::string digest(const fs::path& run) {
   return capture(std::string(CURIO_BINARY) + " info --digest " + (run / "checkpoints" / "ckpt-000000003000.h5").string());

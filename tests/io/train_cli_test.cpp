@@ -2,6 +2,8 @@
 // directory's files, a clean stop on SIGINT, and evaluation of a finished run.
 #include <doctest/doctest.h>
 
+#include "support/io_support.hpp"
+
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -19,21 +21,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string out;
-};
+using Result = curio::test::CommandResult;
 
-Result run(const std::string& args) {
-  const std::string cmd = std::string(CURIO_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  REQUIRE(pipe);
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (size_t n = fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+// curio with arguments: exit code and stdout + stderr
+Result run(const std::string& args) { return curio::test::run_command(std::string(CURIO_BINARY) + " " + args); }
 
 fs::path fresh_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("curio_train_test_" + std::to_string(getpid()) + "_" + name);

@@ -1,8 +1,11 @@
 #pragma once
 // Helpers shared by the io tests: a temporary directory removed afterwards, the message of a
-// curio::Error a call throws, and substring search.
+// curio::Error a call throws, substring search, and running a shell command.
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <array>
+#include <cstdio>
 #include <filesystem>
 #include <string>
 
@@ -37,6 +40,22 @@ std::string error_of(F&& f) {
     return e.what();
   }
   return "";
+}
+
+// a shell command's exit code (-1 when it did not exit normally or could not start) and its
+// stdout + stderr
+struct CommandResult {
+  int code;
+  std::string out;
+};
+inline CommandResult run_command(const std::string& cmd) {
+  FILE* pipe = popen((cmd + " 2>&1").c_str(), "r");
+  if (!pipe) return {-1, ""};
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (size_t n = fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
 }
 
 inline bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
