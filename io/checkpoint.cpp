@@ -318,10 +318,7 @@ void digest_group(const h5::File& f, const std::string& path, Sha256& h) {
     const h5::Dtype dt = ds.dtype();
     const std::string head = child + "|" + std::string(h5::dtype_name(dt)) + "|" + h5::shape_text(ds.shape()) + "|";
     h.update(head.data(), head.size());
-    const std::size_t bytes_per = dt == h5::Dtype::kFloat64 || dt == h5::Dtype::kInt64 || dt == h5::Dtype::kUint64 ? 8
-                                  : dt == h5::Dtype::kFloat32 || dt == h5::Dtype::kInt32                            ? 4
-                                                                                                                    : 1;
-    std::vector<unsigned char> buf(ds.element_count() * bytes_per);
+    std::vector<unsigned char> buf(ds.element_count() * h5::dtype_size(dt));
     if (!buf.empty()) ds.read_all_raw(dt, buf.data());
     h.update(buf.data(), buf.size());
   }

@@ -94,19 +94,6 @@ hid_t native_type(Dtype dtype) {
   return H5T_NATIVE_DOUBLE;
 }
 
-std::size_t dtype_size(Dtype dtype) {
-  switch (dtype) {
-    case Dtype::kUint64: return 8;
-    case Dtype::kBool: return 1;
-    case Dtype::kFloat32: return 4;
-    case Dtype::kFloat64: return 8;
-    case Dtype::kInt32: return 4;
-    case Dtype::kInt64: return 8;
-    case Dtype::kUint8: return 1;
-  }
-  return 8;
-}
-
 std::string object_label(std::string_view kind, const std::string& path) { return std::string(kind) + " " + path; }
 
 // a variable-length UTF-8 string type owned by the caller
@@ -121,6 +108,19 @@ hid_t make_vlen_utf8() {
 }
 
 }  // namespace
+
+std::size_t dtype_size(Dtype dtype) {
+  switch (dtype) {
+    case Dtype::kUint64: return 8;
+    case Dtype::kBool: return 1;
+    case Dtype::kFloat32: return 4;
+    case Dtype::kFloat64: return 8;
+    case Dtype::kInt32: return 4;
+    case Dtype::kInt64: return 8;
+    case Dtype::kUint8: return 1;
+  }
+  return 8;
+}
 
 std::string_view dtype_name(Dtype dtype) {
   switch (dtype) {

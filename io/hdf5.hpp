@@ -9,6 +9,7 @@
 //  - string attributes are variable-length UTF-8, so h5py returns `str`;
 //  - only numbered API functions are used (H5Dcreate2 ...), so this builds on HDF5 1.10 and 1.14;
 //  - files are created with the default (earliest) format, readable by any HDF5 ≥ 1.8 and h5py.
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -27,6 +28,7 @@ using Size = std::uint64_t;  // hsize_t
 enum class Dtype { kFloat32, kFloat64, kInt32, kInt64, kUint8, kUint64, kBool };
 
 std::string_view dtype_name(Dtype dtype);  // "float32", ...
+std::size_t dtype_size(Dtype dtype);        // bytes per element in memory (kBool: 1)
 
 template <class T> constexpr Dtype dtype_of();
 template <> constexpr Dtype dtype_of<float>() { return Dtype::kFloat32; }

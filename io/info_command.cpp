@@ -31,10 +31,7 @@ void tally(const h5::File& f, const std::string& path, std::int64_t& datasets, s
       const h5::Dataset ds = f.open_dataset(child);
       ++datasets;
       const auto dt = ds.datatype().dtype();
-      const std::int64_t width = !dt ? 0
-                                 : *dt == h5::Dtype::kFloat64 || *dt == h5::Dtype::kInt64 || *dt == h5::Dtype::kUint64 ? 8
-                                 : *dt == h5::Dtype::kFloat32 || *dt == h5::Dtype::kInt32                              ? 4
-                                                                                                                       : 1;
+      const std::int64_t width = dt ? static_cast<std::int64_t>(h5::dtype_size(*dt)) : 0;
       bytes += static_cast<std::int64_t>(ds.element_count()) * width;
     }
   }
