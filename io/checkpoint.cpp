@@ -568,13 +568,8 @@ std::string CheckpointDir::publish(Trainer& t, const std::string& config_text, c
   }
   fs::rename(tmp, latest);
   fsync_path(dir_, true);
-  // retention: the newest `keep` checkpoints (names sort by step)
-  std::vector<std::string> all;
-  for (const auto& e : fs::directory_iterator(dir_)) {
-    const std::string n = e.path().filename().string();
-    if (n.starts_with("ckpt-") && n.ends_with(".h5")) all.push_back(n);
-  }
-  std::sort(all.rbegin(), all.rend());
+  // retention: the newest `keep` checkpoints
+  const std::vector<std::string> all = names();
   for (size_t i = static_cast<size_t>(keep_); i < all.size(); ++i)
     if (all[i] != name) fs::remove(fs::path(dir_) / all[i]);
   return path;
@@ -590,17 +585,22 @@ std::vector<std::string> CheckpointDir::candidates() const {
     std::fclose(in);
     while (!latest.empty() && (latest.back() == '\n' || latest.back() == '\r')) latest.pop_back();
   }
-  std::vector<std::string> all;
-  for (const auto& e : fs::directory_iterator(dir_)) {
-    const std::string n = e.path().filename().string();
-    if (n.starts_with("ckpt-") && n.ends_with(".h5")) all.push_back(n);
-  }
-  std::sort(all.rbegin(), all.rend());
+  const std::vector<std::string> all = names();
   if (!latest.empty() && std::find(all.begin(), all.end(), latest) != all.end())
     out.push_back((fs::path(dir_) / latest).string());
   for (const auto& n : all)
     if (n != latest) out.push_back((fs::path(dir_) / n).string());
   return out;
+}
+
+std::vector<std::string> CheckpointDir::names() const {
+  std::vector<std::string> all;
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    const std::string n = e.path().filename().string();
+    if (n.starts_with("ckpt-") && n.ends_with(".h5")) all.push_back(n);
+  }
+  std::sort(all.rbegin(), all.rend());  // names sort by step (12 digits)
+  return all;
 }
 
 int CheckpointDir::remove_leftovers() const {

@@ -68,6 +68,7 @@ class CheckpointDir {
   const std::string& dir() const { return dir_; }
 
  private:
+  std::vector<std::string> names() const;  // checkpoint file names, newest first
   std::string dir_;
   int keep_;
 };
