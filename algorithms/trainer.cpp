@@ -215,6 +215,13 @@ EvalResult Trainer::evaluate() {
     obs.assign(b.obs.begin(), b.obs.end());
   }
   (void)ti;
+  return summarize_returns(std::move(r.returns));
+}
+
+EvalResult summarize_returns(std::vector<double> returns) {
+  EvalResult r;
+  r.returns = std::move(returns);
+  const double n = static_cast<double>(r.returns.size());
   r.mean = std::accumulate(r.returns.begin(), r.returns.end(), 0.0) / n;
   double var = 0;
   for (double x : r.returns) var += (x - r.mean) * (x - r.mean);

@@ -43,6 +43,9 @@ struct EvalResult {
   std::vector<double> returns;
 };
 
+// the mean and (population) standard deviation of evaluation returns
+EvalResult summarize_returns(std::vector<double> returns);
+
 // wall-time split of the loop (seconds)
 struct LoopTiming {
   double env = 0;     // EnvPool::step

@@ -476,13 +476,7 @@ std::vector<LogRow> read_checkpoint(const std::string& path, Trainer& t, const s
   ls.recent_returns = f.read<double>("state/loop/recent_returns");
   ls.recent_lengths = f.read<double>("state/loop/recent_lengths");
   if (ls.has_eval) {
-    ls.last_eval.returns = f.read<double>("state/loop/last_eval_returns", {sz(c.eval_episodes)});
-    double mean = 0, var = 0;
-    for (double x : ls.last_eval.returns) mean += x;
-    mean /= static_cast<double>(c.eval_episodes);
-    for (double x : ls.last_eval.returns) var += (x - mean) * (x - mean);
-    ls.last_eval.mean = mean;
-    ls.last_eval.std = std::sqrt(var / c.eval_episodes);
+    ls.last_eval = summarize_returns(f.read<double>("state/loop/last_eval_returns", {sz(c.eval_episodes)}));
   }
   ls.sampler = get_rng(f, "state/rng/sampler");
   ls.learner = get_rng(f, "state/rng/learner");
