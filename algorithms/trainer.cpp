@@ -86,13 +86,13 @@ void Trainer::step() {
   // env pool; for cheap steps (Pendulum) or a single env (one core busy, the other free) they keep
   // spinning and the next update starts without a wake-up
   const Batch* b;
+  const double env_before = timing_.env;
   {
     Stopwatch sw(timing_.env);
     if (last_env_seconds_ > 20e-6 && pool_.threads() > 1 && n_env > 1) nn::park_threads();
-    const double t0 = now();
     b = &pool_.step(actions_);
-    last_env_seconds_ = now() - t0;
   }
+  last_env_seconds_ = timing_.env - env_before;
 
   // store; the next observations (reset rows for finished envs) become the current ones
   {
