@@ -35,14 +35,10 @@ Size sz(std::int64_t v) { return static_cast<Size>(v); }
 
 // ---- small typed writes and checked reads ---------------------------------------------------
 
-template <class T>
-void put(h5::Location& f, const std::string& path, std::span<const T> data, const Shape& shape) {
-  f.write<T>(path, data, shape);
-}
-void put_i64(h5::Location& f, const std::string& path, std::int64_t v) { put<std::int64_t>(f, path, {&v, 1}, {1}); }
-void put_f64(h5::Location& f, const std::string& path, double v) { put<double>(f, path, {&v, 1}, {1}); }
+void put_i64(h5::Location& f, const std::string& path, std::int64_t v) { f.write<std::int64_t>(path, {&v, 1}, {1}); }
+void put_f64(h5::Location& f, const std::string& path, double v) { f.write<double>(path, {&v, 1}, {1}); }
 void put_rng(h5::Location& f, const std::string& path, const RngState& s) {
-  put<std::uint64_t>(f, path, s.s, {4});
+  f.write<std::uint64_t>(path, s.s, {4});
 }
 
 std::int64_t get_i64(const h5::Location& f, const std::string& path) { return f.read<std::int64_t>(path, {1})[0]; }
@@ -131,7 +127,7 @@ void write_pool(h5::Location& f, const std::string& g, const EnvPool& pool) {
         std::vector<double> v(static_cast<size_t>(n) * size);
         for (int i = 0; i < n; ++i)
           std::copy_n(rec[i].mj_state.data() + offset, size, v.data() + static_cast<size_t>(i) * size);
-        put<double>(f, g + "/" + name, v, {sz(n), sz(size)});
+        f.write<double>(g + "/" + name, v, {sz(n), sz(size)});
       }
       offset += size;
     }
@@ -147,11 +143,11 @@ void write_pool(h5::Location& f, const std::string& g, const EnvPool& pool) {
     ret.push_back(r.episode_return);
     id.push_back(r.episode_id);
   }
-  put<double>(f, g + "/carry", carry, {sz(n), sz(kCarryDim)});
-  put<std::uint64_t>(f, g + "/rng", rng, {sz(n), 4});
-  put<std::int32_t>(f, g + "/episode_step", step, {sz(n)});
-  put<double>(f, g + "/episode_return", ret, {sz(n)});
-  put<std::int64_t>(f, g + "/episode_id", id, {sz(n)});
+  f.write<double>(g + "/carry", carry, {sz(n), sz(kCarryDim)});
+  f.write<std::uint64_t>(g + "/rng", rng, {sz(n), 4});
+  f.write<std::int32_t>(g + "/episode_step", step, {sz(n)});
+  f.write<double>(g + "/episode_return", ret, {sz(n)});
+  f.write<std::int64_t>(g + "/episode_id", id, {sz(n)});
   put_i64(f, g + "/unstable_count", pool.unstable_count());
 }
 
@@ -203,14 +199,14 @@ void read_pool(const h5::Location& f, const std::string& g, EnvPool& pool, int m
 void write_replay(h5::Location& f, const std::string& g, const ReplayBuffer& rb) {
   const Size n = sz(rb.size());
   const Size od = sz(rb.obs_dim()), ad = sz(rb.act_dim());
-  put<float>(f, g + "/observations", rb.obs().first(n * od), {n, od});
-  put<float>(f, g + "/actions", rb.action().first(n * ad), {n, ad});
-  put<float>(f, g + "/rewards", rb.reward().first(n), {n});
-  put<float>(f, g + "/next_observations", rb.next_obs().first(n * od), {n, od});
+  f.write<float>(g + "/observations", rb.obs().first(n * od), {n, od});
+  f.write<float>(g + "/actions", rb.action().first(n * ad), {n, ad});
+  f.write<float>(g + "/rewards", rb.reward().first(n), {n});
+  f.write<float>(g + "/next_observations", rb.next_obs().first(n * od), {n, od});
   f.write_bool(g + "/terminals", rb.terminated().first(n), {n});
   f.write_bool(g + "/timeouts", rb.truncated().first(n), {n});
-  put<std::int32_t>(f, g + "/env_index", rb.env_index().first(n), {n});
-  put<std::int64_t>(f, g + "/episode_id", rb.episode_id().first(n), {n});
+  f.write<std::int32_t>(g + "/env_index", rb.env_index().first(n), {n});
+  f.write<std::int64_t>(g + "/episode_id", rb.episode_id().first(n), {n});
   put_i64(f, g + "/size", rb.size());
   put_i64(f, g + "/cursor", rb.cursor());
   put_i64(f, g + "/capacity", rb.capacity());
@@ -279,7 +275,7 @@ void write_curves(h5::Location& f, const std::vector<LogRow>& rows) {
   g.write_string_list_attr("metrics", metrics);
   std::vector<std::int64_t> steps;
   for (const auto& r : rows) steps.push_back(r.step);
-  put<std::int64_t>(f, "curves/global_step", steps, {sz(static_cast<std::int64_t>(rows.size()))});
+  f.write<std::int64_t>("curves/global_step", steps, {sz(static_cast<std::int64_t>(rows.size()))});
   for (size_t k = 0; k < metrics.size(); ++k) {
     std::vector<double> v;
     for (const auto& r : rows) {
@@ -287,7 +283,7 @@ void write_curves(h5::Location& f, const std::vector<LogRow>& rows) {
         throw Error("checkpoint: learning-curve rows do not all have the same columns");
       v.push_back(r.values[k].second);
     }
-    put<double>(f, "curves/" + metrics[k], v, {sz(static_cast<std::int64_t>(rows.size()))});
+    f.write<double>("curves/" + metrics[k], v, {sz(static_cast<std::int64_t>(rows.size()))});
   }
 }
 
@@ -362,10 +358,10 @@ void write_checkpoint(const std::string& path, Trainer& t, const std::string& co
     put_i64(f, "state/loop/next_eval", ls.next_eval);
     put_i64(f, "state/loop/has_eval", ls.has_eval ? 1 : 0);
     put_f64(f, "state/loop/updates_owed", ls.updates_owed);
-    put<float>(f, "state/loop/obs", ls.obs, {sz(t.config().n_env), sz(ti.obs_dim)});
-    put<double>(f, "state/loop/recent_returns", ls.recent_returns, {ls.recent_returns.size()});
-    put<double>(f, "state/loop/recent_lengths", ls.recent_lengths, {ls.recent_lengths.size()});
-    if (ls.has_eval) put<double>(f, "state/loop/last_eval_returns", ls.last_eval.returns, {ls.last_eval.returns.size()});
+    f.write<float>("state/loop/obs", ls.obs, {sz(t.config().n_env), sz(ti.obs_dim)});
+    f.write<double>("state/loop/recent_returns", ls.recent_returns, {ls.recent_returns.size()});
+    f.write<double>("state/loop/recent_lengths", ls.recent_lengths, {ls.recent_lengths.size()});
+    if (ls.has_eval) f.write<double>("state/loop/last_eval_returns", ls.last_eval.returns, {ls.last_eval.returns.size()});
     put_rng(f, "state/rng/sampler", ls.sampler);
     put_rng(f, "state/rng/learner", ls.learner);
     put_rng(f, "state/rng/eval", ls.eval);
@@ -384,14 +380,14 @@ void write_checkpoint(const std::string& path, Trainer& t, const std::string& co
       row_major.resize(static_cast<size_t>(a.rows * a.cols));
       for (std::int64_t r = 0; r < a.rows; ++r)
         for (std::int64_t c = 0; c < a.cols; ++c) row_major[r * a.cols + c] = a.data[c * a.rows + r];
-      put<float>(f, "state/agent/" + a.path, row_major, tensor_shape(a));
+      f.write<float>("state/agent/" + a.path, row_major, tensor_shape(a));
     }
     for (const auto& [name, v] : ints) put_i64(f, "state/agent/" + name, *v);
 
     // probe, curves, wall time
     const auto pobs = probe_obs(ti.obs_dim);
-    put<float>(f, "probe/obs", pobs, {kProbeRows, sz(ti.obs_dim)});
-    put<float>(f, "probe/action", probe_action(agent, pobs, ti.act_dim), {kProbeRows, sz(ti.act_dim)});
+    f.write<float>("probe/obs", pobs, {kProbeRows, sz(ti.obs_dim)});
+    f.write<float>("probe/action", probe_action(agent, pobs, ti.act_dim), {kProbeRows, sz(ti.act_dim)});
     write_curves(f, rows);
     put_f64(f, "meta/wall_s", ls.wall_s);
     f.close();
@@ -556,12 +552,10 @@ std::string CheckpointDir::publish(Trainer& t, const std::string& config_text, c
   {
     std::FILE* out = std::fopen(tmp.c_str(), "w");
     if (!out) throw Error("cannot write " + tmp);
-    const bool ok = std::fprintf(out, "%s\n", name) > 0 && std::fflush(out) == 0 && ::fsync(fileno(out)) == 0;
-    std::fclose(out);
-    if (!ok) throw Error("cannot write " + tmp);
+    const bool ok = std::fprintf(out, "%s\n", name) > 0;
+    if (std::fclose(out) != 0 || !ok) throw Error("cannot write " + tmp);
   }
-  fs::rename(tmp, latest);
-  fsync_path(dir_, true);
+  publish_file(tmp, latest);
   // retention: the newest `keep` checkpoints
   const std::vector<std::string> all = names();
   for (size_t i = static_cast<size_t>(keep_); i < all.size(); ++i)
