@@ -79,57 +79,229 @@ SacState<S> sac_init(const SacParams& p, std::uint64_t seed) {
   return st;
 }
 
+namespace {
+
+using detail::UpdateShard;
+
+// The pieces of one update on shard s, shared by the sharded form (units on any thread) and the
+// two-lane form (one shard, see sac_update_lanes).
+
+// a' ~ pi(.|s') for the target with its critic input [s'; a'], and the critic input [s; a]
 template <class S>
-void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& b, SacMetrics& m) {
-  using detail::UpdateShard;
-  const int n_shards = static_cast<int>(ws.shards.size());
+void sample_next(const SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& b, int s) {
+  UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
+  TanhGaussianCache<S>& head = ws.heads[static_cast<size_t>(s)];
+  const auto next_obs = cols(b.next_obs, sh.col0, sh.cols);
+  mlp_forward(st.actor, next_obs, sh.actor);
+  tanh_gaussian_forward(ws.squash, view(sh.actor.output()), cols(b.noise_next, sh.col0, sh.cols), head);
+  detail::stack_rows(sh.critic_in_pi, next_obs, head.action);
+  detail::stack_rows(sh.critic_in, cols(b.obs, sh.col0, sh.cols), cols(b.actions, sh.col0, sh.cols));
+}
+
+// a ~ pi(.|s) for the actor step (the actor before it changes) with its critic input [s; a]
+template <class S>
+void sample_pi(const SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& b, int s) {
+  const UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
+  const auto obs = cols(b.obs, sh.col0, sh.cols);
+  TanhGaussianCache<S>& head = ws.heads_pi[static_cast<size_t>(s)];
+  MlpCache<S>& cache = ws.actor_pi[static_cast<size_t>(s)];
+  mlp_forward(st.actor, obs, cache);
+  tanh_gaussian_forward(ws.squash, view(cache.output()), cols(b.noise_pi, sh.col0, sh.cols), head);
+  detail::stack_rows(ws.critic_in_actor[static_cast<size_t>(s)], obs, head.action);
+}
+
+// soft TD target from the target critics' outputs (in the shard's critic caches) at a'
+template <class S>
+void td_target(SacWorkspace<S>& ws, const SacBatch<S>& b, int s, S gamma, S alpha) {
+  UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
+  sac_target(cols(b.rewards, sh.col0, sh.cols), cols(b.dones, sh.col0, sh.cols), view(sh.critic[0].output()),
+             view(sh.critic[1].output()), cview(ws.heads[static_cast<size_t>(s)].log_prob), gamma, alpha, view(sh.y));
+}
+
+// critic i (updated) at [s; a ~ pi(.|s)]
+template <class S>
+void critic_at_pi(const Mlp<S>& q, SacWorkspace<S>& ws, int s, int i) {
+  mlp_forward(q, cview(ws.critic_in_actor[static_cast<size_t>(s)]), ws.shards[static_cast<size_t>(s)].critic[i]);
+}
+
+// J = (1/B) sum alpha log pi - min q and its gradients with respect to both critics' outputs
+template <class S>
+void actor_loss(SacWorkspace<S>& ws, int s, S alpha, S inv_batch) {
+  UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
+  TanhGaussianCache<S>& head = ws.heads_pi[static_cast<size_t>(s)];
+  head.zero_grads();
+  sh.actor_loss = static_cast<double>(sac_actor_loss(view(sh.critic[0].output()), view(sh.critic[1].output()), head,
+                                                     alpha, inv_batch, view(sh.g_q[0]), view(sh.g_q[1])));
+}
+
+// dJ/d[s; a] through critic i (no parameter gradient)
+template <class S>
+void critic_input_grad(const Mlp<S>& q, SacWorkspace<S>& ws, int s, int i) {
+  UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
+  mlp_backward(q, cview(ws.critic_in_actor[static_cast<size_t>(s)]), sh.critic[i], cview(sh.g_q[i]),
+               static_cast<S*>(nullptr), true);
+}
+
+// dJ/da = the action rows of both critics' input gradients, back through the head and the actor
+// into the shard's actor gradient; the shard's part of the temperature loss
+template <class S>
+void actor_backward(const SacParams& p, const SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& b, int s,
+                    S target_entropy, S inv_batch) {
+  UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
+  TanhGaussianCache<S>& head = ws.heads_pi[static_cast<size_t>(s)];
+  head.g_action = sh.critic[0].grad_input.bottomRows(p.act_dim) + sh.critic[1].grad_input.bottomRows(p.act_dim);
+  tanh_gaussian_backward(ws.squash, head);
+  mlp_backward(st.actor, cols(b.obs, sh.col0, sh.cols), ws.actor_pi[static_cast<size_t>(s)], cview(head.grad_raw),
+               sh.grad_actor.data(), false);
+  sh.log_prob_sum = static_cast<double>(head.log_prob.sum());
+  sh.temperature_loss =
+      static_cast<double>(temperature_loss(cview(head.log_prob), st.log_alpha, target_entropy, inv_batch));
+}
+
+template <class S>
+S target_entropy_of(const SacParams& p) {
+  return static_cast<S>(std::isnan(p.target_entropy) ? -static_cast<double>(p.act_dim) : p.target_entropy);
+}
+
+const auto actor_grad = [](auto& sh) -> const auto& { return sh.grad_actor; };
+
+// One shard on two lanes (LanePlan): lane 0 (this thread) owns the actor and critic 1, lane 1
+// owns critic 2 and draws the target's sample. Each critic's passes, Adam step and Polyak step
+// run on its lane, so its parameters, moments and activations never leave that core's cache.
+// The same pieces in the same plan order as the sharded form with one shard: the same bits.
+//
+//   lane 0                              lane 1
+//   sample_pi                           sample_next
+//   target q1 at a'   <- sample_next    target q2 at a'
+//                                       td_target          <- target q1
+//   critic 1 step     <- td_target      critic 2 step      <- sample_pi
+//   actor_loss        <- critic 2 step
+//   critic 1 input grad                 critic 2 input grad <- actor_loss
+//   actor_backward    <- critic 2 input grad, then the actor's Adam step
+template <class S>
+void sac_update_lanes(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& b, S alpha,
+                      bool polyak_now, bool actor_step) {
+  enum Task { kSampleNext, kSamplePi, kTarget1, kTarget2, kTdTarget, kCritic1, kCritic2, kLoss, kGrad1, kGrad2, kActor };
+  LanePlan& plan = ws.plan;
+  if (plan.size() == 0) {
+    // ids in the order of Task
+    plan.add(1, {});                    // kSampleNext
+    plan.add(0, {});                    // kSamplePi
+    plan.add(0, {kSampleNext});         // kTarget1
+    plan.add(1, {});                    // kTarget2
+    plan.add(1, {kTarget1});            // kTdTarget
+    plan.add(0, {kTdTarget});           // kCritic1
+    plan.add(1, {kSamplePi});           // kCritic2
+    plan.add(0, {kCritic2});            // kLoss
+    plan.add(0, {});                    // kGrad1
+    plan.add(1, {kLoss});               // kGrad2
+    plan.add(0, {kGrad2});              // kActor
+  }
   const S inv_batch = S(1) / static_cast<S>(p.batch_size);
   const S gamma = static_cast<S>(p.gamma);
-  const S alpha = std::exp(st.log_alpha);
-  m.alpha = static_cast<double>(alpha);
-
-  // Units of work: a network on a shard. The twin critics of a shard are separate units wherever
-  // both run on the same input (target, critic step, actor step), so that even one shard keeps
-  // two cores busy (small networks, Pendulum) and many shards balance better.
-
-  // the actor's samples: a' ~ pi(.|s') for the target and, on actor updates, a ~ pi(.|s) for the
-  // actor step (the same actor parameters; two units per shard)
-  m.actor_updated = st.n_updates % p.policy_frequency == 0;
-  parallel_units((m.actor_updated ? 2 : 1) * n_shards, [&](int unit) {
-    const int s = m.actor_updated ? unit / 2 : unit;
-    UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
-    if (m.actor_updated && unit % 2 == 1) {
-      const auto obs = cols(b.obs, sh.col0, sh.cols);
-      TanhGaussianCache<S>& head = ws.heads_pi[static_cast<size_t>(s)];
-      MlpCache<S>& cache = ws.actor_pi[static_cast<size_t>(s)];
-      mlp_forward(st.actor, obs, cache);
-      tanh_gaussian_forward(ws.squash, view(cache.output()), cols(b.noise_pi, sh.col0, sh.cols), head);
-      detail::stack_rows(ws.critic_in_actor[static_cast<size_t>(s)], obs, head.action);
-      return;
+  const AdamConfig q_cfg = adam_of(p, p.q_lr);
+  const std::array<Mlp<S>*, 2> qf{&st.qf1, &st.qf2}, target{&st.qf1_target, &st.qf2_target};
+  const std::array<AdamState<S>*, 2> adam{&st.qf1_adam, &st.qf2_adam};
+  run_plan(plan, [&](int task) {
+    switch (task) {
+      case kSampleNext:
+        sample_next(st, ws, b, 0);
+        break;
+      case kSamplePi:
+        if (actor_step) sample_pi(st, ws, b, 0);
+        break;
+      case kTarget1:
+      case kTarget2: {
+        const int i = task == kTarget1 ? 0 : 1;
+        mlp_forward(*target[i], cview(ws.shards[0].critic_in_pi), ws.shards[0].critic[i]);
+        break;
+      }
+      case kTdTarget:
+        td_target(ws, b, 0, gamma, alpha);
+        break;
+      case kCritic1:
+      case kCritic2: {
+        const int i = task == kCritic1 ? 0 : 1;
+        detail::critic_td(*qf[i], ws.shards[0], i, inv_batch);
+        const AdamStep<S> k = adam_begin(q_cfg, *adam[i]);
+        detail::critic_adam(k, *qf[i], polyak_now ? target[i] : nullptr, static_cast<S>(p.tau), *adam[i],
+                            ws.grad_qf[i], ws.shards, i, 0, qf[i]->params().size());
+        if (actor_step) critic_at_pi(*qf[i], ws, 0, i);
+        break;
+      }
+      case kLoss:
+        if (actor_step) actor_loss(ws, 0, alpha, inv_batch);
+        break;
+      case kGrad1:
+      case kGrad2:
+        if (actor_step) critic_input_grad(*qf[task == kGrad1 ? 0 : 1], ws, 0, task == kGrad1 ? 0 : 1);
+        break;
+      case kActor:
+        if (actor_step) {
+          actor_backward(p, st, ws, b, 0, target_entropy_of<S>(p), inv_batch);
+          const AdamStep<S> k = adam_begin(adam_of(p, p.policy_lr), st.actor_adam);
+          const std::int64_t n = st.actor.params().size();
+          detail::reduce_range(ws.grad_actor, ws.shards, actor_grad, 0, n);
+          adam_update(k, st.actor.params().data(), ws.grad_actor.data(), st.actor_adam.m.data(),
+                      st.actor_adam.v.data(), 0, n);
+        }
+        break;
+      default:
+        break;
     }
-    TanhGaussianCache<S>& head = ws.heads[static_cast<size_t>(s)];
-    const auto next_obs = cols(b.next_obs, sh.col0, sh.cols);
-    mlp_forward(st.actor, next_obs, sh.actor);
-    tanh_gaussian_forward(ws.squash, view(sh.actor.output()), cols(b.noise_next, sh.col0, sh.cols), head);
-    detail::stack_rows(sh.critic_in_pi, next_obs, head.action);
-    // the critics' input [s; a] of the mini-batch
-    detail::stack_rows(sh.critic_in, cols(b.obs, sh.col0, sh.cols), cols(b.actions, sh.col0, sh.cols));
   });
-  // soft TD target from the target critics at a', no gradient
-  detail::twin_forward_pi(st.qf1_target, st.qf2_target, ws.shards);
-  for (int s = 0; s < n_shards; ++s) {
-    UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
-    sac_target(cols(b.rewards, sh.col0, sh.cols), cols(b.dones, sh.col0, sh.cols), view(sh.critic[0].output()),
-               view(sh.critic[1].output()), cview(ws.heads[static_cast<size_t>(s)].log_prob), gamma, alpha, view(sh.y));
-  }
+}
 
-  // twin-critic TD step
-  // (the target critics' Polyak step is fused into its Adam pass; the actor step does not read them)
-  const bool polyak_now = st.n_updates % p.target_network_frequency == 0;
+// Any number of shards: units of work are a network on a shard. The twin critics of a shard are
+// separate units wherever both run on the same input (target, critic step, actor step), so that
+// many shards balance over many cores.
+template <class S>
+void sac_update_shards(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& b, S alpha,
+                       bool polyak_now, bool actor_step) {
+  const int n_shards = static_cast<int>(ws.shards.size());
+  const S inv_batch = S(1) / static_cast<S>(p.batch_size);
+  // the actor's samples: a' for the target and, on actor updates, a for the actor step (two units
+  // per shard)
+  parallel_units((actor_step ? 2 : 1) * n_shards, [&](int unit) {
+    const int s = actor_step ? unit / 2 : unit;
+    if (actor_step && unit % 2 == 1)
+      sample_pi(st, ws, b, s);
+    else
+      sample_next(st, ws, b, s);
+  });
+  detail::twin_forward_pi(st.qf1_target, st.qf2_target, ws.shards);
+  for (int s = 0; s < n_shards; ++s) td_target(ws, b, s, static_cast<S>(p.gamma), alpha);
+  // twin-critic TD step (the target critics' Polyak step is fused into its Adam pass; the actor
+  // step does not read them)
   detail::critic_step(adam_of(p, p.q_lr), {&st.qf1, &st.qf2},
                       polyak_now ? std::array<Mlp<S>*, 2>{&st.qf1_target, &st.qf2_target} : std::array<Mlp<S>*, 2>{},
                       static_cast<S>(p.tau), {&st.qf1_adam, &st.qf2_adam}, {&ws.grad_qf[0], &ws.grad_qf[1]}, ws.shards,
                       inv_batch);
+  if (!actor_step) return;
+  // actor and temperature, with the updated critics
+  parallel_units(2 * n_shards, [&](int unit) { critic_at_pi(unit % 2 == 0 ? st.qf1 : st.qf2, ws, unit / 2, unit % 2); });
+  for (int s = 0; s < n_shards; ++s) actor_loss(ws, s, alpha, inv_batch);
+  parallel_units(2 * n_shards,
+                 [&](int unit) { critic_input_grad(unit % 2 == 0 ? st.qf1 : st.qf2, ws, unit / 2, unit % 2); });
+  parallel_units(n_shards, [&](int s) { actor_backward(p, st, ws, b, s, target_entropy_of<S>(p), inv_batch); });
+  detail::reduce_adam(adam_of(p, p.policy_lr), st.actor_adam, st.actor.params(), ws.grad_actor, ws.shards,
+                      actor_grad);
+}
+
+}  // namespace
+
+template <class S>
+void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& b, SacMetrics& m) {
+  const S alpha = std::exp(st.log_alpha);
+  m.alpha = static_cast<double>(alpha);
+  m.actor_updated = st.n_updates % p.policy_frequency == 0;
+  const bool polyak_now = st.n_updates % p.target_network_frequency == 0;
+  // one shard: the two-lane dataflow (the form depends on the configuration, never on threads)
+  if (ws.shards.size() == 1)
+    sac_update_lanes(p, st, ws, b, alpha, polyak_now, m.actor_updated);
+  else
+    sac_update_shards(p, st, ws, b, alpha, polyak_now, m.actor_updated);
+
   m.qf1_loss = m.qf2_loss = m.qf1_values = m.qf2_values = 0;
   for (const auto& sh : ws.shards) {
     m.qf1_loss += sh.qf_loss[0];
@@ -138,45 +310,7 @@ void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const 
     m.qf2_values += sh.qf_value[1];
   }
   m.qf_loss = 0.5 * (m.qf1_loss + m.qf2_loss);
-
-  // actor and temperature, with the updated critics
   if (m.actor_updated) {
-    const S target_entropy =
-        static_cast<S>(std::isnan(p.target_entropy) ? -static_cast<double>(p.act_dim) : p.target_entropy);
-    // a = the tanh-Gaussian sample at s drawn above, through both (updated) critics
-    parallel_units(2 * n_shards, [&](int unit) {
-      UpdateShard<S>& sh = ws.shards[static_cast<size_t>(unit / 2)];
-      mlp_forward(unit % 2 == 0 ? st.qf1 : st.qf2, cview(ws.critic_in_actor[static_cast<size_t>(unit / 2)]),
-                  sh.critic[unit % 2]);
-    });
-    // J = (1/B) sum alpha log pi - min q; dJ/da through the critics' input gradients
-    for (int s = 0; s < n_shards; ++s) {
-      UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
-      TanhGaussianCache<S>& head = ws.heads_pi[static_cast<size_t>(s)];
-      head.zero_grads();
-      sh.actor_loss = static_cast<double>(sac_actor_loss(view(sh.critic[0].output()), view(sh.critic[1].output()),
-                                                         head, alpha, inv_batch, view(sh.g_q[0]), view(sh.g_q[1])));
-    }
-    parallel_units(2 * n_shards, [&](int unit) {
-      UpdateShard<S>& sh = ws.shards[static_cast<size_t>(unit / 2)];
-      const int i = unit % 2;
-      mlp_backward(i == 0 ? st.qf1 : st.qf2, cview(ws.critic_in_actor[static_cast<size_t>(unit / 2)]), sh.critic[i],
-                   cview(sh.g_q[i]), static_cast<S*>(nullptr), true);
-    });
-    parallel_units(n_shards, [&](int s) {
-      UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
-      TanhGaussianCache<S>& head = ws.heads_pi[static_cast<size_t>(s)];
-      const auto obs = cols(b.obs, sh.col0, sh.cols);
-      head.g_action = sh.critic[0].grad_input.bottomRows(p.act_dim) + sh.critic[1].grad_input.bottomRows(p.act_dim);
-      tanh_gaussian_backward(ws.squash, head);
-      mlp_backward(st.actor, obs, ws.actor_pi[static_cast<size_t>(s)], cview(head.grad_raw), sh.grad_actor.data(),
-                   false);
-      sh.log_prob_sum = static_cast<double>(head.log_prob.sum());
-      sh.temperature_loss = static_cast<double>(
-          temperature_loss(cview(head.log_prob), st.log_alpha, target_entropy, inv_batch));
-    });
-    detail::reduce_adam(adam_of(p, p.policy_lr), st.actor_adam, st.actor.params(), ws.grad_actor, ws.shards,
-                        [](UpdateShard<S>& sh) -> const Vector<S>& { return sh.grad_actor; });
     m.actor_loss = m.log_pi = m.alpha_loss = 0;
     for (const auto& sh : ws.shards) {
       m.actor_loss += sh.actor_loss;
@@ -191,7 +325,6 @@ void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const 
       adam_update(k, &st.log_alpha, &ws.grad_log_alpha, st.alpha_adam.m.data(), st.alpha_adam.v.data(), 0, 1);
     }
   }
-
   st.n_updates += 1;
 }
 

@@ -14,8 +14,10 @@
 //  1. Params (configuration), State (everything a checkpoint holds, listed once by visit),
 //     Workspace (scratch, sized once) and Metrics (CleanRL's names) are separate.
 //  2. The mini-batch is cut into n_shards fixed shards; each (network, shard) is one unit of work
-//     on the OpenMP threads, shard gradients are reduced in shard order: results are bit-identical
-//     for any thread count (but depend on n_shards).
+//     on the kernels' threads, shard gradients are reduced in shard order: results are
+//     bit-identical for any thread count (but depend on n_shards). With one shard (small batches)
+//     the update is a two-lane dataflow instead (LanePlan): the actor and critic 1 on one core,
+//     critic 2 and the target's sample on the other, with the same pieces and the same bits.
 //  3. The critic input [s; a] is stacked per shard; dQ/da for the actor loss is the action rows of
 //     the critics' input gradient. The critics' parameter gradients are not formed in the actor step.
 //  4. The temperature loss reuses log pi of the actor step (CleanRL draws a fresh sample).
@@ -107,6 +109,7 @@ struct SacWorkspace {
   std::array<Vector<S>, 2> grad_qf;         // (n_critic_params) reduced critic gradients
   Vector<S> grad_actor;                     // (n_actor_params) reduced actor gradient
   S grad_log_alpha = 0;
+  LanePlan plan;                            // the two-lane dataflow of a one-shard update
 };
 
 MlpSpec sac_actor_spec(const SacParams& p);

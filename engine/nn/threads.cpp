@@ -11,6 +11,7 @@
 #include <cstring>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 #include <vector>
 
@@ -146,6 +147,57 @@ int threads() { return g_threads.load(std::memory_order_relaxed); }
 void park_threads() {
   Pool* p = g_pool.get();
   if (p) p->park();
+}
+
+int LanePlan::add(int lane, std::initializer_list<int> after) {
+  const int id = size();
+  std::vector<int> cross;
+  for (int t : after) {
+    if (t < 0 || t >= id) throw std::logic_error("LanePlan::add: a task can only wait for an earlier task");
+    if (lane_[static_cast<size_t>(t)] != lane) cross.push_back(t);
+  }
+  lane_.push_back(lane == 0 ? 0 : 1);
+  after_.push_back(std::move(cross));
+  order_[lane == 0 ? 0 : 1].push_back(id);
+  done_.resize(static_cast<size_t>(id + 1));
+  return id;
+}
+
+void run_plan_impl(LanePlan& plan, void (*fn)(void*, int), void* ctx) {
+  const int n = plan.size();
+  if (threads() <= 1) {
+    for (int t = 0; t < n; ++t) fn(ctx, t);
+    return;
+  }
+  struct Job {
+    LanePlan* plan;
+    std::uint64_t epoch;
+    void (*fn)(void*, int);
+    void* ctx;
+  } job{&plan, ++plan.epoch_, fn, ctx};
+  // lane k's tasks in order, each after its cross-lane dependencies finished in this run
+  const auto lane = [](void* c, int k) {
+    if (k > 1) return;
+    const Job& j = *static_cast<Job*>(c);
+    LanePlan& pl = *j.plan;
+    for (int t : pl.order_[k]) {
+      for (int d : pl.after_[static_cast<size_t>(t)])
+        while (pl.done_[static_cast<size_t>(d)].epoch.load(std::memory_order_acquire) != j.epoch) _mm_pause();
+      j.fn(j.ctx, t);
+      pl.done_[static_cast<size_t>(t)].epoch.store(j.epoch, std::memory_order_release);
+    }
+  };
+  if (use_openmp()) {
+#pragma omp parallel num_threads(2)
+    {
+      if (omp_get_num_threads() >= 2)
+        lane(&job, omp_get_thread_num());
+      else  // a runtime that gave one thread: the plan order, which respects every dependency
+        for (int t = 0; t < n; ++t) fn(ctx, t);
+    }
+    return;
+  }
+  pool().run(lane, &job);
 }
 
 namespace detail {

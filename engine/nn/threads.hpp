@@ -3,8 +3,11 @@
 // CURIO_NN_BACKEND=openmp; see threads.cpp). Work is cut into units whose
 // results do not depend on which thread runs them (a network on a fixed mini-batch shard, or a
 // fixed range of parameters), so the thread count changes speed, never results.
+#include <atomic>
 #include <cstdint>
+#include <initializer_list>
 #include <utility>
+#include <vector>
 
 namespace curio::nn {
 
@@ -14,6 +17,59 @@ int threads();
 // let the pool's workers sleep now instead of spinning for more work: called before other
 // work that needs the cores (the env pool's MuJoCo steps); costs a wake-up at the next dispatch
 void park_threads();
+
+// A fixed dataflow over two lanes, for updates whose networks are too small to cut into shards
+// (Pendulum's 64x64 at batch 100): each task is bound to lane 0 (the calling thread) or lane 1
+// (a worker) and waits only for the tasks it names, instead of a barrier for every phase. Each
+// network's parameters, moments and activations then stay on one core; only the small tensors
+// that really cross (a sample, a TD target, one critic's output and input gradient) move between
+// caches. Cross-core traffic and barriers, not arithmetic, were what kept a second core from
+// helping at these sizes (measured: one actor forward took 2x longer on the worker than on the
+// core that had just updated the actor's parameters).
+//
+// Tasks are added in an order that respects the dependencies; with one thread they run in that
+// order, with two or more each lane runs its own tasks in that order. A task reads only what its
+// dependencies (or earlier tasks on its lane) wrote, so the bits never depend on the thread count.
+class LanePlan {
+ public:
+  // a task on lane 0 or 1 that starts after the tasks in `after` (ids returned earlier; tasks on
+  // the same lane are ordered anyway); returns its id
+  int add(int lane, std::initializer_list<int> after);
+  int size() const { return static_cast<int>(lane_.size()); }
+
+  LanePlan() = default;
+  LanePlan(const LanePlan& o) : lane_(o.lane_), after_(o.after_), order_{o.order_[0], o.order_[1]}, done_(o.size()) {}
+  LanePlan& operator=(const LanePlan& o) {
+    if (this != &o) *this = LanePlan(o);
+    return *this;
+  }
+  LanePlan(LanePlan&&) = default;
+  LanePlan& operator=(LanePlan&&) = default;
+
+ private:
+  friend void run_plan_impl(LanePlan&, void (*)(void*, int), void*);
+  struct alignas(64) Flag {
+    std::atomic<std::uint64_t> epoch{0};
+    Flag() = default;
+    Flag(const Flag&) {}
+    Flag& operator=(const Flag&) { return *this; }
+  };
+  std::vector<int> lane_;
+  std::vector<std::vector<int>> after_;  // cross-lane dependencies of each task
+  std::vector<int> order_[2];            // each lane's tasks in plan order
+  std::vector<Flag> done_;               // epoch of the run in which each task finished
+  std::uint64_t epoch_ = 0;              // runs so far
+};
+
+void run_plan_impl(LanePlan& plan, void (*fn)(void*, int), void* ctx);
+
+// f(task) for every task of the plan, as the plan orders them (see LanePlan)
+template <class F>
+void run_plan(LanePlan& plan, F&& f) {
+  run_plan_impl(
+      plan, [](void* ctx, int task) { (*static_cast<std::remove_reference_t<F>*>(ctx))(task); },
+      const_cast<void*>(static_cast<const void*>(&f)));
+}
 
 namespace detail {
 void run_units(int n_units, void (*fn)(void*, int), void* ctx);

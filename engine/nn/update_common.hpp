@@ -106,23 +106,37 @@ void twin_forward_pi(const Mlp<S>& q1, const Mlp<S>& q2, std::vector<UpdateShard
   });
 }
 
-// twin-critic TD step: per (critic, shard) forward, J = (1/B) sum (q_i - y)^2, backward; then in
-// one elementwise pass per range: the shard reduction, Adam on both critics and, when target is
-// given, the Polyak step of the target critics (fused: one pass over memory, one barrier).
-// Needs the shards' critic_in and y.
+// critic i's TD pass on one shard: forward on [s; a], J = (1/B) sum (q_i - y)^2, backward into
+// the shard's gradient of critic i. Needs the shard's critic_in and y.
+template <class S>
+void critic_td(const Mlp<S>& qf, UpdateShard<S>& sh, int i, S inv_batch) {
+  MlpCache<S>& c = sh.critic[static_cast<size_t>(i)];
+  mlp_forward(qf, cview(sh.critic_in), c);
+  sh.qf_loss[static_cast<size_t>(i)] = mse_td_loss(view(c.output()), cview(sh.y), inv_batch, view(sh.g_q[i]));
+  sh.qf_value[static_cast<size_t>(i)] = static_cast<double>(c.output().sum() * inv_batch);
+  mlp_backward(qf, cview(sh.critic_in), c, cview(sh.g_q[i]), sh.grad_critic[static_cast<size_t>(i)].data(), false);
+}
+
+// critic i's parameters [b, e): the shard reduction of its gradient, its Adam step (k from
+// adam_begin) and, when target is given, the Polyak step of its target (one pass over memory)
+template <class S>
+void critic_adam(const AdamStep<S>& k, Mlp<S>& qf, Mlp<S>* target, S tau, AdamState<S>& adam, Vector<S>& grad_sum,
+                 std::vector<UpdateShard<S>>& shards, int i, std::int64_t b, std::int64_t e) {
+  reduce_range(grad_sum, shards,
+               [i](UpdateShard<S>& sh) -> const Vector<S>& { return sh.grad_critic[static_cast<size_t>(i)]; }, b, e);
+  adam_update(k, qf.params().data(), grad_sum.data(), adam.m.data(), adam.v.data(), b, e);
+  if (target) polyak_update(qf.params().data(), target->params().data(), tau, b, e);
+}
+
+// twin-critic TD step: critic_td per (critic, shard), then critic_adam over ranges of each
+// critic's parameters (fused: one pass over memory, one barrier)
 template <class S>
 void critic_step(const AdamConfig& cfg, std::array<Mlp<S>*, 2> qf, std::array<Mlp<S>*, 2> target, S tau,
                  std::array<AdamState<S>*, 2> adam, std::array<Vector<S>*, 2> grad_sum,
                  std::vector<UpdateShard<S>>& shards, S inv_batch) {
   const int n_shards = static_cast<int>(shards.size());
   parallel_units(2 * n_shards, [&](int unit) {
-    const int i = unit % 2;
-    UpdateShard<S>& sh = shards[static_cast<size_t>(unit / 2)];
-    MlpCache<S>& c = sh.critic[static_cast<size_t>(i)];
-    mlp_forward(*qf[i], cview(sh.critic_in), c);
-    sh.qf_loss[i] = mse_td_loss(view(c.output()), cview(sh.y), inv_batch, view(sh.g_q[i]));
-    sh.qf_value[i] = static_cast<double>(c.output().sum() * inv_batch);
-    mlp_backward(*qf[i], cview(sh.critic_in), c, cview(sh.g_q[i]), sh.grad_critic[i].data(), false);
+    critic_td(*qf[unit % 2], shards[static_cast<size_t>(unit / 2)], unit % 2, inv_batch);
   });
   const std::array<AdamStep<S>, 2> k{adam_begin(cfg, *adam[0]), adam_begin(cfg, *adam[1])};
   // units (critic i, range r of R): with unit u on thread u mod T, critic i's parameters, moments
@@ -136,11 +150,7 @@ void critic_step(const AdamConfig& cfg, std::array<Mlp<S>*, 2> qf, std::array<Ml
     const int i = unit % 2;
     const std::int64_t r = unit / 2;
     const std::int64_t b = std::min(n, r * per * kGrain), e = std::min(n, (r + 1) * per * kGrain);
-    if (b >= e) return;
-    reduce_range(*grad_sum[i], shards,
-                 [i](UpdateShard<S>& sh) -> const Vector<S>& { return sh.grad_critic[static_cast<size_t>(i)]; }, b, e);
-    adam_update(k[i], qf[i]->params().data(), grad_sum[i]->data(), adam[i]->m.data(), adam[i]->v.data(), b, e);
-    if (target[i]) polyak_update(qf[i]->params().data(), target[i]->params().data(), tau, b, e);
+    if (b < e) critic_adam(k[i], *qf[i], target[i], tau, *adam[i], *grad_sum[i], shards, i, b, e);
   });
 }
 

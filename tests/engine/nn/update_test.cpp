@@ -151,45 +151,51 @@ TEST_CASE("TD3 update: critic and actor gradients match finite differences (doub
 }
 
 TEST_CASE("SAC and TD3 updates are bit-identical for 1, 2, 3 and 4 threads") {
-  SacParams p;
-  p.obs_dim = 17;
-  p.act_dim = 6;
-  p.hidden = {64, 48};
-  p.batch_size = 64;
-  p.n_shards = 4;
-  Td3Params q;
-  q.obs_dim = 17;
-  q.act_dim = 6;
-  q.hidden = {64, 48};
-  q.batch_size = 64;
-  q.n_shards = 4;
-  std::vector<Data<float>> batches;
-  for (int k = 0; k < 4; ++k) batches.emplace_back(17, 6, 64, 100 + 10 * k);
-  std::vector<unsigned char> sac_ref, td3_ref;
-  SacMetrics sac_m_ref;
-  for (int n_threads : {1, 2, 3, 4}) {
-    CAPTURE(n_threads);
-    set_threads(n_threads);
-    SacState<float> st = sac_init<float>(p, 1);
-    SacWorkspace<float> ws(p);
-    SacMetrics m;
-    for (int u = 0; u < 6; ++u) sac_update(p, st, ws, batches[u % 4].sac(), m);
-    Td3State<float> tt = td3_init<float>(q, 1);
-    Td3Workspace<float> tw(q);
-    Td3Metrics tm;
-    for (int u = 0; u < 6; ++u) td3_update(q, tt, tw, batches[u % 4].td3(), tm);
-    if (n_threads == 1) {
-      sac_ref = bytes(st);
-      td3_ref = bytes(tt);
-      sac_m_ref = m;
-    } else {
-      CHECK(bytes(st) == sac_ref);
-      CHECK(bytes(tt) == td3_ref);
-      CHECK(m.qf1_loss == sac_m_ref.qf1_loss);
-      CHECK(m.actor_loss == sac_m_ref.actor_loss);
+  // four shards (units on any thread) and one shard (SAC's two-lane dataflow), with the actor on
+  // every second update so that both kinds of update occur
+  for (int n_shards : {4, 1}) {
+    CAPTURE(n_shards);
+    SacParams p;
+    p.obs_dim = 17;
+    p.act_dim = 6;
+    p.hidden = {64, 48};
+    p.batch_size = 64;
+    p.n_shards = n_shards;
+    p.policy_frequency = n_shards == 1 ? 2 : 1;
+    Td3Params q;
+    q.obs_dim = 17;
+    q.act_dim = 6;
+    q.hidden = {64, 48};
+    q.batch_size = 64;
+    q.n_shards = n_shards;
+    std::vector<Data<float>> batches;
+    for (int k = 0; k < 4; ++k) batches.emplace_back(17, 6, 64, 100 + 10 * k);
+    std::vector<unsigned char> sac_ref, td3_ref;
+    SacMetrics sac_m_ref;
+    for (int n_threads : {1, 2, 3, 4}) {
+      CAPTURE(n_threads);
+      set_threads(n_threads);
+      SacState<float> st = sac_init<float>(p, 1);
+      SacWorkspace<float> ws(p);
+      SacMetrics m;
+      for (int u = 0; u < 6; ++u) sac_update(p, st, ws, batches[u % 4].sac(), m);
+      Td3State<float> tt = td3_init<float>(q, 1);
+      Td3Workspace<float> tw(q);
+      Td3Metrics tm;
+      for (int u = 0; u < 6; ++u) td3_update(q, tt, tw, batches[u % 4].td3(), tm);
+      if (n_threads == 1) {
+        sac_ref = bytes(st);
+        td3_ref = bytes(tt);
+        sac_m_ref = m;
+      } else {
+        CHECK(bytes(st) == sac_ref);
+        CHECK(bytes(tt) == td3_ref);
+        CHECK(m.qf1_loss == sac_m_ref.qf1_loss);
+        CHECK(m.actor_loss == sac_m_ref.actor_loss);
+      }
     }
+    set_threads(1);
   }
-  set_threads(1);
 }
 
 TEST_CASE("the shard count changes results only by rounding") {
