@@ -55,8 +55,6 @@ class SacAgent final : public Agent {
     state_ = nn::sac_init<float>(p_, seed);
     ws_ = nn::SacWorkspace<float>(p_);
     squash_ = ws_.squash;
-    noise_next_ = nn::Matrix<float>::Zero(p_.act_dim, p_.batch_size);
-    noise_pi_ = nn::Matrix<float>::Zero(p_.act_dim, p_.batch_size);
     refresh_metrics();
   }
 
@@ -84,18 +82,15 @@ class SacAgent final : public Agent {
   }
 
   void update(const MiniBatch& b, Rng& rng) override {
-    for (int j = 0; j < p_.batch_size; ++j)
-      for (int i = 0; i < p_.act_dim; ++i) {
-        noise_next_(i, j) = static_cast<float>(rng.normal());
-        noise_pi_(i, j) = static_cast<float>(rng.normal());
-      }
-    const nn::SacBatch<float> batch{col_view(b.obs.data(), p_.obs_dim, b.batch_size),
-                                    col_view(b.action.data(), p_.act_dim, b.batch_size),
-                                    col_view(b.reward.data(), 1, b.batch_size),
-                                    col_view(b.next_obs.data(), p_.obs_dim, b.batch_size),
-                                    col_view(b.done.data(), 1, b.batch_size),
-                                    nn::cview(noise_next_),
-                                    nn::cview(noise_pi_)};
+    // the update draws its noise from rng itself (on the second core when it has one)
+    nn::SacBatch<float> batch{col_view(b.obs.data(), p_.obs_dim, b.batch_size),
+                              col_view(b.action.data(), p_.act_dim, b.batch_size),
+                              col_view(b.reward.data(), 1, b.batch_size),
+                              col_view(b.next_obs.data(), p_.obs_dim, b.batch_size),
+                              col_view(b.done.data(), 1, b.batch_size),
+                              nn::cview(ws_.noise_next),
+                              nn::cview(ws_.noise_pi)};
+    batch.noise_rng = &rng;
     nn::sac_update(p_, state_, ws_, batch, m_);
     refresh_metrics();
   }
@@ -143,7 +138,6 @@ class SacAgent final : public Agent {
   nn::SacWorkspace<float> ws_;
   nn::SquashSpec<float> squash_;
   nn::SacMetrics m_;
-  nn::Matrix<float> noise_next_, noise_pi_;  // (act_dim x batch_size)
   std::vector<std::unique_ptr<ActCache>> act_caches_;
   std::array<Metric, 8> metrics_{};
 };

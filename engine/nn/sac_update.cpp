@@ -54,6 +54,15 @@ SacWorkspace<S>::SacWorkspace(const SacParams& p)
     actor_pi.emplace_back(MlpLayout(sac_actor_spec(p)), sh.cols);
     critic_in_actor.push_back(Matrix<S>::Zero(p.obs_dim + p.act_dim, sh.cols));
   }
+  noise_next = Matrix<S>::Zero(p.act_dim, p.batch_size);
+  noise_pi = Matrix<S>::Zero(p.act_dim, p.batch_size);
+  if (shards.size() == 1) {
+    lane0_sa = Matrix<S>::Zero(p.obs_dim + p.act_dim, p.batch_size);
+    lane0_next = Matrix<S>::Zero(p.obs_dim + p.act_dim, p.batch_size);
+    lane1_pi = Matrix<S>::Zero(p.obs_dim + p.act_dim, p.batch_size);
+    const MlpLayout critic(sac_critic_spec(p));
+    target_out = {MlpCache<S>(critic, p.batch_size), MlpCache<S>(critic, p.batch_size)};
+  }
   const Index n_critic = MlpLayout(sac_critic_spec(p)).n_params();
   grad_qf = {Vector<S>::Zero(n_critic), Vector<S>::Zero(n_critic)};
   grad_actor = Vector<S>::Zero(MlpLayout(sac_actor_spec(p)).n_params());
@@ -86,45 +95,52 @@ using detail::UpdateShard;
 // The pieces of one update on shard s, shared by the sharded form (units on any thread) and the
 // two-lane form (one shard, see sac_update_lanes).
 
+// N(0, 1) noise for both samples from the caller's stream, in the order the agent has always
+// drawn it: per sample, per action dimension, a' then a
+template <class S>
+void draw_noise(Rng& rng, SacWorkspace<S>& ws) {
+  for (Index j = 0; j < ws.noise_next.cols(); ++j)
+    for (Index i = 0; i < ws.noise_next.rows(); ++i) {
+      ws.noise_next(i, j) = static_cast<S>(rng.normal());
+      ws.noise_pi(i, j) = static_cast<S>(rng.normal());
+    }
+}
+
 // a' ~ pi(.|s') for the target with its critic input [s'; a'], and the critic input [s; a]
 template <class S>
-void sample_next(const SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& b, int s) {
+void sample_next(const SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& b, ConstMatView<S> noise, int s) {
   UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
   TanhGaussianCache<S>& head = ws.heads[static_cast<size_t>(s)];
   const auto next_obs = cols(b.next_obs, sh.col0, sh.cols);
   mlp_forward(st.actor, next_obs, sh.actor);
-  tanh_gaussian_forward(ws.squash, view(sh.actor.output()), cols(b.noise_next, sh.col0, sh.cols), head);
+  tanh_gaussian_forward(ws.squash, view(sh.actor.output()), cols(noise, sh.col0, sh.cols), head);
   detail::stack_rows(sh.critic_in_pi, next_obs, head.action);
   detail::stack_rows(sh.critic_in, cols(b.obs, sh.col0, sh.cols), cols(b.actions, sh.col0, sh.cols));
 }
 
 // a ~ pi(.|s) for the actor step (the actor before it changes) with its critic input [s; a]
 template <class S>
-void sample_pi(const SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& b, int s) {
+void sample_pi(const SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& b, ConstMatView<S> noise, int s) {
   const UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
   const auto obs = cols(b.obs, sh.col0, sh.cols);
   TanhGaussianCache<S>& head = ws.heads_pi[static_cast<size_t>(s)];
   MlpCache<S>& cache = ws.actor_pi[static_cast<size_t>(s)];
   mlp_forward(st.actor, obs, cache);
-  tanh_gaussian_forward(ws.squash, view(cache.output()), cols(b.noise_pi, sh.col0, sh.cols), head);
+  tanh_gaussian_forward(ws.squash, view(cache.output()), cols(noise, sh.col0, sh.cols), head);
   detail::stack_rows(ws.critic_in_actor[static_cast<size_t>(s)], obs, head.action);
 }
 
-// soft TD target from the target critics' outputs (in the shard's critic caches) at a'
+// soft TD target of shard s from the target critics' outputs q1', q2' at a'
 template <class S>
-void td_target(SacWorkspace<S>& ws, const SacBatch<S>& b, int s, S gamma, S alpha) {
+void td_target(SacWorkspace<S>& ws, const SacBatch<S>& b, int s, const Matrix<S>& q1, const Matrix<S>& q2, S gamma,
+               S alpha) {
   UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
-  sac_target(cols(b.rewards, sh.col0, sh.cols), cols(b.dones, sh.col0, sh.cols), view(sh.critic[0].output()),
-             view(sh.critic[1].output()), cview(ws.heads[static_cast<size_t>(s)].log_prob), gamma, alpha, view(sh.y));
-}
-
-// critic i (updated) at [s; a ~ pi(.|s)]
-template <class S>
-void critic_at_pi(const Mlp<S>& q, SacWorkspace<S>& ws, int s, int i) {
-  mlp_forward(q, cview(ws.critic_in_actor[static_cast<size_t>(s)]), ws.shards[static_cast<size_t>(s)].critic[i]);
+  sac_target(cols(b.rewards, sh.col0, sh.cols), cols(b.dones, sh.col0, sh.cols), view(q1), view(q2),
+             cview(ws.heads[static_cast<size_t>(s)].log_prob), gamma, alpha, view(sh.y));
 }
 
 // J = (1/B) sum alpha log pi - min q and its gradients with respect to both critics' outputs
+// (the critics' forward passes at [s; a ~ pi(.|s)] are in the shard's critic caches)
 template <class S>
 void actor_loss(SacWorkspace<S>& ws, int s, S alpha, S inv_batch) {
   UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
@@ -134,22 +150,23 @@ void actor_loss(SacWorkspace<S>& ws, int s, S alpha, S inv_batch) {
                                                      alpha, inv_batch, view(sh.g_q[0]), view(sh.g_q[1])));
 }
 
-// dJ/d[s; a] through critic i (no parameter gradient)
+// dJ/da through critic i at x = [s; a] (no parameter gradient): the action rows of its input
+// gradient, into the shard's dq_da[i]
 template <class S>
-void critic_input_grad(const Mlp<S>& q, SacWorkspace<S>& ws, int s, int i) {
-  UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
-  mlp_backward(q, cview(ws.critic_in_actor[static_cast<size_t>(s)]), sh.critic[i], cview(sh.g_q[i]),
-               static_cast<S*>(nullptr), true);
+void critic_action_grad(const SacParams& p, const Mlp<S>& q, ConstMatView<S> x, UpdateShard<S>& sh, int i) {
+  MlpCache<S>& c = sh.critic[static_cast<size_t>(i)];
+  mlp_backward(q, x, c, cview(sh.g_q[i]), static_cast<S*>(nullptr), true);
+  sh.dq_da[static_cast<size_t>(i)] = c.grad_input.bottomRows(p.act_dim);
 }
 
-// dJ/da = the action rows of both critics' input gradients, back through the head and the actor
-// into the shard's actor gradient; the shard's part of the temperature loss
+// dJ/da = the sum of both critics' dq_da, back through the head and the actor into the shard's
+// actor gradient; the shard's part of the temperature loss
 template <class S>
-void actor_backward(const SacParams& p, const SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& b, int s,
-                    S target_entropy, S inv_batch) {
+void actor_backward(const SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& b, int s, S target_entropy,
+                    S inv_batch) {
   UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
   TanhGaussianCache<S>& head = ws.heads_pi[static_cast<size_t>(s)];
-  head.g_action = sh.critic[0].grad_input.bottomRows(p.act_dim) + sh.critic[1].grad_input.bottomRows(p.act_dim);
+  head.g_action = sh.dq_da[0] + sh.dq_da[1];
   tanh_gaussian_backward(ws.squash, head);
   mlp_backward(st.actor, cols(b.obs, sh.col0, sh.cols), ws.actor_pi[static_cast<size_t>(s)], cview(head.grad_raw),
                sh.grad_actor.data(), false);
@@ -166,79 +183,108 @@ S target_entropy_of(const SacParams& p) {
 const auto actor_grad = [](auto& sh) -> const auto& { return sh.grad_actor; };
 
 // One shard on two lanes (LanePlan): lane 0 (this thread) owns the actor and critic 1, lane 1
-// owns critic 2 and draws the target's sample. Each critic's passes, Adam step and Polyak step
-// run on its lane, so its parameters, moments and activations never leave that core's cache.
-// The same pieces in the same plan order as the sharded form with one shard: the same bits.
+// owns critic 2, the noise and the target's sample. Each network's passes, Adam step and Polyak
+// step run on its lane, so its parameters, moments and activations stay in that core's cache.
+// What crosses is small, and each lane stacks its own copies of the critics' inputs from the
+// batch: a cache line written on one core and read on the other costs ~0.1 us here (measured:
+// a task that read a 4 x 100 input stacked on the other core took 2.6 us longer).
 //
-//   lane 0                              lane 1
-//   sample_pi                           sample_next
-//   target q1 at a'   <- sample_next    target q2 at a'
-//                                       td_target          <- target q1
-//   critic 1 step     <- td_target      critic 2 step      <- sample_pi
-//   actor_loss        <- critic 2 step
-//   critic 1 input grad                 critic 2 input grad <- actor_loss
-//   actor_backward    <- critic 2 input grad, then the actor's Adam step
+//   lane 0                                    lane 1
+//   critic 1 forward at [s; a]                noise (when the update draws it)
+//   sample_pi                 <- noise        sample_next
+//   target q1 at [s'; a']     <- sample_next  target q2 at [s'; a']
+//                                             td_target           <- target q1
+//   critic 1 step             <- td_target    critic 2 step       <- sample_pi
+//   actor_loss                <- critic 2 step
+//   critic 1 dq/da                            critic 2 dq/da      <- actor_loss
+//   actor_backward, Adam      <- critic 2 dq/da
+//
+// The same arithmetic on the same inputs as the sharded form with one shard: the same bits.
 template <class S>
 void sac_update_lanes(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& b, S alpha,
                       bool polyak_now, bool actor_step) {
-  enum Task { kSampleNext, kSamplePi, kTarget1, kTarget2, kTdTarget, kCritic1, kCritic2, kLoss, kGrad1, kGrad2, kActor };
+  enum Task {
+    kFwd1, kNoise, kSampleNext, kSamplePi, kTarget1, kTarget2, kTdTarget, kCritic1, kCritic2, kLoss, kGrad1, kGrad2,
+    kActor
+  };
   LanePlan& plan = ws.plan;
-  if (plan.size() == 0) {
-    // ids in the order of Task
-    plan.add(1, {});                    // kSampleNext
-    plan.add(0, {});                    // kSamplePi
-    plan.add(0, {kSampleNext});         // kTarget1
-    plan.add(1, {});                    // kTarget2
-    plan.add(1, {kTarget1});            // kTdTarget
-    plan.add(0, {kTdTarget});           // kCritic1
-    plan.add(1, {kSamplePi});           // kCritic2
-    plan.add(0, {kCritic2});            // kLoss
-    plan.add(0, {});                    // kGrad1
-    plan.add(1, {kLoss});               // kGrad2
-    plan.add(0, {kGrad2});              // kActor
+  if (plan.size() == 0) {  // ids in the order of Task
+    plan.add(0, {});             // kFwd1
+    plan.add(1, {});             // kNoise
+    plan.add(1, {});             // kSampleNext
+    plan.add(0, {kNoise});       // kSamplePi
+    plan.add(0, {kSampleNext});  // kTarget1
+    plan.add(1, {});             // kTarget2
+    plan.add(1, {kTarget1});     // kTdTarget
+    plan.add(0, {kTdTarget});    // kCritic1
+    plan.add(1, {kSamplePi});    // kCritic2
+    plan.add(0, {kCritic2});     // kLoss
+    plan.add(0, {});             // kGrad1
+    plan.add(1, {kLoss});        // kGrad2
+    plan.add(0, {kGrad2});       // kActor
   }
+  UpdateShard<S>& sh = ws.shards[0];
   const S inv_batch = S(1) / static_cast<S>(p.batch_size);
-  const S gamma = static_cast<S>(p.gamma);
   const AdamConfig q_cfg = adam_of(p, p.q_lr);
   const std::array<Mlp<S>*, 2> qf{&st.qf1, &st.qf2}, target{&st.qf1_target, &st.qf2_target};
   const std::array<AdamState<S>*, 2> adam{&st.qf1_adam, &st.qf2_adam};
+  const ConstMatView<S> noise_next = b.noise_rng ? cview(ws.noise_next) : b.noise_next;
+  const ConstMatView<S> noise_pi = b.noise_rng ? cview(ws.noise_pi) : b.noise_pi;
+  // each critic's inputs on its own lane: critic 1 reads lane 0's copies, critic 2 the shard's
+  const std::array<ConstMatView<S>, 2> x_sa{cview(ws.lane0_sa), cview(sh.critic_in)};
+  const std::array<ConstMatView<S>, 2> x_next{cview(ws.lane0_next), cview(sh.critic_in_pi)};
+  const std::array<ConstMatView<S>, 2> x_pi{cview(ws.critic_in_actor[0]), cview(ws.lane1_pi)};
   run_plan(plan, [&](int task) {
     switch (task) {
+      case kFwd1:
+        detail::stack_rows(ws.lane0_sa, b.obs, b.actions);
+        detail::critic_td_forward(st.qf1, x_sa[0], sh, 0);
+        break;
+      case kNoise:
+        if (b.noise_rng) draw_noise(*b.noise_rng, ws);
+        break;
       case kSampleNext:
-        sample_next(st, ws, b, 0);
+        sample_next(st, ws, b, noise_next, 0);
+        detail::critic_td_forward(st.qf2, x_sa[1], sh, 1);
         break;
       case kSamplePi:
-        if (actor_step) sample_pi(st, ws, b, 0);
+        if (actor_step) sample_pi(st, ws, b, noise_pi, 0);
         break;
       case kTarget1:
-      case kTarget2: {
-        const int i = task == kTarget1 ? 0 : 1;
-        mlp_forward(*target[i], cview(ws.shards[0].critic_in_pi), ws.shards[0].critic[i]);
+        detail::stack_rows(ws.lane0_next, b.next_obs, ws.heads[0].action);
+        mlp_forward(*target[0], x_next[0], ws.target_out[0]);
         break;
-      }
+      case kTarget2:
+        mlp_forward(*target[1], x_next[1], ws.target_out[1]);
+        break;
       case kTdTarget:
-        td_target(ws, b, 0, gamma, alpha);
+        td_target(ws, b, 0, ws.target_out[0].output(), ws.target_out[1].output(), static_cast<S>(p.gamma), alpha);
         break;
       case kCritic1:
       case kCritic2: {
         const int i = task == kCritic1 ? 0 : 1;
-        detail::critic_td(*qf[i], ws.shards[0], i, inv_batch);
+        detail::critic_td_backward(*qf[i], x_sa[i], sh, i, inv_batch);
         const AdamStep<S> k = adam_begin(q_cfg, *adam[i]);
         detail::critic_adam(k, *qf[i], polyak_now ? target[i] : nullptr, static_cast<S>(p.tau), *adam[i],
                             ws.grad_qf[i], ws.shards, i, 0, qf[i]->params().size());
-        if (actor_step) critic_at_pi(*qf[i], ws, 0, i);
+        if (actor_step) {
+          if (i == 1) detail::stack_rows(ws.lane1_pi, b.obs, ws.heads_pi[0].action);
+          mlp_forward(*qf[i], x_pi[i], sh.critic[i]);
+        }
         break;
       }
       case kLoss:
         if (actor_step) actor_loss(ws, 0, alpha, inv_batch);
         break;
       case kGrad1:
-      case kGrad2:
-        if (actor_step) critic_input_grad(*qf[task == kGrad1 ? 0 : 1], ws, 0, task == kGrad1 ? 0 : 1);
+      case kGrad2: {
+        const int i = task == kGrad1 ? 0 : 1;
+        if (actor_step) critic_action_grad(p, *qf[i], x_pi[i], sh, i);
         break;
+      }
       case kActor:
         if (actor_step) {
-          actor_backward(p, st, ws, b, 0, target_entropy_of<S>(p), inv_batch);
+          actor_backward(st, ws, b, 0, target_entropy_of<S>(p), inv_batch);
           const AdamStep<S> k = adam_begin(adam_of(p, p.policy_lr), st.actor_adam);
           const std::int64_t n = st.actor.params().size();
           detail::reduce_range(ws.grad_actor, ws.shards, actor_grad, 0, n);
@@ -260,17 +306,23 @@ void sac_update_shards(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws,
                        bool polyak_now, bool actor_step) {
   const int n_shards = static_cast<int>(ws.shards.size());
   const S inv_batch = S(1) / static_cast<S>(p.batch_size);
+  if (b.noise_rng) draw_noise(*b.noise_rng, ws);
+  const ConstMatView<S> noise_next = b.noise_rng ? cview(ws.noise_next) : b.noise_next;
+  const ConstMatView<S> noise_pi = b.noise_rng ? cview(ws.noise_pi) : b.noise_pi;
   // the actor's samples: a' for the target and, on actor updates, a for the actor step (two units
   // per shard)
   parallel_units((actor_step ? 2 : 1) * n_shards, [&](int unit) {
     const int s = actor_step ? unit / 2 : unit;
     if (actor_step && unit % 2 == 1)
-      sample_pi(st, ws, b, s);
+      sample_pi(st, ws, b, noise_pi, s);
     else
-      sample_next(st, ws, b, s);
+      sample_next(st, ws, b, noise_next, s);
   });
   detail::twin_forward_pi(st.qf1_target, st.qf2_target, ws.shards);
-  for (int s = 0; s < n_shards; ++s) td_target(ws, b, s, static_cast<S>(p.gamma), alpha);
+  for (int s = 0; s < n_shards; ++s) {
+    const UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
+    td_target(ws, b, s, sh.critic[0].output(), sh.critic[1].output(), static_cast<S>(p.gamma), alpha);
+  }
   // twin-critic TD step (the target critics' Polyak step is fused into its Adam pass; the actor
   // step does not read them)
   detail::critic_step(adam_of(p, p.q_lr), {&st.qf1, &st.qf2},
@@ -278,12 +330,18 @@ void sac_update_shards(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws,
                       static_cast<S>(p.tau), {&st.qf1_adam, &st.qf2_adam}, {&ws.grad_qf[0], &ws.grad_qf[1]}, ws.shards,
                       inv_batch);
   if (!actor_step) return;
-  // actor and temperature, with the updated critics
-  parallel_units(2 * n_shards, [&](int unit) { critic_at_pi(unit % 2 == 0 ? st.qf1 : st.qf2, ws, unit / 2, unit % 2); });
+  // actor and temperature, with the updated critics at [s; a ~ pi(.|s)]
+  const auto critic_of = [&](int unit) -> const Mlp<S>& { return unit % 2 == 0 ? st.qf1 : st.qf2; };
+  parallel_units(2 * n_shards, [&](int unit) {
+    mlp_forward(critic_of(unit), cview(ws.critic_in_actor[static_cast<size_t>(unit / 2)]),
+                ws.shards[static_cast<size_t>(unit / 2)].critic[unit % 2]);
+  });
   for (int s = 0; s < n_shards; ++s) actor_loss(ws, s, alpha, inv_batch);
-  parallel_units(2 * n_shards,
-                 [&](int unit) { critic_input_grad(unit % 2 == 0 ? st.qf1 : st.qf2, ws, unit / 2, unit % 2); });
-  parallel_units(n_shards, [&](int s) { actor_backward(p, st, ws, b, s, target_entropy_of<S>(p), inv_batch); });
+  parallel_units(2 * n_shards, [&](int unit) {
+    critic_action_grad(p, critic_of(unit), cview(ws.critic_in_actor[static_cast<size_t>(unit / 2)]),
+                       ws.shards[static_cast<size_t>(unit / 2)], unit % 2);
+  });
+  parallel_units(n_shards, [&](int s) { actor_backward(st, ws, b, s, target_entropy_of<S>(p), inv_batch); });
   detail::reduce_adam(adam_of(p, p.policy_lr), st.actor_adam, st.actor.params(), ws.grad_actor, ws.shards,
                       actor_grad);
 }

@@ -81,6 +81,10 @@ struct SacBatch {
   ConstMatView<S> dones;       // (1 x B) 1 for true termination only
   ConstMatView<S> noise_next;  // (act_dim x B) N(0, 1) for the sample at s'
   ConstMatView<S> noise_pi;    // (act_dim x B) N(0, 1) for the actor step's sample at s
+  // when set, the update draws both noises itself from this stream (per sample, per action
+  // dimension: a' then a, each static_cast<S>(normal())) and ignores noise_next / noise_pi; the
+  // two-lane form draws them on the second core while the first starts on the critics
+  Rng* noise_rng = nullptr;
 };
 
 struct SacMetrics {
@@ -109,7 +113,12 @@ struct SacWorkspace {
   std::array<Vector<S>, 2> grad_qf;         // (n_critic_params) reduced critic gradients
   Vector<S> grad_actor;                     // (n_actor_params) reduced actor gradient
   S grad_log_alpha = 0;
-  LanePlan plan;                            // the two-lane dataflow of a one-shard update
+  Matrix<S> noise_next, noise_pi;           // (act_dim x B) noise drawn by the update (noise_rng)
+  // the two-lane form (one shard): its dataflow, lane 0's copies of [s; a] and [s'; a'], lane 1's
+  // copy of [s; a ~ pi(.|s)], and the target critics' passes (kept apart from the critics' own)
+  LanePlan plan;
+  Matrix<S> lane0_sa, lane0_next, lane1_pi;
+  std::array<MlpCache<S>, 2> target_out;
 };
 
 MlpSpec sac_actor_spec(const SacParams& p);

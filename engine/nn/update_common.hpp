@@ -33,6 +33,7 @@ struct UpdateShard {
         critic{MlpCache<S>(critic_layout, cols_), MlpCache<S>(critic_layout, cols_)},
         y(Matrix<S>::Zero(1, cols_)),
         g_q{Matrix<S>::Zero(1, cols_), Matrix<S>::Zero(1, cols_)},
+        dq_da{Matrix<S>::Zero(act_dim, cols_), Matrix<S>::Zero(act_dim, cols_)},
         grad_critic{Vector<S>::Zero(critic_layout.n_params()), Vector<S>::Zero(critic_layout.n_params())},
         grad_actor(Vector<S>::Zero(actor_layout.n_params())) {}
   int col0 = 0;                           // first column of the shard in the mini-batch
@@ -43,6 +44,9 @@ struct UpdateShard {
   std::array<MlpCache<S>, 2> critic;      // critic (and target critic) activations
   Matrix<S> y;                            // (1 x cols) TD target
   std::array<Matrix<S>, 2> g_q;           // (1 x cols) d loss / d q_i
+  std::array<Matrix<S>, 2> dq_da;         // (act_dim x cols) the action rows of critic i's input
+                                          // gradient, copied out of its cache (a small tensor to
+                                          // hand to another core instead of the whole cache)
   std::array<Vector<S>, 2> grad_critic;   // (n_critic_params) this shard's critic gradients
   Vector<S> grad_actor;                   // (n_actor_params) this shard's actor gradient
   std::array<double, 2> qf_loss{};        // shard parts of the losses and means
@@ -106,15 +110,24 @@ void twin_forward_pi(const Mlp<S>& q1, const Mlp<S>& q2, std::vector<UpdateShard
   });
 }
 
-// critic i's TD pass on one shard: forward on [s; a], J = (1/B) sum (q_i - y)^2, backward into
-// the shard's gradient of critic i. Needs the shard's critic_in and y.
+// critic i's TD pass on one shard, in two halves: the forward pass on x = [s; a] (which does not
+// need the target), then J = (1/B) sum (q_i - y)^2 and the backward pass into the shard's
+// gradient of critic i (which needs y). critic_td is both.
 template <class S>
-void critic_td(const Mlp<S>& qf, UpdateShard<S>& sh, int i, S inv_batch) {
+void critic_td_forward(const Mlp<S>& qf, ConstMatView<S> x, UpdateShard<S>& sh, int i) {
+  mlp_forward(qf, x, sh.critic[static_cast<size_t>(i)]);
+}
+template <class S>
+void critic_td_backward(const Mlp<S>& qf, ConstMatView<S> x, UpdateShard<S>& sh, int i, S inv_batch) {
   MlpCache<S>& c = sh.critic[static_cast<size_t>(i)];
-  mlp_forward(qf, cview(sh.critic_in), c);
   sh.qf_loss[static_cast<size_t>(i)] = mse_td_loss(view(c.output()), cview(sh.y), inv_batch, view(sh.g_q[i]));
   sh.qf_value[static_cast<size_t>(i)] = static_cast<double>(c.output().sum() * inv_batch);
-  mlp_backward(qf, cview(sh.critic_in), c, cview(sh.g_q[i]), sh.grad_critic[static_cast<size_t>(i)].data(), false);
+  mlp_backward(qf, x, c, cview(sh.g_q[i]), sh.grad_critic[static_cast<size_t>(i)].data(), false);
+}
+template <class S>
+void critic_td(const Mlp<S>& qf, ConstMatView<S> x, UpdateShard<S>& sh, int i, S inv_batch) {
+  critic_td_forward(qf, x, sh, i);
+  critic_td_backward(qf, x, sh, i, inv_batch);
 }
 
 // critic i's parameters [b, e): the shard reduction of its gradient, its Adam step (k from
@@ -136,7 +149,8 @@ void critic_step(const AdamConfig& cfg, std::array<Mlp<S>*, 2> qf, std::array<Ml
                  std::vector<UpdateShard<S>>& shards, S inv_batch) {
   const int n_shards = static_cast<int>(shards.size());
   parallel_units(2 * n_shards, [&](int unit) {
-    critic_td(*qf[unit % 2], shards[static_cast<size_t>(unit / 2)], unit % 2, inv_batch);
+    UpdateShard<S>& sh = shards[static_cast<size_t>(unit / 2)];
+    critic_td(*qf[unit % 2], cview(sh.critic_in), sh, unit % 2, inv_batch);
   });
   const std::array<AdamStep<S>, 2> k{adam_begin(cfg, *adam[0]), adam_begin(cfg, *adam[1])};
   // units (critic i, range r of R): with unit u on thread u mod T, critic i's parameters, moments

@@ -198,6 +198,51 @@ TEST_CASE("SAC and TD3 updates are bit-identical for 1, 2, 3 and 4 threads") {
   }
 }
 
+TEST_CASE("SAC: noise drawn by the update (noise_rng) equals the same noise passed in, on 1 and 2 threads") {
+  for (int n_shards : {1, 2}) {
+    CAPTURE(n_shards);
+    SacParams p = small_sac(n_shards);
+    const Data<float> data(p.obs_dim, p.act_dim, p.batch_size, 31);
+    std::vector<unsigned char> ref;
+    for (int n_threads : {1, 2}) {
+      CAPTURE(n_threads);
+      set_threads(n_threads);
+      // passed in: drawn here in the documented order (per sample, per dimension: a' then a)
+      SacState<float> a = sac_init<float>(p, 4);
+      SacWorkspace<float> wa(p);
+      Matrix<float> nn_next(p.act_dim, p.batch_size), nn_pi(p.act_dim, p.batch_size);
+      Rng ra(9, StreamPurpose::kLearner, 0);
+      SacMetrics m;
+      for (int u = 0; u < 3; ++u) {
+        for (int j = 0; j < p.batch_size; ++j)
+          for (int i = 0; i < p.act_dim; ++i) {
+            nn_next(i, j) = static_cast<float>(ra.normal());
+            nn_pi(i, j) = static_cast<float>(ra.normal());
+          }
+        const SacBatch<float> b{view(data.obs),     view(data.actions), view(data.rewards), view(data.next_obs),
+                                view(data.dones),   cview(nn_next),     cview(nn_pi)};
+        sac_update(p, a, wa, b, m);
+      }
+      // drawn by the update from an equal stream
+      SacState<float> c = sac_init<float>(p, 4);
+      SacWorkspace<float> wc(p);
+      Rng rc(9, StreamPurpose::kLearner, 0);
+      for (int u = 0; u < 3; ++u) {
+        SacBatch<float> b = data.sac();
+        b.noise_rng = &rc;
+        sac_update(p, c, wc, b, m);
+      }
+      CHECK(bytes(a) == bytes(c));
+      CHECK(ra.state() == rc.state());
+      if (n_threads == 1)
+        ref = bytes(c);
+      else
+        CHECK(bytes(c) == ref);
+    }
+    set_threads(1);
+  }
+}
+
 TEST_CASE("the shard count changes results only by rounding") {
   SacParams p1 = small_sac(1), p3 = small_sac(3);
   const Data<double> data(p1.obs_dim, p1.act_dim, p1.batch_size, 21);
