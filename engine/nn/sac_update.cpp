@@ -57,6 +57,8 @@ SacWorkspace<S>::SacWorkspace(const SacParams& p)
   noise_next = Matrix<S>::Zero(p.act_dim, p.batch_size);
   noise_pi = Matrix<S>::Zero(p.act_dim, p.batch_size);
   if (shards.size() == 1) {
+    ahead_next = noise_next;
+    ahead_pi = noise_pi;
     lane0_sa = Matrix<S>::Zero(p.obs_dim + p.act_dim, p.batch_size);
     lane0_next = Matrix<S>::Zero(p.obs_dim + p.act_dim, p.batch_size);
     lane1_pi = Matrix<S>::Zero(p.obs_dim + p.act_dim, p.batch_size);
@@ -98,12 +100,16 @@ using detail::UpdateShard;
 // N(0, 1) noise for both samples from the caller's stream, in the order the agent has always
 // drawn it: per sample, per action dimension, a' then a
 template <class S>
-void draw_noise(Rng& rng, SacWorkspace<S>& ws) {
-  for (Index j = 0; j < ws.noise_next.cols(); ++j)
-    for (Index i = 0; i < ws.noise_next.rows(); ++i) {
-      ws.noise_next(i, j) = static_cast<S>(rng.normal());
-      ws.noise_pi(i, j) = static_cast<S>(rng.normal());
+void draw_noise(Rng& rng, Matrix<S>& next, Matrix<S>& pi) {
+  for (Index j = 0; j < next.cols(); ++j)
+    for (Index i = 0; i < next.rows(); ++i) {
+      next(i, j) = static_cast<S>(rng.normal());
+      pi(i, j) = static_cast<S>(rng.normal());
     }
+}
+template <class S>
+void draw_noise(Rng& rng, SacWorkspace<S>& ws) {
+  draw_noise(rng, ws.noise_next, ws.noise_pi);
 }
 
 // a' ~ pi(.|s') for the target with its critic input [s'; a'], and the critic input [s; a]
@@ -197,7 +203,7 @@ const auto actor_grad = [](auto& sh) -> const auto& { return sh.grad_actor; };
 //   critic 1 step             <- td_target    critic 2 step       <- sample_pi
 //   actor_loss                <- critic 2 step
 //   critic 1 dq/da                            critic 2 dq/da      <- actor_loss
-//   actor_backward, Adam      <- critic 2 dq/da
+//   actor_backward, Adam      <- critic 2 dq/da  the next update's noise, ahead
 //
 // The same arithmetic on the same inputs as the sharded form with one shard: the same bits.
 template <class S>
@@ -205,7 +211,7 @@ void sac_update_lanes(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, 
                       bool polyak_now, bool actor_step) {
   enum Task {
     kFwd1, kNoise, kSampleNext, kSamplePi, kTarget1, kTarget2, kTdTarget, kCritic1, kCritic2, kLoss, kGrad1, kGrad2,
-    kActor
+    kActor, kNoiseAhead
   };
   LanePlan& plan = ws.plan;
   if (plan.size() == 0) {  // ids in the order of Task
@@ -222,7 +228,10 @@ void sac_update_lanes(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, 
     plan.add(0, {});             // kGrad1
     plan.add(1, {kLoss});        // kGrad2
     plan.add(0, {kGrad2});       // kActor
+    plan.add(1, {});             // kNoiseAhead
   }
+  // lane 1 reads the actor first in the next update (sample_next), lane 0 writes it last
+  plan.set_tail(kActor, st.actor.params().data(), sizeof(S) * static_cast<size_t>(st.actor.params().size()));
   UpdateShard<S>& sh = ws.shards[0];
   const S inv_batch = S(1) / static_cast<S>(p.batch_size);
   const AdamConfig q_cfg = adam_of(p, p.q_lr);
@@ -240,8 +249,25 @@ void sac_update_lanes(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, 
         detail::stack_rows(ws.lane0_sa, b.obs, b.actions);
         detail::critic_td_forward(st.qf1, x_sa[0], sh, 0);
         break;
-      case kNoise:
-        if (b.noise_rng) draw_noise(*b.noise_rng, ws);
+      case kNoise:  // drawn ahead at the end of the last update, unless the stream moved since
+        if (!b.noise_rng) break;
+        if (ws.ahead_ready && ws.ahead_from == b.noise_rng->state()) {
+          ws.noise_next = ws.ahead_next;
+          ws.noise_pi = ws.ahead_pi;
+          b.noise_rng->set_state(ws.ahead_to);
+        } else {
+          draw_noise(*b.noise_rng, ws);
+        }
+        ws.ahead_ready = false;
+        break;
+      case kNoiseAhead:  // the next update's noise, from a copy of the stream, while lane 0 finishes
+        if (b.noise_rng) {
+          ws.ahead_from = b.noise_rng->state();
+          Rng ahead(ws.ahead_from);
+          draw_noise(ahead, ws.ahead_next, ws.ahead_pi);
+          ws.ahead_to = ahead.state();
+          ws.ahead_ready = true;
+        }
         break;
       case kSampleNext:
         sample_next(st, ws, b, noise_next, 0);

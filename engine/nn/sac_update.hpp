@@ -119,6 +119,12 @@ struct SacWorkspace {
   LanePlan plan;
   Matrix<S> lane0_sa, lane0_next, lane1_pi;
   std::array<MlpCache<S>, 2> target_out;
+  // the next update's noise, drawn by lane 1 at the end of an update from a copy of noise_rng
+  // (ahead_from -> ahead_to): used only if the stream is still at ahead_from, so the noise is
+  // always what the stream gives (a resumed run, with a fresh workspace, simply draws it)
+  Matrix<S> ahead_next, ahead_pi;
+  RngState ahead_from, ahead_to;
+  bool ahead_ready = false;
 };
 
 MlpSpec sac_actor_spec(const SacParams& p);

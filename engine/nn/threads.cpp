@@ -28,6 +28,32 @@ namespace {
 
 std::atomic<int> g_threads{1};
 
+// More threads than the machine has hardware threads: every wait yields its core instead of
+// spinning on it, and idle workers sleep at once. A spinning thread holds the core that the
+// thread it waits for needs (measured on the 2-core VM: SAC on Pendulum with 3 threads took 65 s
+// with spinning waits, against 1.1 s with 1 thread).
+std::atomic<bool> g_oversubscribed{false};
+
+inline void pause_or_yield() {
+  if (g_oversubscribed.load(std::memory_order_relaxed))
+    std::this_thread::yield();
+  else
+    _mm_pause();
+}
+
+// the completion counter of the part this worker is running (null on the calling thread and
+// after release_caller)
+thread_local std::atomic<int>* t_pending = nullptr;
+
+// a worker tells the caller that its part is done while it goes on with work that touches no
+// state of the dispatch (LanePlan's tail)
+void release_caller() {
+  if (t_pending) {
+    t_pending->fetch_sub(1, std::memory_order_release);
+    t_pending = nullptr;
+  }
+}
+
 bool use_openmp() {
   static const bool v = [] {
     const char* b = std::getenv("CURIO_NN_BACKEND");
@@ -76,7 +102,7 @@ class Pool {
       cv_.notify_all();
     }
     part(ctx, 0);
-    while (pending_.load(std::memory_order_acquire) != 0) _mm_pause();
+    while (pending_.load(std::memory_order_acquire) != 0) pause_or_yield();
   }
 
  private:
@@ -88,7 +114,7 @@ class Pool {
       int spins = 0;
       while (generation_.load(std::memory_order_acquire) == seen) {
         _mm_pause();
-        if (park_.load(std::memory_order_relaxed) ||
+        if (park_.load(std::memory_order_relaxed) || g_oversubscribed.load(std::memory_order_relaxed) ||
             (++spins % 64 == 0 && std::chrono::steady_clock::now() > until)) {
           std::unique_lock<std::mutex> lk(m_);
           sleepers_.fetch_add(1);
@@ -99,8 +125,9 @@ class Pool {
       }
       seen = generation_.load(std::memory_order_acquire);
       if (stop_) return;
+      t_pending = &pending_;
       part_(ctx_, k);
-      pending_.fetch_sub(1, std::memory_order_release);
+      release_caller();
     }
   }
 
@@ -137,6 +164,8 @@ Pool& pool() {
 
 void set_threads(int n_threads) {
   g_threads.store(std::max(1, n_threads));
+  const unsigned hw = std::thread::hardware_concurrency();
+  g_oversubscribed.store(hw > 0 && static_cast<unsigned>(g_threads.load()) > hw);
   // a fixed team: the runtime never picks fewer threads behind our back
   omp_set_dynamic(0);
   if (!use_openmp() && g_threads.load() > 1) pool();  // start the workers now, not inside an update
@@ -182,10 +211,20 @@ void run_plan_impl(LanePlan& plan, void (*fn)(void*, int), void* ctx) {
     LanePlan& pl = *j.plan;
     for (int t : pl.order_[k]) {
       for (int d : pl.after_[static_cast<size_t>(t)])
-        while (pl.done_[static_cast<size_t>(d)].epoch.load(std::memory_order_acquire) != j.epoch) _mm_pause();
+        while (pl.done_[static_cast<size_t>(d)].epoch.load(std::memory_order_acquire) != j.epoch) pause_or_yield();
       j.fn(j.ctx, t);
       pl.done_[static_cast<size_t>(t)].epoch.store(j.epoch, std::memory_order_release);
     }
+    if (k != 1 || pl.tail_after_ < 0 || !t_pending) return;
+    // the tail: wait for the task that writes the range, hand the run back, then only prefetch
+    // (a hint that cannot fault: nothing of the job or the plan is touched after release_caller,
+    // so the caller may even free them)
+    const std::atomic<std::uint64_t>& flag = pl.done_[static_cast<size_t>(pl.tail_after_)].epoch;
+    while (flag.load(std::memory_order_acquire) != j.epoch) pause_or_yield();
+    const char* p = static_cast<const char*>(pl.tail_p_);
+    const std::size_t bytes = pl.tail_bytes_;
+    release_caller();
+    for (std::size_t off = 0; off < bytes; off += 64) _mm_prefetch(p + off, _MM_HINT_T0);
   };
   if (use_openmp()) {
 #pragma omp parallel num_threads(2)

@@ -4,6 +4,7 @@
 // results do not depend on which thread runs them (a network on a fixed mini-batch shard, or a
 // fixed range of parameters), so the thread count changes speed, never results.
 #include <atomic>
+#include <cstddef>
 #include <cstdint>
 #include <initializer_list>
 #include <utility>
@@ -36,6 +37,15 @@ class LanePlan {
   // the same lane are ordered anyway); returns its id
   int add(int lane, std::initializer_list<int> after);
   int size() const { return static_cast<int>(lane_.size()); }
+  // after its last task and task `after`, lane 1 hands the run back to the caller and then pulls
+  // [p, p + bytes) into its core's cache (prefetch hints) while the caller goes on: for data that
+  // lane 0 writes at the end of a run and lane 1 reads first in the next (the actor's parameters).
+  // Changes timing only. Pool backend only; p and bytes may change between runs.
+  void set_tail(int after, const void* p, std::size_t bytes) {
+    tail_after_ = after;
+    tail_p_ = p;
+    tail_bytes_ = bytes;
+  }
 
   LanePlan() = default;
   LanePlan(const LanePlan& o) : lane_(o.lane_), after_(o.after_), order_{o.order_[0], o.order_[1]}, done_(o.size()) {}
@@ -59,6 +69,9 @@ class LanePlan {
   std::vector<int> order_[2];            // each lane's tasks in plan order
   std::vector<Flag> done_;               // epoch of the run in which each task finished
   std::uint64_t epoch_ = 0;              // runs so far
+  int tail_after_ = -1;
+  const void* tail_p_ = nullptr;
+  std::size_t tail_bytes_ = 0;
 };
 
 void run_plan_impl(LanePlan& plan, void (*fn)(void*, int), void* ctx);

@@ -104,3 +104,29 @@ TEST_CASE("SAC and TD3 updates allocate nothing after the first call (HalfCheeta
   }
   set_threads(1);
 }
+
+TEST_CASE("one-shard SAC (the two-lane form, noise drawn by the update) allocates nothing (Pendulum shapes)") {
+  for (int n_threads : {1, 2}) {
+    CAPTURE(n_threads);
+    set_threads(n_threads);
+    SacParams p;
+    p.obs_dim = 3;
+    p.act_dim = 1;
+    p.hidden = {64, 64};
+    p.batch_size = 100;
+    p.n_shards = 1;
+    const Batch b(3, 1, p.batch_size);
+    SacBatch<float> sb{view(b.obs), view(b.actions), view(b.rewards), view(b.next_obs), view(b.dones),
+                       view(b.noise_next), view(b.noise_pi)};
+    Rng rng(3, StreamPurpose::kLearner, 0);
+    sb.noise_rng = &rng;
+    SacState<float> st = sac_init<float>(p, 1);
+    SacWorkspace<float> ws(p);
+    SacMetrics m;
+    for (int u = 0; u < 2; ++u) sac_update(p, st, ws, sb, m);  // warm-up: the plan is built once
+    CHECK(count_allocations([&] {
+            for (int u = 0; u < 5; ++u) sac_update(p, st, ws, sb, m);
+          }) == 0);
+  }
+  set_threads(1);
+}
