@@ -196,22 +196,26 @@ const auto actor_grad = [](auto& sh) -> const auto& { return sh.grad_actor; };
 // a task that read a 4 x 100 input stacked on the other core took 2.6 us longer).
 //
 //   lane 0                                    lane 1
-//   critic 1 forward at [s; a]                noise (when the update draws it)
+//   critic 1 forward at [s; a]                noise (drawn ahead by the last update)
 //   sample_pi                 <- noise        sample_next
 //   target q1 at [s'; a']     <- sample_next  target q2 at [s'; a']
+//                                             critic 2 forward at [s; a]
 //                                             td_target           <- target q1
 //   critic 1 step             <- td_target    critic 2 step       <- sample_pi
 //   actor_loss                <- critic 2 step
 //   critic 1 dq/da                            critic 2 dq/da      <- actor_loss
-//   actor_backward, Adam      <- critic 2 dq/da  the next update's noise, ahead
+//   actor_backward, Adam      <- critic 2 dq/da
+//                                             the next update's noise, ahead; prefetch the actor
 //
+// sample_next -> target q1 -> td_target -> critic steps -> actor_loss -> dq/da -> actor_backward
+// is the critical path; everything else is placed off it.
 // The same arithmetic on the same inputs as the sharded form with one shard: the same bits.
 template <class S>
 void sac_update_lanes(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& b, S alpha,
                       bool polyak_now, bool actor_step) {
   enum Task {
-    kFwd1, kNoise, kSampleNext, kSamplePi, kTarget1, kTarget2, kTdTarget, kCritic1, kCritic2, kLoss, kGrad1, kGrad2,
-    kActor, kNoiseAhead
+    kFwd1, kNoise, kSampleNext, kSamplePi, kTarget1, kTarget2, kFwd2, kTdTarget, kCritic1, kCritic2, kLoss, kGrad1,
+    kGrad2, kActor, kNoiseAhead
   };
   LanePlan& plan = ws.plan;
   if (plan.size() == 0) {  // ids in the order of Task
@@ -221,6 +225,7 @@ void sac_update_lanes(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, 
     plan.add(0, {kNoise});       // kSamplePi
     plan.add(0, {kSampleNext});  // kTarget1
     plan.add(1, {});             // kTarget2
+    plan.add(1, {});             // kFwd2
     plan.add(1, {kTarget1});     // kTdTarget
     plan.add(0, {kTdTarget});    // kCritic1
     plan.add(1, {kSamplePi});    // kCritic2
@@ -271,6 +276,8 @@ void sac_update_lanes(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, 
         break;
       case kSampleNext:
         sample_next(st, ws, b, noise_next, 0);
+        break;
+      case kFwd2:  // after target q2: lane 0 waits for the sample, not for this
         detail::critic_td_forward(st.qf2, x_sa[1], sh, 1);
         break;
       case kSamplePi:
