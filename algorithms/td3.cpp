@@ -15,13 +15,15 @@
 //     256, gamma 0.99, tau 0.005, exploration sigma 0.1, target noise 0.2 clipped at 0.5, delay 2.
 //  3. Only termination stops bootstrapping; time-limit truncations bootstrap.
 //  4. Evaluation uses mu(s) without noise.
-//  5. All noise comes from the caller's stream; update() allocates nothing.
+//  5. All noise comes from the caller's stream; update() allocates nothing. The next update's
+//     target noise is drawn in the background (NoiseAhead), with the same values.
 #include <algorithm>
 #include <array>
 #include <cmath>
 
 #include "algorithms/agent.hpp"
 #include "algorithms/nn_views.hpp"
+#include "algorithms/noise_ahead.hpp"
 #include "engine/nn/td3_update.hpp"
 
 namespace curio {
@@ -29,7 +31,8 @@ namespace {
 
 class Td3Agent final : public Agent {
  public:
-  Td3Agent(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed) : exploration_noise_(c.exploration_noise) {
+  Td3Agent(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed)
+      : exploration_noise_(c.exploration_noise), noise_ahead_(1, task.act_dim, c.batch_size) {
     p_.obs_dim = task.obs_dim;
     p_.act_dim = task.act_dim;
     p_.hidden = c.hidden;
@@ -70,8 +73,8 @@ class Td3Agent final : public Agent {
   }
 
   void update(const MiniBatch& b, Rng& rng) override {
-    for (int j = 0; j < p_.batch_size; ++j)
-      for (int i = 0; i < p_.act_dim; ++i) noise_next_(i, j) = static_cast<float>(rng.normal());
+    nn::Matrix<float>* const noise[] = {&noise_next_};
+    noise_ahead_.take(rng, noise);
     const nn::Td3Batch<float> batch{col_view(b.obs.data(), p_.obs_dim, b.batch_size),
                                     col_view(b.action.data(), p_.act_dim, b.batch_size),
                                     col_view(b.reward.data(), 1, b.batch_size),
@@ -80,6 +83,7 @@ class Td3Agent final : public Agent {
                                     nn::cview(noise_next_)};
     nn::td3_update(p_, state_, ws_, batch, m_);
     refresh_metrics();
+    noise_ahead_.start(rng);  // the next update's noise, drawn while the trainer steps the env
   }
 
   std::span<const Metric> metrics() const override { return metrics_; }
@@ -127,6 +131,7 @@ class Td3Agent final : public Agent {
   nn::Matrix<float> noise_next_;  // (act_dim x batch_size)
   std::vector<std::unique_ptr<ActCache>> act_caches_;
   std::array<Metric, 6> metrics_{};
+  NoiseAhead noise_ahead_;  // last: destroyed first, waiting for its background draw
 };
 
 }  // namespace

@@ -92,6 +92,14 @@ class Pool {
 
   // run part(k) for k in [0, n_threads) with k = 0 on the calling thread; returns when all are done
   void run(void (*part)(void*, int), void* ctx) {
+    start(part, ctx);
+    part(ctx, 0);
+    join();
+  }
+
+  // part(k) for k in [1, n_threads) on the workers, without the caller; join() waits for it
+  void start(void (*part)(void*, int), void* ctx) {
+    join();
     part_ = part;
     ctx_ = ctx;
     park_.store(false, std::memory_order_relaxed);
@@ -101,8 +109,12 @@ class Pool {
       std::lock_guard<std::mutex> lk(m_);
       cv_.notify_all();
     }
-    part(ctx, 0);
+    started_ = true;
+  }
+  void join() {
+    if (!started_) return;
     while (pending_.load(std::memory_order_acquire) != 0) pause_or_yield();
+    started_ = false;
   }
 
  private:
@@ -140,6 +152,7 @@ class Pool {
   void (*part_)(void*, int) = nullptr;
   void* ctx_ = nullptr;
   bool stop_ = false;
+  bool started_ = false;  // a start() not yet joined (caller's side only)
   std::mutex m_;
   std::condition_variable cv_;
 };
@@ -172,6 +185,34 @@ void set_threads(int n_threads) {
 }
 
 int threads() { return g_threads.load(std::memory_order_relaxed); }
+
+void start_background(void (*fn)(void*), void* ctx) {
+  if (threads() <= 1 || g_oversubscribed.load(std::memory_order_relaxed) || use_openmp()) {
+    fn(ctx);
+    return;
+  }
+  struct Job {
+    void (*fn)(void*);
+    void* ctx;
+  };
+  // read by worker 1 while it runs; rewritten only after the previous background job is joined
+  static thread_local Job job;
+  Pool& p = pool();
+  p.join();
+  job = {fn, ctx};
+  p.start(
+      [](void* c, int k) {
+        if (k != 1) return;
+        const Job& j = *static_cast<Job*>(c);
+        j.fn(j.ctx);
+      },
+      &job);
+}
+
+void wait_background() {
+  Pool* p = g_pool.get();
+  if (p) p->join();
+}
 
 void park_threads() {
   Pool* p = g_pool.get();

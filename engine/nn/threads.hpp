@@ -84,6 +84,14 @@ void run_plan(LanePlan& plan, F&& f) {
       const_cast<void*>(static_cast<const void*>(&f)));
 }
 
+// One piece of work for a pool worker while the calling thread goes on (the next update's noise
+// while the env steps): start_background hands fn(ctx) to worker 1 and returns at once;
+// wait_background returns when it is done (at once if none runs). With one thread, or more
+// threads than cores, fn runs inside start_background. One at a time; parallel_units,
+// parallel_ranges and run_plan wait for it before they start. ctx must live until it is done.
+void start_background(void (*fn)(void*), void* ctx);
+void wait_background();
+
 namespace detail {
 void run_units(int n_units, void (*fn)(void*, int), void* ctx);
 void run_ranges(std::int64_t n, std::int64_t grain, void (*fn)(void*, std::int64_t, std::int64_t), void* ctx);
