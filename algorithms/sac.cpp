@@ -29,7 +29,6 @@
 
 #include "algorithms/agent.hpp"
 #include "algorithms/nn_views.hpp"
-#include "algorithms/noise_ahead.hpp"
 #include "engine/error.hpp"
 #include "engine/nn/sac_update.hpp"
 
@@ -38,8 +37,7 @@ namespace {
 
 class SacAgent final : public Agent {
  public:
-  SacAgent(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed)
-      : noise_ahead_(2, task.act_dim, c.batch_size) {
+  SacAgent(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed) {
     p_.obs_dim = task.obs_dim;
     p_.act_dim = task.act_dim;
     p_.hidden = c.hidden;
@@ -84,13 +82,7 @@ class SacAgent final : public Agent {
   }
 
   void update(const MiniBatch& b, Rng& rng) override {
-    // one shard: the two-lane update draws its noise itself, on the second core, ahead of time;
-    // several: drawn here, by a pool worker in the background since the last update
-    const bool lanes = ws_.shards.size() == 1;
-    if (!lanes) {
-      nn::Matrix<float>* const noise[] = {&ws_.noise_next, &ws_.noise_pi};
-      noise_ahead_.take(rng, noise);
-    }
+    // the update takes its noise from rng itself, drawn ahead of time where it can be
     nn::SacBatch<float> batch{col_view(b.obs.data(), p_.obs_dim, b.batch_size),
                               col_view(b.action.data(), p_.act_dim, b.batch_size),
                               col_view(b.reward.data(), 1, b.batch_size),
@@ -98,10 +90,9 @@ class SacAgent final : public Agent {
                               col_view(b.done.data(), 1, b.batch_size),
                               nn::cview(ws_.noise_next),
                               nn::cview(ws_.noise_pi)};
-    if (lanes) batch.noise_rng = &rng;
+    batch.noise_rng = &rng;
     nn::sac_update(p_, state_, ws_, batch, m_);
     refresh_metrics();
-    if (!lanes) noise_ahead_.start(rng);
   }
 
   std::span<const Metric> metrics() const override { return metrics_; }
@@ -149,7 +140,6 @@ class SacAgent final : public Agent {
   nn::SacMetrics m_;
   std::vector<std::unique_ptr<ActCache>> act_caches_;
   std::array<Metric, 8> metrics_{};
-  NoiseAhead noise_ahead_;  // last: destroyed first, waiting for its background draw
 };
 
 }  // namespace

@@ -23,7 +23,7 @@
 
 #include "algorithms/agent.hpp"
 #include "algorithms/nn_views.hpp"
-#include "algorithms/noise_ahead.hpp"
+#include "engine/nn/noise_ahead.hpp"
 #include "engine/nn/td3_update.hpp"
 
 namespace curio {
@@ -131,7 +131,7 @@ class Td3Agent final : public Agent {
   nn::Matrix<float> noise_next_;  // (act_dim x batch_size)
   std::vector<std::unique_ptr<ActCache>> act_caches_;
   std::array<Metric, 6> metrics_{};
-  NoiseAhead noise_ahead_;  // last: destroyed first, waiting for its background draw
+  nn::NoiseAhead<float> noise_ahead_;  // last: destroyed first, waiting for its background draw
 };
 
 }  // namespace

@@ -34,7 +34,7 @@ curio_add_test(envs_mujoco_test SOURCES envs/half_cheetah_test.cpp envs/registry
 curio_add_test(envs_planar_test SOURCES envs/hopper_test.cpp envs/walker2d_test.cpp envs/swimmer_test.cpp LABELS unit LIBS curio::envs)
 curio_add_test(envs_ant_humanoid_test SOURCES envs/ant_test.cpp envs/humanoid_test.cpp LABELS unit LIBS curio::envs)
 curio_add_test(envs_small_test SOURCES envs/inverted_pendulum_test.cpp envs/inverted_double_pendulum_test.cpp envs/reacher_test.cpp envs/pusher_test.cpp LABELS unit LIBS curio::envs)
-curio_add_test(algorithms_trainer_test SOURCES algorithms/trainer_test.cpp algorithms/noise_ahead_test.cpp LABELS unit LIBS curio::algorithms curio::envs)
+curio_add_test(algorithms_trainer_test SOURCES algorithms/trainer_test.cpp LABELS unit LIBS curio::algorithms curio::envs)
 curio_add_test(algorithms_convergence_test SOURCES algorithms/convergence_test.cpp LABELS slow LIBS curio::algorithms curio::envs)
 curio_add_test(io_cli_test SOURCES io/cli_test.cpp LABELS "unit;cli" LIBS curio::engine)
 add_dependencies(io_cli_test curio)
@@ -46,7 +46,7 @@ add_dependencies(io_resume_test curio)
 
 # engine/nn: batched network kernels
 curio_add_test(engine_nn_test SOURCES engine/nn/mlp_test.cpp engine/nn/heads_test.cpp engine/nn/losses_test.cpp engine/nn/optim_test.cpp LABELS unit LIBS curio::nn)
-curio_add_test(engine_nn_update_test SOURCES engine/nn/update_test.cpp LABELS "unit;threads" LIBS curio::nn)
+curio_add_test(engine_nn_update_test SOURCES engine/nn/update_test.cpp engine/nn/noise_ahead_test.cpp LABELS "unit;threads" LIBS curio::nn)
 if(NOT CURIO_SANITIZE AND NOT CURIO_TSAN)
   # compiles the kernel sources itself, with EIGEN_RUNTIME_NO_MALLOC and Eigen's assertions on
   get_target_property(_nn_sources curio_nn SOURCES)

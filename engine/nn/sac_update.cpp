@@ -56,9 +56,8 @@ SacWorkspace<S>::SacWorkspace(const SacParams& p)
   }
   noise_next = Matrix<S>::Zero(p.act_dim, p.batch_size);
   noise_pi = Matrix<S>::Zero(p.act_dim, p.batch_size);
+  noise = NoiseAhead<S>(2, p.act_dim, p.batch_size);
   if (shards.size() == 1) {
-    ahead_next = noise_next;
-    ahead_pi = noise_pi;
     lane0_sa = Matrix<S>::Zero(p.obs_dim + p.act_dim, p.batch_size);
     lane0_next = Matrix<S>::Zero(p.obs_dim + p.act_dim, p.batch_size);
     lane1_pi = Matrix<S>::Zero(p.obs_dim + p.act_dim, p.batch_size);
@@ -97,19 +96,11 @@ using detail::UpdateShard;
 // The pieces of one update on shard s, shared by the sharded form (units on any thread) and the
 // two-lane form (one shard, see sac_update_lanes).
 
-// N(0, 1) noise for both samples from the caller's stream, in the order the agent has always
-// drawn it: per sample, per action dimension, a' then a
+// this update's noise from the caller's stream (drawn ahead when it could be)
 template <class S>
-void draw_noise(Rng& rng, Matrix<S>& next, Matrix<S>& pi) {
-  for (Index j = 0; j < next.cols(); ++j)
-    for (Index i = 0; i < next.rows(); ++i) {
-      next(i, j) = static_cast<S>(rng.normal());
-      pi(i, j) = static_cast<S>(rng.normal());
-    }
-}
-template <class S>
-void draw_noise(Rng& rng, SacWorkspace<S>& ws) {
-  draw_noise(rng, ws.noise_next, ws.noise_pi);
+void take_noise(Rng& rng, SacWorkspace<S>& ws) {
+  Matrix<S>* const out[] = {&ws.noise_next, &ws.noise_pi};
+  ws.noise.take(rng, out);
 }
 
 // a' ~ pi(.|s') for the target with its critic input [s'; a'], and the critic input [s; a]
@@ -255,24 +246,10 @@ void sac_update_lanes(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, 
         detail::critic_td_forward(st.qf1, x_sa[0], sh, 0);
         break;
       case kNoise:  // drawn ahead at the end of the last update, unless the stream moved since
-        if (!b.noise_rng) break;
-        if (ws.ahead_ready && ws.ahead_from == b.noise_rng->state()) {
-          ws.noise_next = ws.ahead_next;
-          ws.noise_pi = ws.ahead_pi;
-          b.noise_rng->set_state(ws.ahead_to);
-        } else {
-          draw_noise(*b.noise_rng, ws);
-        }
-        ws.ahead_ready = false;
+        if (b.noise_rng) take_noise(*b.noise_rng, ws);
         break;
-      case kNoiseAhead:  // the next update's noise, from a copy of the stream, while lane 0 finishes
-        if (b.noise_rng) {
-          ws.ahead_from = b.noise_rng->state();
-          Rng ahead(ws.ahead_from);
-          draw_noise(ahead, ws.ahead_next, ws.ahead_pi);
-          ws.ahead_to = ahead.state();
-          ws.ahead_ready = true;
-        }
+      case kNoiseAhead:  // the next update's noise, while lane 0 finishes
+        if (b.noise_rng) ws.noise.draw_ahead(*b.noise_rng);
         break;
       case kSampleNext:
         sample_next(st, ws, b, noise_next, 0);
@@ -339,7 +316,7 @@ void sac_update_shards(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws,
                        bool polyak_now, bool actor_step) {
   const int n_shards = static_cast<int>(ws.shards.size());
   const S inv_batch = S(1) / static_cast<S>(p.batch_size);
-  if (b.noise_rng) draw_noise(*b.noise_rng, ws);
+  if (b.noise_rng) take_noise(*b.noise_rng, ws);
   const ConstMatView<S> noise_next = b.noise_rng ? cview(ws.noise_next) : b.noise_next;
   const ConstMatView<S> noise_pi = b.noise_rng ? cview(ws.noise_pi) : b.noise_pi;
   // the actor's samples: a' for the target and, on actor updates, a for the actor step (two units
@@ -388,10 +365,12 @@ void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const 
   m.actor_updated = st.n_updates % p.policy_frequency == 0;
   const bool polyak_now = st.n_updates % p.target_network_frequency == 0;
   // one shard: the two-lane dataflow (the form depends on the configuration, never on threads)
-  if (ws.shards.size() == 1)
+  if (ws.shards.size() == 1) {
     sac_update_lanes(p, st, ws, b, alpha, polyak_now, m.actor_updated);
-  else
+  } else {
     sac_update_shards(p, st, ws, b, alpha, polyak_now, m.actor_updated);
+    if (b.noise_rng) ws.noise.start(*b.noise_rng);  // the next update's noise, while the caller goes on
+  }
 
   m.qf1_loss = m.qf2_loss = m.qf1_values = m.qf2_values = 0;
   for (const auto& sh : ws.shards) {

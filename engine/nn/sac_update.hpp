@@ -31,6 +31,7 @@
 
 #include "engine/nn/heads.hpp"
 #include "engine/nn/mlp.hpp"
+#include "engine/nn/noise_ahead.hpp"
 #include "engine/nn/optim.hpp"
 #include "engine/nn/update_common.hpp"
 
@@ -81,9 +82,10 @@ struct SacBatch {
   ConstMatView<S> dones;       // (1 x B) 1 for true termination only
   ConstMatView<S> noise_next;  // (act_dim x B) N(0, 1) for the sample at s'
   ConstMatView<S> noise_pi;    // (act_dim x B) N(0, 1) for the actor step's sample at s
-  // when set, the update draws both noises itself from this stream (per sample, per action
-  // dimension: a' then a, each static_cast<S>(normal())) and ignores noise_next / noise_pi; the
-  // two-lane form draws them on the second core while the first starts on the critics
+  // when set, the update takes both noises from this stream itself (per sample, per action
+  // dimension: a' then a, each static_cast<S>(normal())) and ignores noise_next / noise_pi. It
+  // draws the next update's ahead of time (NoiseAhead): on the second core at the end of a
+  // two-lane update, in the background after a sharded one
   Rng* noise_rng = nullptr;
 };
 
@@ -119,12 +121,9 @@ struct SacWorkspace {
   LanePlan plan;
   Matrix<S> lane0_sa, lane0_next, lane1_pi;
   std::array<MlpCache<S>, 2> target_out;
-  // the next update's noise, drawn by lane 1 at the end of an update from a copy of noise_rng
-  // (ahead_from -> ahead_to): used only if the stream is still at ahead_from, so the noise is
-  // always what the stream gives (a resumed run, with a fresh workspace, simply draws it)
-  Matrix<S> ahead_next, ahead_pi;
-  RngState ahead_from, ahead_to;
-  bool ahead_ready = false;
+  // with noise_rng: the next update's (noise_next, noise_pi), drawn ahead by lane 1 at the end of
+  // a two-lane update, in the background after a sharded one
+  NoiseAhead<S> noise;
 };
 
 MlpSpec sac_actor_spec(const SacParams& p);

@@ -2,7 +2,7 @@
 // dropped when the stream moved in between.
 #include <doctest/doctest.h>
 
-#include "algorithms/noise_ahead.hpp"
+#include "engine/nn/noise_ahead.hpp"
 #include "engine/nn/threads.hpp"
 
 using namespace curio;
@@ -27,7 +27,7 @@ TEST_CASE("NoiseAhead gives the in-place draws, ahead or not, on 1 and 2 threads
     Rng ref(5, StreamPurpose::kLearner, 0), rng(5, StreamPurpose::kLearner, 0);
     nn::Matrix<float> ra(3, 7), rb(3, 7), a(3, 7), b(3, 7);
     nn::Matrix<float>* const out[] = {&a, &b};
-    NoiseAhead ahead(2, 3, 7);
+    nn::NoiseAhead<float> ahead(2, 3, 7);
     for (int u = 0; u < 6; ++u) {
       CAPTURE(u);
       draw_in_place(ref, ra, rb);
@@ -35,13 +35,14 @@ TEST_CASE("NoiseAhead gives the in-place draws, ahead or not, on 1 and 2 threads
       CHECK(a == ra);
       CHECK(b == rb);
       CHECK(rng.state() == ref.state());
-      if (u == 3) {
-        // something else draws from the stream: the draw started below is stale and dropped
+      // in the background, or now (the lane form's draw_ahead)
+      if (u % 2 == 0)
         ahead.start(rng);
+      else
+        ahead.draw_ahead(rng);
+      if (u == 3) {  // something else draws from the stream: the draw ahead is stale and dropped
         ref.normal();
         rng.normal();
-      } else {
-        ahead.start(rng);
       }
     }
   }
