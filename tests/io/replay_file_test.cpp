@@ -294,51 +294,30 @@ TEST_CASE("replay snapshot: the summary reader rejects wrong lengths, widths, dt
     write_hand_made(path, {});
     CHECK(read_replay_snapshot_summary(path).size == 4);
   }
-  {
-    const std::string path = tmp.file("short-rewards.h5");
-    HandMade m;
-    m.rewards_rows = 3;
+  // each hand-made flaw, with the message that must name it
+  const auto rejects = [&](const std::string& name, HandMade m, const std::string& expected) {
+    CAPTURE(name);
+    const std::string path = tmp.file(name);
     write_hand_made(path, m);
     const std::string message = error_of([&] { (void)read_replay_snapshot_summary(path); });
     CHECK(contains(message, "file " + path));
-    CHECK(contains(message, "/rewards has 3 rows, but /observations has 4"));
-  }
-  {
-    const std::string path = tmp.file("wide-next.h5");
-    HandMade m;
-    m.obs_cols = 4;
-    write_hand_made(path, m);
-    const std::string message = error_of([&] { (void)read_replay_snapshot_summary(path); });
-    CHECK(contains(message, "file " + path));
-    CHECK(contains(message, "/next_observations has 4 columns, but the root attribute obs_dim is 3"));
-  }
-  {
-    const std::string path = tmp.file("uint8-terminals.h5");
-    HandMade m;
-    m.terminals_as_uint8 = true;
-    write_hand_made(path, m);
-    const std::string message = error_of([&] { (void)read_replay_snapshot_summary(path); });
-    CHECK(contains(message, "file " + path));
-    CHECK(contains(message, "/terminals has dtype uint8, expected bool"));
-  }
-  {
-    const std::string path = tmp.file("size-attr.h5");
-    HandMade m;
-    m.size_attr = 5;
-    write_hand_made(path, m);
-    const std::string message = error_of([&] { (void)read_replay_snapshot_summary(path); });
-    CHECK(contains(message, "file " + path));
-    CHECK(contains(message, "the datasets have 4 rows, but the root attribute size is 5"));
-  }
-  {
-    const std::string path = tmp.file("policy.h5");
-    HandMade m;
-    m.format = "curio.policy";
-    write_hand_made(path, m);
-    const std::string message = error_of([&] { (void)read_replay_snapshot_summary(path); });
-    CHECK(contains(message, "file " + path));
-    CHECK(contains(message, "format is 'curio.policy', expected 'curio.replay'"));
-  }
+    CHECK(contains(message, expected));
+  };
+  HandMade m;
+  m.rewards_rows = 3;
+  rejects("short-rewards.h5", m, "/rewards has 3 rows, but /observations has 4");
+  m = {};
+  m.obs_cols = 4;
+  rejects("wide-next.h5", m, "/next_observations has 4 columns, but the root attribute obs_dim is 3");
+  m = {};
+  m.terminals_as_uint8 = true;
+  rejects("uint8-terminals.h5", m, "/terminals has dtype uint8, expected bool");
+  m = {};
+  m.size_attr = 5;
+  rejects("size-attr.h5", m, "the datasets have 4 rows, but the root attribute size is 5");
+  m = {};
+  m.format = "curio.policy";
+  rejects("policy.h5", m, "format is 'curio.policy', expected 'curio.replay'");
   {
     const std::string missing = tmp.file("missing.h5");
     CHECK(error_of([&] { (void)read_replay_snapshot_summary(missing); }) == "file " + missing + ": does not exist");

@@ -34,6 +34,15 @@ const std::vector<std::string> kRunArgs = {
     "--set", "checkpoint.interval=300", "--set", "eval.interval=1000", "--set", "eval.episodes=2",
     "--set", "run.log_interval=200", "--set", "train.buffer_size=5000"};
 
+// curio train with kRunArgs into out, then extra arguments (they override kRunArgs)
+std::vector<std::string> train_args(const fs::path& out, std::initializer_list<std::string> extra = {}) {
+  std::vector<std::string> a = {"train"};
+  a.insert(a.end(), kRunArgs.begin(), kRunArgs.end());
+  a.insert(a.end(), {"--out", out.string()});
+  a.insert(a.end(), extra);
+  return a;
+}
+
 fs::path fresh_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("curio_resume_test_" + std::to_string(getpid()) + "_" + name);
   fs::remove_all(d);
@@ -106,9 +115,7 @@ std::string progress_rows(const fs::path& run) {
 
 TEST_CASE("SIGKILL at random moments, then curio resume: the final state is bit-identical to an uninterrupted run") {
   const fs::path ref = fresh_dir("ref");
-  std::vector<std::string> args = {"train"};
-  args.insert(args.end(), kRunArgs.begin(), kRunArgs.end());
-  args.insert(args.end(), {"--out", ref.string()});
+  const std::vector<std::string> args = train_args(ref);
   const auto t0 = std::chrono::steady_clock::now();
   REQUIRE(finish(spawn(args, ref.string() + ".log")) == 0);
   const double ref_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -122,9 +129,7 @@ TEST_CASE("SIGKILL at random moments, then curio resume: the final state is bit-
   int identical = 0;
   for (int t = 0; t < trials; ++t) {
     const fs::path dir = fresh_dir("trial" + std::to_string(t));
-    std::vector<std::string> a = {"train"};
-    a.insert(a.end(), kRunArgs.begin(), kRunArgs.end());
-    a.insert(a.end(), {"--out", dir.string()});
+    const std::vector<std::string> a = train_args(dir);
     const fs::path log = dir.string() + ".log";
     // the first trials kill inside a checkpoint write and between rename and LATEST; the rest
     // at a uniformly random moment of the run
@@ -169,9 +174,7 @@ TEST_CASE("SIGKILL at random moments, then curio resume: the final state is bit-
 
 TEST_CASE("resume skips a damaged latest checkpoint and continues from the one before") {
   const fs::path dir = fresh_dir("fallback");
-  std::vector<std::string> a = {"train"};
-  a.insert(a.end(), kRunArgs.begin(), kRunArgs.end());
-  a.insert(a.end(), {"--out", dir.string(), "--set", "run.steps=1200"});
+  const std::vector<std::string> a = train_args(dir, {"--set", "run.steps=1200"});
   REQUIRE(finish(spawn(a, dir.string() + ".log")) == 0);
   const fs::path last = dir / "checkpoints" / "ckpt-000000001200.h5";
   REQUIRE(fs::exists(last));
@@ -193,9 +196,7 @@ TEST_CASE("resume skips a damaged latest checkpoint and continues from the one b
 
 TEST_CASE("curio info: a readable summary, the digest, and clean rejection of bad files") {
   const fs::path dir = fresh_dir("info");
-  std::vector<std::string> a = {"train"};
-  a.insert(a.end(), kRunArgs.begin(), kRunArgs.end());
-  a.insert(a.end(), {"--out", dir.string(), "--set", "run.steps=600", "--set", "replay.snapshot=true"});
+  const std::vector<std::string> a = train_args(dir, {"--set", "run.steps=600", "--set", "replay.snapshot=true"});
   REQUIRE(finish(spawn(a, dir.string() + ".log")) == 0);
   const std::string ck = (dir / "checkpoints" / "ckpt-000000000600.h5").string();
   const std::string bin = std::string(CURIO_BINARY);
@@ -246,11 +247,7 @@ TEST_CASE("curio info: a readable summary, the digest, and clean rejection of ba
 
 TEST_CASE("a run killed on 1 thread and resumed with --threads 2 ends in the 1-thread run's state") {
   const fs::path ref = fresh_dir("threads_ref"), dir = fresh_dir("threads_resumed");
-  std::vector<std::string> a = {"train"};
-  a.insert(a.end(), kRunArgs.begin(), kRunArgs.end());
-  std::vector<std::string> b = a;
-  a.insert(a.end(), {"--out", ref.string()});
-  b.insert(b.end(), {"--out", dir.string()});
+  const std::vector<std::string> a = train_args(ref), b = train_args(dir);
   REQUIRE(finish(spawn(a, ref.string() + ".log")) == 0);
   CHECK(finish(spawn(b, dir.string() + ".log", "kill-after-publish:3")) == -SIGKILL);
   REQUIRE(finish(spawn({"resume", dir.string(), "--threads", "2"}, dir.string() + ".log")) == 0);
@@ -267,12 +264,9 @@ TEST_CASE("a run killed on 1 thread and resumed with --threads 2 ends in the 1-t
 
 TEST_CASE("wall-clock checkpoints (checkpoint.minutes) resume to the same state as step-based ones") {
   const fs::path ref = fresh_dir("minutes_ref"), dir = fresh_dir("minutes_resumed");
-  std::vector<std::string> a = {"train"};
-  a.insert(a.end(), kRunArgs.begin(), kRunArgs.end());
-  std::vector<std::string> b = a;
-  a.insert(a.end(), {"--out", ref.string()});
-  b.insert(b.end(), {"--out", dir.string(), "--set", "checkpoint.interval=0", "--set", "checkpoint.minutes=0.0005",
-                     "--set", "checkpoint.keep=1000"});
+  const std::vector<std::string> a = train_args(ref);
+  const std::vector<std::string> b = train_args(
+      dir, {"--set", "checkpoint.interval=0", "--set", "checkpoint.minutes=0.0005", "--set", "checkpoint.keep=1000"});
   REQUIRE(finish(spawn(a, ref.string() + ".log")) == 0);
   CHECK(finish(spawn(b, dir.string() + ".log", "kill-after-publish:2")) == -SIGKILL);
   // the two time-based checkpoints are at steps no interval would pick
