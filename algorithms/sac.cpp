@@ -23,129 +23,107 @@
 //     stream, so a run is a function of its seed.
 //  6. Buffers for acting are sized on the first call for a given number of observations and
 //     reused; update() allocates nothing.
-#include <algorithm>
-#include <array>
+#include "algorithms/sac.hpp"
+
 #include <cmath>
 
-#include "algorithms/agent.hpp"
-#include "algorithms/nn_views.hpp"
-#include "engine/error.hpp"
-#include "engine/nn/sac_update.hpp"
+#include "algorithms/registry.hpp"
 
 namespace curio {
-namespace {
 
-class SacAgent final : public Agent {
- public:
-  SacAgent(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed) {
-    p_.obs_dim = task.obs_dim;
-    p_.act_dim = task.act_dim;
-    p_.hidden = c.hidden;
-    p_.batch_size = c.batch_size;
-    p_.n_shards = resolved_shards(c);
-    p_.gamma = c.gamma;
-    p_.tau = c.tau;
-    p_.policy_lr = c.policy_lr;
-    p_.q_lr = c.q_lr;
-    p_.alpha = c.alpha;
-    p_.autotune = c.autotune;
-    p_.policy_frequency = c.policy_frequency;
-    p_.action_low.assign(task.act_low.begin(), task.act_low.end());
-    p_.action_high.assign(task.act_high.begin(), task.act_high.end());
-    state_ = nn::sac_init<float>(p_, seed);
-    ws_ = nn::SacWorkspace<float>(p_);
-    squash_ = ws_.squash;
-    refresh_metrics();
-  }
-
-  const char* algo() const override { return "sac"; }
-  std::int64_t updates() const override { return state_.n_updates; }
-
-  void act(std::span<const float> obs, int n, bool explore, Rng& rng, std::span<float> out) override {
-    ActCache& c = act_cache(n);
-    // raw = actor(s): (2 act_dim x n)
-    nn::mlp_forward(state_.actor, col_view(obs.data(), p_.obs_dim, n), c.mlp);
-    const nn::ConstMatView<float> raw(c.mlp.output().data(), 2 * p_.act_dim, n, Eigen::OuterStride<>(2 * p_.act_dim));
-    nn::MatView<float> action(out.data(), p_.act_dim, n, Eigen::OuterStride<>(p_.act_dim));
-    if (explore) {
-      // a = tanh(mu + sigma eps) * scale + bias
-      for (int j = 0; j < n; ++j)
-        for (int i = 0; i < p_.act_dim; ++i) c.noise(i, j) = static_cast<float>(rng.normal());
-      nn::tanh_gaussian_forward(squash_, raw, nn::cview(c.noise), c.head);
-      action = c.head.action;
-    } else {
-      // deterministic: tanh(mu) * scale + bias
-      for (int j = 0; j < n; ++j)
-        for (int i = 0; i < p_.act_dim; ++i)
-          action(i, j) = std::tanh(raw(i, j)) * squash_.scale(i) + squash_.bias(i);
-    }
-  }
-
-  void update(const MiniBatch& b, Rng& rng) override {
-    // the update takes its noise from rng itself, drawn ahead of time where it can be
-    nn::SacBatch<float> batch{col_view(b.obs.data(), p_.obs_dim, b.batch_size),
-                              col_view(b.action.data(), p_.act_dim, b.batch_size),
-                              col_view(b.reward.data(), 1, b.batch_size),
-                              col_view(b.next_obs.data(), p_.obs_dim, b.batch_size),
-                              col_view(b.done.data(), 1, b.batch_size),
-                              nn::cview(ws_.noise_next),
-                              nn::cview(ws_.noise_pi)};
-    batch.noise_rng = &rng;
-    nn::sac_update(p_, state_, ws_, batch, m_);
-    refresh_metrics();
-  }
-
-  std::span<const Metric> metrics() const override { return metrics_; }
-
-  void visit(const FloatVisitor& f, const IntVisitor& g) override {
-    state_.visit([&](const std::string& name, nn::TensorRef<float> t) { f(name, t.data, t.rows, t.cols); },
-                 [&](const std::string& name, std::int64_t& v) { g(name, v); });
-  }
-
- private:
-  struct ActCache {
-    int n = 0;
-    nn::MlpCache<float> mlp;
-    nn::TanhGaussianCache<float> head;
-    nn::Matrix<float> noise;  // (act_dim x n)
+std::vector<ConfigKey> sac_keys() {
+  return {
+      config_real("sac.policy_lr", 3e-4, 0.0, 1.0, "SAC: Adam learning rate of the actor"),
+      config_real("sac.q_lr", 1e-3, 0.0, 1.0, "SAC: Adam learning rate of the critics and the temperature"),
+      config_real("sac.alpha", 1.0, 0.0, 1e6, "SAC: initial temperature (fixed when autotune = false)"),
+      config_bool("sac.autotune", true, "SAC: learn the temperature towards the target entropy -|A|"),
+      config_int("sac.policy_frequency", 1, 1, 1000, "SAC: actor and temperature step every k updates"),
   };
+}
 
-  ActCache& act_cache(int n) {
-    for (auto& c : act_caches_)
-      if (c->n == n) return *c;
-    auto c = std::make_unique<ActCache>();
-    c->n = n;
-    c->mlp = nn::MlpCache<float>(state_.actor.layout(), n);
-    c->head = nn::TanhGaussianCache<float>(p_.act_dim, n);
-    c->noise = nn::Matrix<float>::Zero(p_.act_dim, n);
-    act_caches_.push_back(std::move(c));
-    return *act_caches_.back();
+nn::SacParams sac_params(const AgentConfig& c, const TaskInfo& task) {
+  const Settings& s = c.settings;
+  nn::SacParams p;
+  set_common_params(p, c, task);
+  p.policy_lr = s.get_real("sac.policy_lr");
+  p.q_lr = s.get_real("sac.q_lr");
+  p.alpha = s.get_real("sac.alpha");
+  p.autotune = s.get_bool("sac.autotune");
+  p.policy_frequency = static_cast<int>(s.get_int("sac.policy_frequency"));
+  return p;
+}
+
+double sac_flops(const AgentConfig& c, const TaskInfo& task) {
+  const nn::SacParams p = sac_params(c, task);
+  const double pf = p.policy_frequency;
+  return (nn::sac_update_flops(p, true) + (pf - 1) * nn::sac_update_flops(p, false)) / pf;
+}
+
+SacAgent::SacAgent(std::string name, const AgentConfig& c, const TaskInfo& task, std::uint64_t seed)
+    : name_(std::move(name)), p_(sac_params(c, task)) {
+  state_ = nn::sac_init<float>(p_, seed);
+  ws_ = nn::SacWorkspace<float>(p_);
+  squash_ = ws_.squash;
+  metrics_ = {{"qf1_values", 0}, {"qf2_values", 0}, {"qf1_loss", 0}, {"qf2_loss", 0},
+              {"qf_loss", 0},    {"actor_loss", 0}, {"alpha", 0},    {"alpha_loss", 0}};
+  refresh_metrics();
+}
+
+SacAgent::ActCache& SacAgent::act_forward(std::span<const float> obs, int n) {
+  ActCache& c = act_caches_.get(n, [&](int cols) {
+    return ActCache{nn::MlpCache<float>(state_.actor.layout(), cols), nn::TanhGaussianCache<float>(p_.act_dim, cols),
+                    nn::Matrix<float>::Zero(p_.act_dim, cols)};
+  });
+  // raw = actor(s): (2 act_dim x n)
+  nn::mlp_forward(state_.actor, col_view(obs.data(), p_.obs_dim, n), c.mlp);
+  return c;
+}
+
+void SacAgent::act(std::span<const float> obs, int n, bool explore, Rng& rng, std::span<float> out) {
+  ActCache& c = act_forward(obs, n);
+  const nn::ConstMatView<float> raw(c.mlp.output().data(), 2 * p_.act_dim, n, Eigen::OuterStride<>(2 * p_.act_dim));
+  nn::MatView<float> action = col_view(out.data(), p_.act_dim, n);
+  if (explore) {
+    // a = tanh(mu + sigma eps) * scale + bias
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < p_.act_dim; ++i) c.noise(i, j) = static_cast<float>(rng.normal());
+    nn::tanh_gaussian_forward(squash_, raw, nn::cview(c.noise), c.head);
+    action = c.head.action;
+  } else {
+    // deterministic: tanh(mu) * scale + bias
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < p_.act_dim; ++i) action(i, j) = std::tanh(raw(i, j)) * squash_.scale(i) + squash_.bias(i);
   }
+}
 
-  void refresh_metrics() {
-    metrics_ = {{{"qf1_values", m_.qf1_values},
-                 {"qf2_values", m_.qf2_values},
-                 {"qf1_loss", m_.qf1_loss},
-                 {"qf2_loss", m_.qf2_loss},
-                 {"qf_loss", m_.qf_loss},
-                 {"actor_loss", m_.actor_loss},
-                 {"alpha", m_.alpha},
-                 {"alpha_loss", m_.alpha_loss}}};
-  }
+void SacAgent::sac_step(const MiniBatch& b, const float* rewards, Rng& rng) {
+  // the update takes its noise from rng itself, drawn ahead of time where it can be
+  nn::SacBatch<float> batch{col_view(b.obs.data(), p_.obs_dim, b.batch_size),
+                            col_view(b.action.data(), p_.act_dim, b.batch_size),
+                            col_view(rewards, 1, b.batch_size),
+                            col_view(b.next_obs.data(), p_.obs_dim, b.batch_size),
+                            col_view(b.done.data(), 1, b.batch_size),
+                            nn::cview(ws_.noise_next),
+                            nn::cview(ws_.noise_pi)};
+  batch.noise_rng = &rng;
+  nn::sac_update(p_, state_, ws_, batch, m_);
+  refresh_metrics();
+}
 
-  nn::SacParams p_;
-  nn::SacState<float> state_;
-  nn::SacWorkspace<float> ws_;
-  nn::SquashSpec<float> squash_;
-  nn::SacMetrics m_;
-  std::vector<std::unique_ptr<ActCache>> act_caches_;
-  std::array<Metric, 8> metrics_{};
-};
+void SacAgent::refresh_metrics() {
+  const double v[] = {m_.qf1_values, m_.qf2_values, m_.qf1_loss,   m_.qf2_loss,
+                      m_.qf_loss,    m_.actor_loss, m_.alpha,      m_.alpha_loss};
+  for (size_t i = 0; i < 8; ++i) metrics_[i].value = v[i];
+}
 
-}  // namespace
-
-std::unique_ptr<Agent> make_sac_agent(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed) {
-  return std::make_unique<SacAgent>(c, task, seed);
+const AlgorithmEntry& sac_algorithm() {
+  static const AlgorithmEntry entry{
+      "sac", "Soft Actor-Critic (CleanRL's settings: automatic temperature, twin critics)", sac_keys(),
+      [](const AgentConfig& c, const TaskInfo& t, std::uint64_t seed) -> std::unique_ptr<Agent> {
+        return std::make_unique<SacAgent>("sac", c, t, seed);
+      },
+      sac_flops};
+  return entry;
 }
 
 }  // namespace curio

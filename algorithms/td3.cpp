@@ -18,34 +18,50 @@
 //  5. All noise comes from the caller's stream; update() allocates nothing. The next update's
 //     target noise is drawn in the background (NoiseAhead), with the same values.
 #include <algorithm>
-#include <array>
 #include <cmath>
 
 #include "algorithms/agent.hpp"
 #include "algorithms/nn_views.hpp"
+#include "algorithms/registry.hpp"
 #include "engine/nn/noise_ahead.hpp"
 #include "engine/nn/td3_update.hpp"
 
 namespace curio {
 namespace {
 
+std::vector<ConfigKey> td3_keys() {
+  return {
+      config_real("td3.learning_rate", 3e-4, 0.0, 1.0, "TD3: Adam learning rate of actor and critics"),
+      config_real("td3.exploration_noise", 0.1, 0.0, 10.0, "TD3: Gaussian exploration noise, in units of the action scale"),
+      config_real("td3.policy_noise", 0.2, 0.0, 10.0, "TD3: target policy smoothing noise, in units of the action scale"),
+      config_real("td3.noise_clip", 0.5, 0.0, 10.0, "TD3: clip of the target smoothing noise"),
+      config_int("td3.policy_frequency", 2, 1, 1000, "TD3: actor and target update every k updates (delayed policy updates)"),
+  };
+}
+
+nn::Td3Params td3_params(const AgentConfig& c, const TaskInfo& task) {
+  const Settings& s = c.settings;
+  nn::Td3Params p;
+  set_common_params(p, c, task);
+  p.learning_rate = s.get_real("td3.learning_rate");
+  p.policy_noise = s.get_real("td3.policy_noise");
+  p.noise_clip = s.get_real("td3.noise_clip");
+  p.policy_frequency = static_cast<int>(s.get_int("td3.policy_frequency"));
+  return p;
+}
+
+double td3_flops(const AgentConfig& c, const TaskInfo& task) {
+  const nn::Td3Params p = td3_params(c, task);
+  const double pf = p.policy_frequency;
+  return (nn::td3_update_flops(p, true) + (pf - 1) * nn::td3_update_flops(p, false)) / pf;
+}
+
 class Td3Agent final : public Agent {
  public:
   Td3Agent(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed)
-      : exploration_noise_(c.exploration_noise), noise_ahead_(1, task.act_dim, c.batch_size) {
-    p_.obs_dim = task.obs_dim;
-    p_.act_dim = task.act_dim;
-    p_.hidden = c.hidden;
-    p_.batch_size = c.batch_size;
-    p_.n_shards = resolved_shards(c);
-    p_.gamma = c.gamma;
-    p_.tau = c.tau;
-    p_.learning_rate = c.learning_rate;
-    p_.policy_noise = c.policy_noise;
-    p_.noise_clip = c.noise_clip;
-    p_.policy_frequency = c.policy_frequency;
-    p_.action_low.assign(task.act_low.begin(), task.act_low.end());
-    p_.action_high.assign(task.act_high.begin(), task.act_high.end());
+      : p_(td3_params(c, task)),
+        exploration_noise_(c.settings.get_real("td3.exploration_noise")),
+        noise_ahead_(1, task.act_dim, c.batch_size) {
     low_ = task.act_low;
     high_ = task.act_high;
     state_ = nn::td3_init<float>(p_, seed);
@@ -59,10 +75,10 @@ class Td3Agent final : public Agent {
   std::int64_t updates() const override { return state_.n_updates; }
 
   void act(std::span<const float> obs, int n, bool explore, Rng& rng, std::span<float> out) override {
-    ActCache& c = act_cache(n);
-    nn::mlp_forward(state_.actor, col_view(obs.data(), p_.obs_dim, n), c.mlp);
-    nn::MatView<float> action(out.data(), p_.act_dim, n, Eigen::OuterStride<>(p_.act_dim));
-    const auto& raw = c.mlp.output();  // (act_dim x n)
+    nn::MlpCache<float>& c = act_caches_.get(n, [&](int cols) { return nn::MlpCache<float>(state_.actor.layout(), cols); });
+    nn::mlp_forward(state_.actor, col_view(obs.data(), p_.obs_dim, n), c);
+    nn::MatView<float> action = col_view(out.data(), p_.act_dim, n);
+    const auto& raw = c.output();  // (act_dim x n)
     for (int j = 0; j < n; ++j)
       for (int i = 0; i < p_.act_dim; ++i) {
         float a = std::tanh(raw(i, j)) * squash_.scale(i) + squash_.bias(i);
@@ -87,28 +103,9 @@ class Td3Agent final : public Agent {
   }
 
   std::span<const Metric> metrics() const override { return metrics_; }
-
-  void visit(const FloatVisitor& f, const IntVisitor& g) override {
-    state_.visit([&](const std::string& name, nn::TensorRef<float> t) { f(name, t.data, t.rows, t.cols); },
-                 [&](const std::string& name, std::int64_t& v) { g(name, v); });
-  }
+  void visit(const StateVisitor& v) override { visit_kernel_state(state_, v); }
 
  private:
-  struct ActCache {
-    int n = 0;
-    nn::MlpCache<float> mlp;
-  };
-
-  ActCache& act_cache(int n) {
-    for (auto& c : act_caches_)
-      if (c->n == n) return *c;
-    auto c = std::make_unique<ActCache>();
-    c->n = n;
-    c->mlp = nn::MlpCache<float>(state_.actor.layout(), n);
-    act_caches_.push_back(std::move(c));
-    return *act_caches_.back();
-  }
-
   void refresh_metrics() {
     // the actor loss is the last one computed (the actor steps every policy_frequency updates)
     if (m_.actor_updated || state_.n_updates == 0) actor_loss_ = m_.actor_loss;
@@ -129,15 +126,21 @@ class Td3Agent final : public Agent {
   double actor_loss_ = 0;
   std::vector<float> low_, high_;
   nn::Matrix<float> noise_next_;  // (act_dim x batch_size)
-  std::vector<std::unique_ptr<ActCache>> act_caches_;
+  ActCaches<nn::MlpCache<float>> act_caches_;
   std::array<Metric, 6> metrics_{};
   nn::NoiseAhead<float> noise_ahead_;  // last: destroyed first, waiting for its background draw
 };
 
 }  // namespace
 
-std::unique_ptr<Agent> make_td3_agent(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed) {
-  return std::make_unique<Td3Agent>(c, task, seed);
+const AlgorithmEntry& td3_algorithm() {
+  static const AlgorithmEntry entry{
+      "td3", "Twin Delayed DDPG (CleanRL's settings: Gaussian exploration 0.1, delayed actor)", td3_keys(),
+      [](const AgentConfig& c, const TaskInfo& t, std::uint64_t seed) -> std::unique_ptr<Agent> {
+        return std::make_unique<Td3Agent>(c, t, seed);
+      },
+      td3_flops};
+  return entry;
 }
 
 }  // namespace curio

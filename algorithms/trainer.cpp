@@ -48,7 +48,8 @@ Trainer::Trainer(const TrainerConfig& config, std::shared_ptr<const Task> task)
       agent_(make_agent(config.agent, task_->info(), config.seed)),
       sampler_rng_(config.seed, StreamPurpose::kEnvSample, 0),
       learner_rng_(config.seed, StreamPurpose::kLearner, 0),
-      eval_rng_(config.seed, StreamPurpose::kEval, 0) {
+      eval_rng_(config.seed, StreamPurpose::kEval, 0),
+      visits_(resolve_visitation(config.visitation, task_->info())) {
   const TaskInfo& ti = task_->info();
   nn::set_threads(config.learner_threads);
   batch_.resize(config.agent.batch_size, ti.obs_dim, ti.act_dim);
@@ -97,10 +98,13 @@ void Trainer::step() {
   // store; the next observations (reset rows for finished envs) become the current ones
   {
     Stopwatch sw(timing_.store);
+    agent_->observe(obs_, n_env);
+    visits_.add(obs_, n_env, ti.obs_dim);
     replay_.add(obs_, actions_, *b);
     std::copy(b->obs.begin(), b->obs.end(), obs_.begin());
     for (int i = 0; i < n_env; ++i) {
       if (!b->done(i) || b->unstable[i]) continue;
+      if (b->terminated[i]) visits_.terminated(env_steps_ + n_env);
       ++episodes_;
       recent_returns_.push_back(b->episode_return[i]);
       recent_lengths_.push_back(b->episode_length[i]);
@@ -154,6 +158,7 @@ LoopState Trainer::loop_state() const {
   s.has_eval = has_eval_;
   s.last_eval = last_eval_;
   s.wall_s = wall_seconds();
+  s.visitation = visits_.state();
   return s;
 }
 
@@ -176,6 +181,7 @@ void Trainer::set_loop_state(const LoopState& s) {
   require(!s.has_eval || s.last_eval.returns.size() == static_cast<size_t>(config_.eval_episodes),
           "last evaluation has " + std::to_string(s.last_eval.returns.size()) + " returns, expected " +
               std::to_string(config_.eval_episodes));
+  visits_.set_state(s.visitation);  // checks its own sizes and values first
   env_steps_ = s.env_steps;
   episodes_ = s.episodes;
   next_log_ = s.next_log;
@@ -247,8 +253,18 @@ void Trainer::emit_row(bool with_eval) {
                 {"rollout/unstable_steps", static_cast<double>(pool_.unstable_count())},
                 {"eval/return_mean", with_eval ? last_eval_.mean : nan},
                 {"eval/return_std", with_eval ? last_eval_.std : nan}};
+  if (visits_.enabled()) {
+    row.values.insert(row.values.end(), {{"explore/coverage", visits_.coverage()},
+                                         {"explore/entropy", visits_.entropy()},
+                                         {"explore/max_position", visits_.max_x()},
+                                         {"explore/first_goal_step", visits_.first_goal_step()}});
+    row.visitation = visits_.state().counts;
+  }
   const bool trained = agent_->updates() > 0;
-  for (const Metric& m : agent_->metrics()) row.values.emplace_back(std::string("train/") + m.name, trained ? m.value : nan);
+  for (const Metric& m : agent_->metrics()) {
+    const std::string name = m.name;
+    row.values.emplace_back(name.find('/') == std::string::npos ? "train/" + name : name, trained ? m.value : nan);
+  }
   rows_.push_back(std::move(row));
 }
 

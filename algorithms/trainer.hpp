@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "algorithms/agent.hpp"
+#include "algorithms/visitation.hpp"
 #include "engine/env_pool.hpp"
 #include "engine/replay.hpp"
 
@@ -30,12 +31,14 @@ struct TrainerConfig {
   int eval_episodes = 10;               // deterministic-policy episodes per evaluation
   std::int64_t log_interval = 1000;     // env steps between log rows
   AgentConfig agent;
+  VisitationRequest visitation;         // state-visitation histogram (visitation.hpp)
 };
 
 // one row of learning-curve values, SB3-style names ("time/env_steps", "eval/return_mean", ...)
 struct LogRow {
   std::int64_t step = 0;
   std::vector<std::pair<std::string, double>> values;
+  std::vector<std::int64_t> visitation;  // (bins x bins) cumulative counts at this row; empty when off
 };
 
 struct EvalResult {
@@ -68,6 +71,7 @@ struct LoopState {
   bool has_eval = false;
   EvalResult last_eval;
   double wall_s = 0;  // wall-clock seconds so far (reporting only; never affects the run)
+  VisitationState visitation;
 };
 
 class Trainer {
@@ -102,6 +106,7 @@ class Trainer {
   LoopState loop_state() const;
   void set_loop_state(const LoopState& s);
   ReplayBuffer& replay() { return replay_; }
+  const Visitation& visitation() const { return visits_; }
 
  private:
   void emit_row(bool with_eval);
@@ -127,6 +132,7 @@ class Trainer {
   std::deque<double> recent_returns_, recent_lengths_;  // last 100 finished training episodes
   EvalResult last_eval_;
   bool has_eval_ = false;
+  Visitation visits_;
   std::deque<LogRow> rows_;
   LoopTiming timing_;
   double start_time_ = 0;

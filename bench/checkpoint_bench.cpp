@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "algorithms/registry.hpp"
 #include "algorithms/trainer.hpp"
 #include "bench/bench.hpp"
 #include "engine/error.hpp"
@@ -30,7 +31,7 @@ namespace fs = std::filesystem;
 
 struct CheckpointBenchOptions {
   std::string env = "HalfCheetah-v4";
-  std::string algo = "sac";
+  std::string algo = AgentConfig{}.algo;
   std::int64_t transitions = 1000000;
   int repeats = 3;
   std::string dir = "curio-bench-checkpoint";
@@ -94,7 +95,6 @@ void run(const CheckpointBenchOptions& o) {
   c.total_steps = std::max<std::int64_t>(o.transitions, 1);
   c.buffer_capacity = std::max<std::int64_t>(o.transitions, 256);
   c.agent.algo = o.algo;
-  c.agent.policy_frequency = o.algo == "td3" ? 2 : 1;
   auto task = make_task(o.env);
   Trainer t(c, task);
   // a full buffer of random transitions (the contents do not change the cost)
@@ -189,7 +189,7 @@ void add_checkpoint_bench_command(CLI::App& bench) {
   auto o = std::make_shared<CheckpointBenchOptions>();
   auto* cmd = bench.add_subcommand("checkpoint", "checkpoint write / load time against plain write+fsync / read of the same bytes");
   cmd->add_option("--env", o->env, "task id")->capture_default_str();
-  cmd->add_option("--algo", o->algo, "sac | td3")->capture_default_str()->check(CLI::IsMember({"sac", "td3"}));
+  cmd->add_option("--algo", o->algo, algorithm_choices_text())->capture_default_str()->check(CLI::IsMember(algorithm_names()));
   cmd->add_option("--transitions", o->transitions, "replay transitions in the checkpoint")->capture_default_str()->check(CLI::Range(0, 1 << 30));
   cmd->add_option("--repeats", o->repeats, "measurements, in alternating order (medians reported)")->capture_default_str()->check(CLI::Range(1, 100));
   cmd->add_option("--dir", o->dir, "directory for the files (on the disk to measure)")->capture_default_str();

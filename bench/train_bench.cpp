@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "algorithms/registry.hpp"
 #include "algorithms/trainer.hpp"
 #include "bench/bench.hpp"
 #include "engine/error.hpp"
@@ -24,7 +25,7 @@ namespace {
 
 struct TrainBenchOptions {
   std::string env = "Ant-v4";
-  std::string algo = "td3";
+  std::string algo = AgentConfig{}.algo;
   std::string hidden = "256,256";
   int batch = 256;
   int shards = 0;              // fixed mini-batch shards of the kernels (0 = auto, as in training)
@@ -70,7 +71,6 @@ void run_once(const TrainBenchOptions& o) {
   c.agent.hidden = parse_widths(o.hidden);
   c.agent.batch_size = o.batch;
   c.agent.n_shards = o.shards;
-  c.agent.policy_frequency = o.algo == "td3" ? 2 : 1;
   Trainer t(c, make_task(o.env));
 
   // warm-up, then the learning phase measured on its own
@@ -128,7 +128,7 @@ void add_train_bench_command(CLI::App& bench) {
   auto o = std::make_shared<TrainBenchOptions>();
   auto* cmd = bench.add_subcommand("train", "end-to-end training speed of the real loop, with its time split");
   cmd->add_option("--env", o->env, "task id")->capture_default_str();
-  cmd->add_option("--algo", o->algo, "sac | td3")->capture_default_str()->check(CLI::IsMember({"sac", "td3"}));
+  cmd->add_option("--algo", o->algo, algorithm_choices_text())->capture_default_str()->check(CLI::IsMember(algorithm_names()));
   cmd->add_option("--hidden", o->hidden, "hidden widths")->capture_default_str();
   cmd->add_option("--batch", o->batch, "mini-batch size")->capture_default_str()->check(CLI::Range(1, 1 << 20));
   cmd->add_option("--shards", o->shards, "fixed mini-batch shards (results depend on it, not on threads)")->capture_default_str()->check(CLI::Range(0, 1024));

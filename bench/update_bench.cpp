@@ -1,6 +1,7 @@
-// `curio bench update`: full SAC or TD3 updates (engine/nn) on random data, with the baselines
+// `curio bench update`: full updates of any registered algorithm (its agent, as training builds
+// it, drawing its own update noise) on random data, with the baselines
 // measured in the same run and the same build:
-//   updates_per_s      updates per second (noise and data tables prepared outside the timing)
+//   updates_per_s      updates per second (data tables prepared outside the timing)
 //   gflops             dense-product FLOPs per update (2 m k n, counted analytically) x updates/s
 //   gemm_peak_gflops   one 1024^3 float product (Eigen, 1 thread), the per-core reference
 //   mlp_gflops         one critic's forward + backward alone at the same batch, 1 thread
@@ -10,6 +11,9 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <cmath>
+#include <memory>
+#include <string_view>
 #include <cstdio>
 #include <functional>
 #include <sstream>
@@ -17,8 +21,8 @@
 #include <vector>
 
 #include "bench/bench.hpp"
-#include "engine/nn/sac_update.hpp"
-#include "engine/nn/td3_update.hpp"
+#include "algorithms/registry.hpp"
+#include "engine/nn/mlp.hpp"
 #include "engine/nn/threads.hpp"
 #include "engine/parallel.hpp"
 #include "engine/rng.hpp"
@@ -27,7 +31,7 @@ namespace curio {
 namespace {
 
 struct UpdateBenchOptions {
-  std::string algo = "sac";
+  std::string algo = AgentConfig{}.algo;
   int obs_dim = 17;
   int act_dim = 6;
   std::string hidden = "256,256";
@@ -101,85 +105,51 @@ double mlp_gflops(const nn::MlpSpec& spec, int batch, double seconds) {
 
 // random replay-like data: kTables mini-batches, cycled
 constexpr int kTables = 8;
-struct Tables {
-  std::vector<nn::Matrix<float>> obs, actions, rewards, next_obs, dones, noise_next, noise_pi;
-  Tables(int obs_dim, int act_dim, int batch, std::uint64_t seed) {
-    Rng rng(seed, StreamPurpose::kLearner, 0);
-    const auto make = [&](int rows, double lo, double hi, bool normal) {
-      nn::Matrix<float> m(rows, batch);
-      for (nn::Index k = 0; k < m.size(); ++k)
-        m.data()[k] = static_cast<float>(normal ? rng.normal() : rng.uniform(lo, hi));
-      return m;
-    };
-    for (int t = 0; t < kTables; ++t) {
-      obs.push_back(make(obs_dim, 0, 0, true));
-      actions.push_back(make(act_dim, -1, 1, false));
-      rewards.push_back(make(1, -1, 1, false));
-      next_obs.push_back(make(obs_dim, 0, 0, true));
-      nn::Matrix<float> d = make(1, 0, 1, false);
-      dones.push_back((d.array() < 0.02f).cast<float>().matrix());
-      noise_next.push_back(make(act_dim, 0, 0, true));
-      noise_pi.push_back(make(act_dim, 0, 0, true));
-    }
+std::vector<MiniBatch> make_tables(int obs_dim, int act_dim, int batch, std::uint64_t seed) {
+  Rng rng(seed, StreamPurpose::kLearner, 0);
+  std::vector<MiniBatch> tables(kTables);
+  for (MiniBatch& b : tables) {
+    b.resize(batch, obs_dim, act_dim);
+    for (float& x : b.obs) x = static_cast<float>(rng.normal());
+    for (float& x : b.action) x = static_cast<float>(rng.uniform(-1, 1));
+    for (float& x : b.reward) x = static_cast<float>(rng.uniform(-1, 1));
+    for (float& x : b.next_obs) x = static_cast<float>(rng.normal());
+    for (float& x : b.done) x = rng.uniform() < 0.02 ? 1.f : 0.f;
   }
-};
+  return tables;
+}
 
 void run_one(const UpdateBenchOptions& o, const std::vector<int>& hidden, int n_threads) {
-  const Tables tab(o.obs_dim, o.act_dim, o.batch, o.seed);
+  const std::vector<MiniBatch> tab = make_tables(o.obs_dim, o.act_dim, o.batch, o.seed);
   const nn::MlpSpec critic{o.obs_dim + o.act_dim, hidden, 1, o.layer_norm};
   const double slice = o.seconds / o.rounds;
+  // the agent as training builds it (registry), on a task of the given shapes with actions in [-1, 1]
+  const AlgorithmEntry& entry = find_algorithm(o.algo);
+  AgentConfig c;
+  c.algo = o.algo;
+  c.hidden = hidden;
+  c.layer_norm = o.layer_norm;
+  c.batch_size = o.batch;
+  c.n_shards = o.shards;
+  TaskInfo task;
+  task.id = "bench";
+  task.obs_dim = o.obs_dim;
+  task.act_dim = o.act_dim;
+  task.act_low.assign(static_cast<size_t>(o.act_dim), -1.f);
+  task.act_high.assign(static_cast<size_t>(o.act_dim), 1.f);
+  const double flops = entry.update_flops(c, task);
   for (int rep = 0; rep < o.repeats; ++rep) {
     std::vector<double> peaks, mlps, rates;
-    double flops = 0, qf1_loss = 0;
+    nn::set_threads(n_threads);
+    const std::unique_ptr<Agent> agent = entry.make(c, task, o.seed);
+    // acting once builds the agent's acting buffers; observe() feeds its observation statistics
+    std::vector<float> acts(static_cast<size_t>(o.batch) * o.act_dim);
+    Rng rng(o.seed, StreamPurpose::kLearner, 1);
+    for (const MiniBatch& b : tab) agent->observe(b.obs, o.batch);
+    agent->act(tab[0].obs, o.batch, true, rng, acts);
     long n_updates = 0;
-    // one update on the next table of data
-    std::function<void()> update;
-    nn::SacParams sp;
-    nn::Td3Params tp;
-    nn::SacState<float> sst;
-    nn::SacWorkspace<float> sws;
-    nn::SacMetrics sm;
-    nn::Td3State<float> tst;
-    nn::Td3Workspace<float> tws;
-    nn::Td3Metrics tm;
-    if (o.algo == "sac") {
-      sp.obs_dim = o.obs_dim;
-      sp.act_dim = o.act_dim;
-      sp.hidden = hidden;
-      sp.layer_norm = o.layer_norm;
-      sp.batch_size = o.batch;
-      sp.n_shards = o.shards;
-      sst = nn::sac_init<float>(sp, o.seed);
-      sws = nn::SacWorkspace<float>(sp);
-      update = [&] {
-        const int t = static_cast<int>(n_updates++ % kTables);
-        const nn::SacBatch<float> b{nn::view(tab.obs[t]),      nn::view(tab.actions[t]),    nn::view(tab.rewards[t]),
-                                    nn::view(tab.next_obs[t]), nn::view(tab.dones[t]),      nn::view(tab.noise_next[t]),
-                                    nn::view(tab.noise_pi[t])};
-        nn::sac_update(sp, sst, sws, b, sm);
-        qf1_loss = sm.qf1_loss;
-      };
-      const double pf = sp.policy_frequency;
-      flops = (nn::sac_update_flops(sp, true) + (pf - 1) * nn::sac_update_flops(sp, false)) / pf;
-    } else {
-      tp.obs_dim = o.obs_dim;
-      tp.act_dim = o.act_dim;
-      tp.hidden = hidden;
-      tp.layer_norm = o.layer_norm;
-      tp.batch_size = o.batch;
-      tp.n_shards = o.shards;
-      tst = nn::td3_init<float>(tp, o.seed);
-      tws = nn::Td3Workspace<float>(tp);
-      update = [&] {
-        const int t = static_cast<int>(n_updates++ % kTables);
-        const nn::Td3Batch<float> b{nn::view(tab.obs[t]),      nn::view(tab.actions[t]), nn::view(tab.rewards[t]),
-                                    nn::view(tab.next_obs[t]), nn::view(tab.dones[t]),   nn::view(tab.noise_next[t])};
-        nn::td3_update(tp, tst, tws, b, tm);
-        qf1_loss = tm.qf1_loss;
-      };
-      const double pf = tp.policy_frequency;
-      flops = (nn::td3_update_flops(tp, true) + (pf - 1) * nn::td3_update_flops(tp, false)) / pf;
-    }
+    // one update on the next table of data; the update draws its own noise, as in training
+    const auto update = [&] { agent->update(tab[static_cast<size_t>(n_updates++ % kTables)], rng); };
     for (int r = 0; r < o.rounds; ++r) {
       nn::set_threads(1);
       peaks.push_back(gemm_peak_gflops(slice / 4));
@@ -187,6 +157,9 @@ void run_one(const UpdateBenchOptions& o, const std::vector<int>& hidden, int n_
       nn::set_threads(n_threads);
       rates.push_back(rate(slice / 2, update));
     }
+    double qf1_loss = std::nan("");
+    for (const Metric& m : agent->metrics())
+      if (std::string_view(m.name) == "qf1_loss") qf1_loss = m.value;
     nn::set_threads(1);
     const double peak = median(peaks), mlp = median(mlps), updates_per_s = median(rates);
     const double gflops = updates_per_s * flops / 1e9;
@@ -197,7 +170,7 @@ void run_one(const UpdateBenchOptions& o, const std::vector<int>& hidden, int n_
         "\"layer_norm\":%s,\"shards\":%d,\"threads\":%d,\"seconds\":%.3f,\"rounds\":%d,\"updates_per_s\":%.2f,"
         "\"updates_per_s_min\":%.2f,\"updates_per_s_max\":%.2f,\"mflop_per_update\":%.2f,\"gflops\":%.2f,"
         "\"gemm_peak_gflops\":%.2f,\"peak_ratio\":%.4f,\"mlp_gflops\":%.2f,\"mlp_peak_ratio\":%.4f,\"qf1_loss\":%.6g,%s}\n",
-        o.algo.c_str(), o.obs_dim, o.act_dim, widths.c_str(), o.batch, o.layer_norm ? "true" : "false", o.shards,
+        o.algo.c_str(), o.obs_dim, o.act_dim, widths.c_str(), o.batch, o.layer_norm ? "true" : "false", resolved_shards(c),
         n_threads, o.seconds, o.rounds, updates_per_s, *std::min_element(rates.begin(), rates.end()),
         *std::max_element(rates.begin(), rates.end()), flops / 1e6, gflops, peak, gflops / (n_threads * peak), mlp,
         mlp / peak, qf1_loss, bench_context_json().c_str());
@@ -210,7 +183,7 @@ void run_one(const UpdateBenchOptions& o, const std::vector<int>& hidden, int n_
 void add_update_bench_command(CLI::App& bench) {
   auto o = std::make_shared<UpdateBenchOptions>();
   auto* cmd = bench.add_subcommand("update", "full SAC / TD3 updates vs the same-run 1024^3 GEMM rate");
-  cmd->add_option("--algo", o->algo, "sac or td3")->capture_default_str()->check(CLI::IsMember({"sac", "td3"}));
+  cmd->add_option("--algo", o->algo, algorithm_choices_text())->capture_default_str()->check(CLI::IsMember(algorithm_names()));
   cmd->add_option("--obs-dim", o->obs_dim, "observation size")->capture_default_str()->check(CLI::Range(1, 1 << 16));
   cmd->add_option("--act-dim", o->act_dim, "action size")->capture_default_str()->check(CLI::Range(1, 1 << 12));
   cmd->add_option("--hidden", o->hidden, "hidden widths, comma-separated")->capture_default_str();

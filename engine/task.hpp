@@ -27,6 +27,13 @@ struct TaskInfo {
   std::vector<float> act_high;   // (act_dim)
   double dt = 0;                 // seconds per env step
   int frame_skip = 1;            // physics steps per env step (1 for native tasks)
+  // the plane of the state-visitation histogram by default: two observation indices and their
+  // ranges (x < 0: none; training's visitation.* keys choose one for any task)
+  struct VisitPlane {
+    int x = -1, y = -1;
+    double x_lo = 0, x_hi = 0, y_lo = 0, y_hi = 0;
+  } visit_plane;
+  bool termination_is_goal = false;  // terminating means reaching the goal (MountainCar)
 };
 
 // small per-slot task state carried between steps and saved in the state record:

@@ -26,6 +26,9 @@ class MountainCar final : public Task {
     info_.max_episode_steps = static_cast<int>(p.get("max_episode_steps"));
     info_.act_low = {-1.0f};
     info_.act_high = {1.0f};
+    // position x velocity over the observation bounds (Gymnasium's low / high)
+    info_.visit_plane = {0, 1, kMinPosition, kMaxPosition, -kMaxSpeed, kMaxSpeed};
+    info_.termination_is_goal = true;
     info_.dt = 1.0;
   }
 

@@ -5,11 +5,13 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <vector>
 
 #include "engine/error.hpp"
+#include "engine/nn/eigen.hpp"
 #include "io/atomic_file.hpp"
 #include "io/checksum.hpp"
 #include "io/hdf5.hpp"
@@ -38,19 +40,27 @@ void save_agent(Agent& agent, const std::string& path, const std::string& config
     h5::stamp_root(f, stamp);
     f.write_string_attr("env", env_id);
     f.write_string_attr("algo", agent.algo());
+    // tensors row-major (rows, cols); counters as int64 attributes; streams and statistics as
+    // 1-D uint64 / float64 datasets
     std::vector<float> row_major;
-    agent.visit(
-        [&](const std::string& name, float* data, std::int64_t rows, std::int64_t cols) {
-          const std::string p = "agent/" + name;
-          const std::string parent = parent_group(p);
-          if (!parent.empty() && !f.exists(parent)) f.create_group(parent);
-          // column-major (rows x cols) in memory -> row-major (rows, cols) in the file
-          row_major.resize(static_cast<size_t>(rows * cols));
-          for (std::int64_t r = 0; r < rows; ++r)
-            for (std::int64_t c = 0; c < cols; ++c) row_major[r * cols + c] = data[c * rows + r];
-          f.write<float>(p, row_major, {static_cast<h5::Size>(rows), static_cast<h5::Size>(cols)});
-        },
-        [&](const std::string& name, std::int64_t& v) { f.write_int_attr("agent." + name, v); });
+    const auto dataset = [&](const std::string& name) {
+      const std::string p = "agent/" + name;
+      const std::string parent = parent_group(p);
+      if (!parent.empty() && !f.exists(parent)) f.create_group(parent);
+      return p;
+    };
+    agent.visit({.tensor =
+                     [&](const std::string& name, float* data, std::int64_t rows, std::int64_t cols) {
+                       row_major.resize(static_cast<size_t>(rows * cols));
+                       nn::copy_to_row_major(nn::TensorRef<float>{data, rows, cols}, row_major.data());
+                       f.write<float>(dataset(name), row_major, {static_cast<h5::Size>(rows), static_cast<h5::Size>(cols)});
+                     },
+                 .counter = [&](const std::string& name, std::int64_t& v) { f.write_int_attr("agent." + name, v); },
+                 .rng = [&](const std::string& name, RngState& r) { f.write<std::uint64_t>(dataset(name), r.s, {4}); },
+                 .stats =
+                     [&](const std::string& name, double* d, std::int64_t n) {
+                       f.write<double>(dataset(name), {d, static_cast<size_t>(n)}, {static_cast<h5::Size>(n)});
+                     }});
     f.close();
   }
   seal_file(tmp);
@@ -66,15 +76,27 @@ void load_agent(Agent& agent, const std::string& path, const std::string& env_id
   if (file_env != env_id) throw Error("policy file " + path + " is for env " + file_env + ", expected " + env_id);
   if (file_algo != agent.algo())
     throw Error("policy file " + path + " is for algorithm " + file_algo + ", expected " + agent.algo());
-  agent.visit(
-      [&](const std::string& name, float* data, std::int64_t rows, std::int64_t cols) {
-        const auto v = f.read<float>("agent/" + name, {static_cast<h5::Size>(rows), static_cast<h5::Size>(cols)});
-        for (float x : v)
-          if (!std::isfinite(x)) throw Error("policy file " + path + ": tensor /agent/" + name + " is not finite");
-        for (std::int64_t r = 0; r < rows; ++r)
-          for (std::int64_t c = 0; c < cols; ++c) data[c * rows + r] = v[r * cols + c];
-      },
-      [&](const std::string& name, std::int64_t& v) { v = f.read_int_attr("agent." + name); });
+  std::vector<float> v;
+  agent.visit({.tensor =
+                   [&](const std::string& name, float* data, std::int64_t rows, std::int64_t cols) {
+                     v = f.read<float>("agent/" + name, {static_cast<h5::Size>(rows), static_cast<h5::Size>(cols)});
+                     for (float x : v)
+                       if (!std::isfinite(x)) throw Error("policy file " + path + ": tensor /agent/" + name + " is not finite");
+                     nn::copy_from_row_major(v.data(), nn::TensorRef<float>{data, rows, cols});
+                   },
+               .counter = [&](const std::string& name, std::int64_t& c) { c = f.read_int_attr("agent." + name); },
+               .rng =
+                   [&](const std::string& name, RngState& r) {
+                     const auto w = f.read<std::uint64_t>("agent/" + name, {4});
+                     std::copy(w.begin(), w.end(), r.s.begin());
+                   },
+               .stats =
+                   [&](const std::string& name, double* d, std::int64_t n) {
+                     const auto x = f.read<double>("agent/" + name, {static_cast<h5::Size>(n)});
+                     for (double e : x)
+                       if (!std::isfinite(e)) throw Error("policy file " + path + ": statistics /agent/" + name + " are not finite");
+                     std::copy(x.begin(), x.end(), d);
+                   }});
 }
 
 }  // namespace curio

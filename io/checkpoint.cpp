@@ -12,9 +12,11 @@
 #include <filesystem>
 #include <map>
 #include <set>
+#include <tuple>
 
 #include "engine/error.hpp"
 #include "engine/mujoco_support.hpp"
+#include "engine/nn/eigen.hpp"
 #include "io/atomic_file.hpp"
 #include "io/checksum.hpp"
 #include "io/config.hpp"
@@ -68,19 +70,30 @@ struct AgentTensor {
   std::int64_t rows, cols;
 };
 
-// the agent's tensors with Adam's flat moment vectors split per tensor of their network under
-// torch's names: <net>_adam/m -> <net>_adam/exp_avg/<tensor>, v -> exp_avg_sq
-std::vector<AgentTensor> agent_tensors(Agent& agent, std::vector<std::pair<std::string, std::int64_t*>>& ints) {
+// the agent's state as the file holds it: tensors (Adam's flat moment vectors split per tensor of
+// their network under torch's names: <net>_adam/m -> <net>_adam/exp_avg/<tensor>, v ->
+// exp_avg_sq), int64 counters, RNG streams and double statistics
+struct AgentStateRefs {
+  std::vector<AgentTensor> tensors;
+  std::vector<std::pair<std::string, std::int64_t*>> counters;
+  std::vector<std::pair<std::string, RngState*>> rngs;
+  std::vector<std::tuple<std::string, double*, std::int64_t>> stats;
+};
+
+AgentStateRefs agent_state(Agent& agent) {
+  AgentStateRefs refs;
   std::vector<AgentTensor> raw;
-  agent.visit([&](const std::string& name, float* d, std::int64_t r, std::int64_t c) { raw.push_back({name, d, r, c}); },
-              [&](const std::string& name, std::int64_t& v) { ints.emplace_back(name, &v); });
+  agent.visit({.tensor = [&](const std::string& name, float* d, std::int64_t r, std::int64_t c) { raw.push_back({name, d, r, c}); },
+               .counter = [&](const std::string& name, std::int64_t& v) { refs.counters.emplace_back(name, &v); },
+               .rng = [&](const std::string& name, RngState& s) { refs.rngs.emplace_back(name, &s); },
+               .stats = [&](const std::string& name, double* d, std::int64_t n) { refs.stats.emplace_back(name, d, n); }});
   std::map<std::string, std::vector<const AgentTensor*>> nets;
   for (const auto& t : raw) {
     const auto slash = t.path.find('/');
     if (slash != std::string::npos && t.path.find("_adam/") == std::string::npos)
-      nets[t.path.substr(0, slash)].push_back(&t);
+      nets[t.path.substr(0, t.path.rfind('/'))].push_back(&t);
   }
-  std::vector<AgentTensor> out;
+  std::vector<AgentTensor>& out = refs.tensors;
   for (const auto& t : raw) {
     const auto pos = t.path.find("_adam/");
     const std::string leaf = pos == std::string::npos ? "" : t.path.substr(pos + 6);
@@ -95,7 +108,7 @@ std::vector<AgentTensor> agent_tensors(Agent& agent, std::vector<std::pair<std::
           throw Error("agent state: " + t.path + " (" + std::to_string(t.rows * t.cols) +
                       " values) does not cover tensor " + p->path);
       for (const AgentTensor* p : net->second) {
-        const std::string tensor = p->path.substr(p->path.find('/') + 1);
+        const std::string tensor = p->path.substr(p->path.rfind('/') + 1);
         out.push_back({t.path.substr(0, pos) + "_adam/" + (leaf == "m" ? "exp_avg/" : "exp_avg_sq/") + tensor,
                        t.data + (p->data - base), p->rows, p->cols});
       }
@@ -106,7 +119,7 @@ std::vector<AgentTensor> agent_tensors(Agent& agent, std::vector<std::pair<std::
                      t.data, t.rows, t.cols});
     }
   }
-  return out;
+  return refs;
 }
 
 Shape tensor_shape(const AgentTensor& t) {
@@ -258,10 +271,13 @@ std::vector<float> probe_obs(int obs_dim) {
   return o;
 }
 
-std::vector<float> probe_action(Agent& agent, const std::vector<float>& obs, int act_dim) {
+// the actions of every policy the agent acts with on the probe observations: the deterministic
+// target policy, then the exploring one (SAC's sample, TD3's noise, OAC's shift, ...) with noise
+// from a fixed stream; a restored agent must reproduce both bit for bit
+std::vector<float> probe_action(Agent& agent, const std::vector<float>& obs, int act_dim, bool explore) {
   std::vector<float> a(static_cast<size_t>(kProbeRows) * act_dim);
-  Rng unused(0, StreamPurpose::kEval, 0);
-  agent.act(obs, kProbeRows, /*explore=*/false, unused, a);
+  Rng noise(0x70726f6265ULL, StreamPurpose::kEval, 8);
+  agent.act(obs, kProbeRows, explore, noise, a);
   return a;
 }
 
@@ -285,6 +301,17 @@ void write_curves(h5::Location& f, const std::vector<LogRow>& rows) {
     }
     f.write<double>("curves/" + metrics[k], v, {sz(static_cast<std::int64_t>(rows.size()))});
   }
+  // the visitation histogram at each row, when the run keeps one
+  if (!rows.empty() && !rows.front().visitation.empty()) {
+    const std::size_t cells = rows.front().visitation.size();
+    std::vector<std::int64_t> grid;
+    grid.reserve(rows.size() * cells);
+    for (const auto& r : rows) {
+      if (r.visitation.size() != cells) throw Error("checkpoint: learning-curve rows hold visitation grids of unequal size");
+      grid.insert(grid.end(), r.visitation.begin(), r.visitation.end());
+    }
+    f.write<std::int64_t>("curves/visitation", grid, {sz(static_cast<std::int64_t>(rows.size())), sz(static_cast<std::int64_t>(cells))});
+  }
 }
 
 std::vector<LogRow> read_curves_rows(const h5::File& f) {
@@ -296,6 +323,15 @@ std::vector<LogRow> read_curves_rows(const h5::File& f) {
   for (const auto& name : metrics) {
     const auto v = f.read<double>("curves/" + name, {sz(static_cast<std::int64_t>(steps.size()))});
     for (size_t i = 0; i < steps.size(); ++i) rows[i].values.emplace_back(name, v[i]);
+  }
+  if (f.exists("curves/visitation")) {
+    const h5::Dataset ds = f.open_dataset("curves/visitation");
+    ds.check(h5::Dtype::kInt64, {sz(static_cast<std::int64_t>(steps.size())), h5::kAnyDim});
+    const auto grid = ds.read_all<std::int64_t>();
+    const std::size_t cells = steps.empty() ? 0 : grid.size() / steps.size();
+    for (size_t i = 0; i < steps.size(); ++i)
+      rows[i].visitation.assign(grid.begin() + static_cast<std::ptrdiff_t>(i * cells),
+                                grid.begin() + static_cast<std::ptrdiff_t>((i + 1) * cells));
   }
   return rows;
 }
@@ -362,6 +398,13 @@ void write_checkpoint(const std::string& path, Trainer& t, const std::string& co
     f.write<double>("state/loop/recent_returns", ls.recent_returns, {ls.recent_returns.size()});
     f.write<double>("state/loop/recent_lengths", ls.recent_lengths, {ls.recent_lengths.size()});
     if (ls.has_eval) f.write<double>("state/loop/last_eval_returns", ls.last_eval.returns, {ls.last_eval.returns.size()});
+    if (t.visitation().enabled()) {
+      const int bins = t.visitation().config().bins;
+      f.write<std::int64_t>("state/loop/visitation/counts", ls.visitation.counts, {sz(bins), sz(bins)});
+      put_i64(f, "state/loop/visitation/outside", ls.visitation.outside);
+      put_f64(f, "state/loop/visitation/max_x", ls.visitation.max_x);
+      put_i64(f, "state/loop/visitation/first_goal_step", ls.visitation.first_goal_step);
+    }
     put_rng(f, "state/rng/sampler", ls.sampler);
     put_rng(f, "state/rng/learner", ls.learner);
     put_rng(f, "state/rng/eval", ls.eval);
@@ -373,21 +416,23 @@ void write_checkpoint(const std::string& path, Trainer& t, const std::string& co
     write_replay(f, "state/replay", t.replay());
     maybe_fault("kill-in-checkpoint");
 
-    // the agent: networks (out, in) row-major, Adam moments per tensor
-    std::vector<std::pair<std::string, std::int64_t*>> ints;
+    // the agent: networks (out, in) row-major, Adam moments per tensor, counters, streams, statistics
+    const AgentStateRefs st = agent_state(agent);
     std::vector<float> row_major;
-    for (const AgentTensor& a : agent_tensors(agent, ints)) {
+    for (const AgentTensor& a : st.tensors) {
       row_major.resize(static_cast<size_t>(a.rows * a.cols));
-      for (std::int64_t r = 0; r < a.rows; ++r)
-        for (std::int64_t c = 0; c < a.cols; ++c) row_major[r * a.cols + c] = a.data[c * a.rows + r];
+      nn::copy_to_row_major(nn::TensorRef<float>{a.data, a.rows, a.cols}, row_major.data());
       f.write<float>("state/agent/" + a.path, row_major, tensor_shape(a));
     }
-    for (const auto& [name, v] : ints) put_i64(f, "state/agent/" + name, *v);
+    for (const auto& [name, v] : st.counters) put_i64(f, "state/agent/" + name, *v);
+    for (const auto& [name, r] : st.rngs) put_rng(f, "state/agent/" + name, *r);
+    for (const auto& [name, d, n] : st.stats) f.write<double>("state/agent/" + name, {d, sz(n)}, {sz(n)});
 
     // probe, curves, wall time
     const auto pobs = probe_obs(ti.obs_dim);
     f.write<float>("probe/obs", pobs, {kProbeRows, sz(ti.obs_dim)});
-    f.write<float>("probe/action", probe_action(agent, pobs, ti.act_dim), {kProbeRows, sz(ti.act_dim)});
+    f.write<float>("probe/action", probe_action(agent, pobs, ti.act_dim, false), {kProbeRows, sz(ti.act_dim)});
+    f.write<float>("probe/explore_action", probe_action(agent, pobs, ti.act_dim, true), {kProbeRows, sz(ti.act_dim)});
     write_curves(f, rows);
     put_f64(f, "meta/wall_s", ls.wall_s);
     f.close();
@@ -474,6 +519,13 @@ std::vector<LogRow> read_checkpoint(const std::string& path, Trainer& t, const s
   if (ls.has_eval) {
     ls.last_eval = summarize_returns(f.read<double>("state/loop/last_eval_returns", {sz(c.eval_episodes)}));
   }
+  if (t.visitation().enabled()) {
+    const int bins = t.visitation().config().bins;
+    ls.visitation.counts = f.read<std::int64_t>("state/loop/visitation/counts", {sz(bins), sz(bins)});
+    ls.visitation.outside = get_i64(f, "state/loop/visitation/outside");
+    ls.visitation.max_x = get_f64(f, "state/loop/visitation/max_x");
+    ls.visitation.first_goal_step = get_i64(f, "state/loop/visitation/first_goal_step");
+  }
   ls.sampler = get_rng(f, "state/rng/sampler");
   ls.learner = get_rng(f, "state/rng/learner");
   ls.eval = get_rng(f, "state/rng/eval");
@@ -483,11 +535,10 @@ std::vector<LogRow> read_checkpoint(const std::string& path, Trainer& t, const s
     throw Error("file " + path + ": root attribute env_steps disagrees with /state/loop/env_steps");
 
   // the agent: shapes checked against the run's networks, values finite, second moments >= 0
-  std::vector<std::pair<std::string, std::int64_t*>> ints;
-  const std::vector<AgentTensor> tensors = agent_tensors(agent, ints);
+  const AgentStateRefs st = agent_state(agent);
   std::vector<std::vector<float>> values;
-  values.reserve(tensors.size());
-  for (const AgentTensor& a : tensors) {
+  values.reserve(st.tensors.size());
+  for (const AgentTensor& a : st.tensors) {
     const std::string p = "state/agent/" + a.path;
     values.push_back(f.read<float>(p, tensor_shape(a)));
     require_finite<float>(path, p, values.back());
@@ -496,9 +547,16 @@ std::vector<LogRow> read_checkpoint(const std::string& path, Trainer& t, const s
         if (x < 0) throw Error("file " + path + ": dataset /" + p + " holds a negative second moment");
   }
   std::vector<std::int64_t> int_values;
-  for (const auto& [name, v] : ints) {
+  for (const auto& [name, v] : st.counters) {
     int_values.push_back(get_i64(f, "state/agent/" + name));
     if (int_values.back() < 0) throw Error("file " + path + ": /state/agent/" + name + " is negative");
+  }
+  std::vector<RngState> rng_values;
+  for (const auto& [name, r] : st.rngs) rng_values.push_back(get_rng(f, "state/agent/" + name));
+  std::vector<std::vector<double>> stat_values;
+  for (const auto& [name, d, n] : st.stats) {
+    stat_values.push_back(f.read<double>("state/agent/" + name, {sz(n)}));
+    require_finite<double>(path, "state/agent/" + name, stat_values.back());
   }
 
   // everything small is read and checked: now restore, the big arrays straight into place
@@ -506,23 +564,33 @@ std::vector<LogRow> read_checkpoint(const std::string& path, Trainer& t, const s
   read_pool(f, "state/env/eval", t.eval_pool(), ti.max_episode_steps);
   read_replay(f, "state/replay", t.replay(), c.n_env);
   t.replay().rng().set_state(replay_rng);
-  for (size_t k = 0; k < tensors.size(); ++k) {
-    const AgentTensor& a = tensors[k];
-    for (std::int64_t r = 0; r < a.rows; ++r)
-      for (std::int64_t col = 0; col < a.cols; ++col) a.data[col * a.rows + r] = values[k][r * a.cols + col];
+  for (size_t k = 0; k < st.tensors.size(); ++k) {
+    const AgentTensor& a = st.tensors[k];
+    nn::copy_from_row_major(values[k].data(), nn::TensorRef<float>{a.data, a.rows, a.cols});
   }
-  for (size_t k = 0; k < ints.size(); ++k) *ints[k].second = int_values[k];
+  for (size_t k = 0; k < st.counters.size(); ++k) *st.counters[k].second = int_values[k];
+  for (size_t k = 0; k < st.rngs.size(); ++k) *st.rngs[k].second = rng_values[k];
+  for (size_t k = 0; k < st.stats.size(); ++k) std::copy(stat_values[k].begin(), stat_values[k].end(), std::get<1>(st.stats[k]));
   t.set_loop_state(ls);
 
-  // the probe: the restored actor must reproduce the stored outputs
+  // the probe: the restored agent must reproduce the stored actions of every policy bit for bit
   const auto pobs = f.read<float>("probe/obs", {kProbeRows, sz(ti.obs_dim)});
-  const auto stored = f.read<float>("probe/action", {kProbeRows, sz(ti.act_dim)});
-  const auto now = probe_action(agent, pobs, ti.act_dim);
-  double worst = 0;
-  for (size_t i = 0; i < now.size(); ++i) worst = std::max(worst, static_cast<double>(std::fabs(now[i] - stored[i])));
-  if (!(worst <= 1e-5))
-    throw Error("file " + path + ": the restored actor does not reproduce the stored probe outputs (max difference " +
-                std::to_string(worst) + ")");
+  for (const bool explore : {false, true}) {
+    const char* name = explore ? "probe/explore_action" : "probe/action";
+    if (explore && !f.exists(name)) continue;  // written since schema 1's first builds
+    const auto stored = f.read<float>(name, {kProbeRows, sz(ti.act_dim)});
+    const auto now = probe_action(agent, pobs, ti.act_dim, explore);
+    double worst = 0;
+    std::size_t differ = 0;
+    for (size_t i = 0; i < now.size(); ++i) {
+      worst = std::max(worst, static_cast<double>(std::fabs(now[i] - stored[i])));
+      differ += std::memcmp(&now[i], &stored[i], sizeof(float)) != 0;
+    }
+    if (differ != 0)
+      throw Error("file " + path + ": the restored agent does not reproduce the stored /" + name + " (" +
+                  std::to_string(differ) + " of " + std::to_string(now.size()) + " values differ, max difference " +
+                  std::to_string(worst) + ")");
+  }
   return read_curves_rows(f);
 }
 

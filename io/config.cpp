@@ -186,51 +186,6 @@ std::string describe(const toml::node& node) {
 
 }  // namespace
 
-// ---- schema builders -------------------------------------------------------------------------
-
-namespace {
-
-ConfigKey make_key(std::string name, ConfigType type, ConfigValue value, std::string doc, double lo, double hi) {
-  ConfigKey key;
-  key.name = std::move(name);
-  key.type = type;
-  key.value = std::move(value);
-  key.doc = std::move(doc);
-  key.lo = lo;
-  key.hi = hi;
-  return key;
-}
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-}  // namespace
-
-ConfigKey config_int(std::string name, std::int64_t value, double lo, double hi, std::string doc) {
-  return make_key(std::move(name), ConfigType::kInteger, ConfigValue(std::in_place_type<std::int64_t>, value),
-                  std::move(doc), lo, hi);
-}
-ConfigKey config_real(std::string name, double value, double lo, double hi, std::string doc) {
-  return make_key(std::move(name), ConfigType::kReal, ConfigValue(std::in_place_type<double>, value), std::move(doc), lo, hi);
-}
-ConfigKey config_bool(std::string name, bool value, std::string doc) {
-  return make_key(std::move(name), ConfigType::kBool, ConfigValue(std::in_place_type<bool>, value), std::move(doc), -kInf,
-                  kInf);
-}
-ConfigKey config_string(std::string name, std::string value, std::string doc) {
-  return make_key(std::move(name), ConfigType::kString, ConfigValue(std::in_place_type<std::string>, std::move(value)),
-                  std::move(doc), -kInf, kInf);
-}
-ConfigKey config_enum(std::string name, std::string value, std::vector<std::string> choices, std::string doc) {
-  ConfigKey key = make_key(std::move(name), ConfigType::kEnum, ConfigValue(std::in_place_type<std::string>, std::move(value)),
-                           std::move(doc), -kInf, kInf);
-  key.choices = std::move(choices);
-  return key;
-}
-ConfigKey config_int_list(std::string name, std::vector<std::int64_t> value, double lo, double hi, std::string doc) {
-  return make_key(std::move(name), ConfigType::kIntList,
-                  ConfigValue(std::in_place_type<std::vector<std::int64_t>>, std::move(value)), std::move(doc), lo, hi);
-}
-
 // ---- Config ----------------------------------------------------------------------------------
 
 Config::Config(std::vector<ConfigKey> schema) : keys_(std::move(schema)) {

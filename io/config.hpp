@@ -15,37 +15,9 @@
 #include <variant>
 #include <vector>
 
+#include "engine/settings.hpp"
+
 namespace curio {
-
-enum class ConfigType {
-  kInteger,  // TOML integer (int64)
-  kReal,     // TOML float; an integer literal is accepted
-  kBool,     // TOML boolean
-  kString,   // TOML string
-  kEnum,     // TOML string, one of `choices`
-  kIntList,  // TOML array of integers (e.g. hidden sizes); each element within [lo, hi]
-};
-
-// a value of any ConfigType: integer, real, bool, string (also enum), list of integers
-using ConfigValue = std::variant<std::int64_t, double, bool, std::string, std::vector<std::int64_t>>;
-
-struct ConfigKey {
-  std::string name;  // "section.key" (the section may itself be dotted: "algo.sac.tau")
-  ConfigType type = ConfigType::kInteger;
-  ConfigValue value;  // the default
-  std::string doc;    // one line, written as a comment by to_toml()
-  double lo = -std::numeric_limits<double>::infinity();  // inclusive range (numbers, list elements)
-  double hi = std::numeric_limits<double>::infinity();
-  std::vector<std::string> choices = {};  // kEnum only
-};
-
-// schema builders, so a schema reads as a table
-ConfigKey config_int(std::string name, std::int64_t value, double lo, double hi, std::string doc);
-ConfigKey config_real(std::string name, double value, double lo, double hi, std::string doc);
-ConfigKey config_bool(std::string name, bool value, std::string doc);
-ConfigKey config_string(std::string name, std::string value, std::string doc);
-ConfigKey config_enum(std::string name, std::string value, std::vector<std::string> choices, std::string doc);
-ConfigKey config_int_list(std::string name, std::vector<std::int64_t> value, double lo, double hi, std::string doc);
 
 // where a key's current value came from
 enum class ConfigOrigin { kDefault, kFile, kFlag, kSet };

@@ -26,6 +26,24 @@ h5::WriteOptions series_options() {
   return options;
 }
 
+// the visitation grid's attributes and a check of its dataset's shape (none without one)
+std::optional<CurveGrid> read_grid(const h5::File& file, const std::string& path) {
+  if (!file.exists("visitation/counts")) return std::nullopt;
+  const h5::Group g = file.open_group("visitation");
+  CurveGrid grid;
+  grid.bins_x = static_cast<int>(g.read_int_attr("bins_x"));
+  grid.bins_y = static_cast<int>(g.read_int_attr("bins_y"));
+  grid.x_index = static_cast<int>(g.read_int_attr("x_index"));
+  grid.y_index = static_cast<int>(g.read_int_attr("y_index"));
+  grid.x_lo = g.read_real_attr("x_lo");
+  grid.x_hi = g.read_real_attr("x_hi");
+  grid.y_lo = g.read_real_attr("y_lo");
+  grid.y_hi = g.read_real_attr("y_hi");
+  if (grid.bins_x < 1 || grid.bins_y < 1) throw Error("file " + path + ": /visitation has bins < 1");
+  file.open_dataset("visitation/counts").check(h5::Dtype::kInt64, {h5::kAnyDim, grid.cells()});
+  return grid;
+}
+
 }  // namespace
 
 void check_metric_names(const std::vector<std::string>& metrics) {
@@ -58,7 +76,7 @@ CurveWriter::CurveWriter(std::string path, std::vector<std::string> metrics, h5:
     : path_(std::move(path)), metrics_(std::move(metrics)), file_(std::move(file)) {}
 
 CurveWriter CurveWriter::create(const std::string& path, const std::vector<std::string>& metrics, h5::RootStamp stamp,
-                                const h5::FileOptions& options) {
+                                const h5::FileOptions& options, const std::optional<CurveGrid>& grid) {
   check_metric_names(metrics);
   CurveWriter writer(path, metrics, h5::File::create(path, options));
 
@@ -69,6 +87,23 @@ CurveWriter CurveWriter::create(const std::string& path, const std::vector<std::
   writer.file_.write_string_list_attr("metrics", metrics);
   writer.file_.create_dataset("global_step", h5::Dtype::kInt64, {0}, series_options());
   for (const std::string& name : metrics) writer.file_.create_dataset(name, h5::Dtype::kFloat64, {0}, series_options());
+  if (grid) {
+    if (grid->bins_x < 1 || grid->bins_y < 1) throw Error("file " + path + ": a visitation grid needs bins >= 1");
+    h5::Group g = writer.file_.create_group("visitation");
+    g.write_int_attr("bins_x", grid->bins_x);
+    g.write_int_attr("bins_y", grid->bins_y);
+    g.write_int_attr("x_index", grid->x_index);
+    g.write_int_attr("y_index", grid->y_index);
+    g.write_real_attr("x_lo", grid->x_lo);
+    g.write_real_attr("x_hi", grid->x_hi);
+    g.write_real_attr("y_lo", grid->y_lo);
+    g.write_real_attr("y_hi", grid->y_hi);
+    h5::WriteOptions o = series_options();
+    o.chunk_rows = 16;
+    writer.file_.create_dataset("visitation/counts", h5::Dtype::kInt64, {0, grid->cells()}, o);
+    writer.grid_ = grid;
+    writer.grid_counts_ = writer.file_.open_dataset("visitation/counts");
+  }
   writer.open_series();
   writer.flush();
   return writer;
@@ -87,9 +122,16 @@ CurveWriter CurveWriter::open(const std::string& path, const std::vector<std::st
   CurveWriter writer(path, metrics, std::move(file));
   writer.open_series();
 
+  // a visitation grid continues too
+  if ((writer.grid_ = read_grid(writer.file_, path))) writer.grid_counts_ = writer.file_.open_dataset("visitation/counts");
+
   // a kill between two series' extends leaves unequal lengths: cut back to the shortest
   std::size_t rows = writer.steps_.shape()[0];
   for (const h5::Dataset& ds : writer.series_) rows = std::min<std::size_t>(rows, ds.shape()[0]);
+  if (writer.grid_) {
+    rows = std::min<std::size_t>(rows, writer.grid_counts_.shape()[0]);
+    if (writer.grid_counts_.shape()[0] != rows) writer.grid_counts_.resize_rows(rows);
+  }
   if (writer.steps_.shape()[0] != rows) writer.steps_.resize_rows(rows);
   for (h5::Dataset& ds : writer.series_)
     if (ds.shape()[0] != rows) ds.resize_rows(rows);
@@ -120,8 +162,11 @@ void CurveWriter::require_open() const {
   if (!file_.valid()) throw Error("curves file " + path_ + " is closed");
 }
 
-void CurveWriter::append(std::int64_t step, const CurveRow& values) {
+void CurveWriter::append(std::int64_t step, const CurveRow& values, std::span<const std::int64_t> grid) {
   require_open();
+  if (grid.size() != (grid_ ? grid_->cells() : 0))
+    throw Error("file " + path_ + ": a row's visitation grid has " + std::to_string(grid.size()) + " cells, expected " +
+                std::to_string(grid_ ? grid_->cells() : 0));
   // check the whole row before writing any of it
   if (last_step_ && step <= *last_step_)
     throw Error("file " + path_ + ": step " + std::to_string(step) + " is not after the last step " +
@@ -136,6 +181,7 @@ void CurveWriter::append(std::int64_t step, const CurveRow& values) {
     const double value = it == values.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
     series_[i].append_rows<double>(std::span<const double>(&value, 1));
   }
+  if (grid_) grid_counts_.append_rows<std::int64_t>(grid);
   steps_.append_rows<std::int64_t>(std::span<const std::int64_t>(&step, 1));
   ++rows_;
   last_step_ = step;
@@ -148,6 +194,7 @@ void CurveWriter::truncate_to(std::int64_t step) {
   const auto keep = static_cast<std::size_t>(std::upper_bound(steps.begin(), steps.end(), step) - steps.begin());
   if (keep == rows_) return;
   for (h5::Dataset& ds : series_) ds.resize_rows(keep);
+  if (grid_) grid_counts_.resize_rows(keep);
   steps_.resize_rows(keep);
   rows_ = keep;
   last_step_ = keep == 0 ? std::nullopt : std::optional<std::int64_t>(steps[keep - 1]);
@@ -163,6 +210,7 @@ void CurveWriter::close() {
   if (!file_.valid()) return;
   file_.flush();
   series_.clear();
+  grid_counts_ = h5::Dataset();
   steps_.close();
   file_.close();
 }
@@ -182,6 +230,11 @@ Curves read_curves(const std::string& path, const h5::FileOptions& options) {
     std::vector<double> values = file.read<double>(name, {h5::kAnyDim});
     rows = std::min(rows, values.size());
     curves.series.emplace(name, std::move(values));
+  }
+  if ((curves.grid = read_grid(file, path))) {
+    const h5::Dataset ds = file.open_dataset("visitation/counts");
+    rows = std::min<std::size_t>(rows, ds.shape()[0]);
+    curves.grid_counts = ds.read_rows<std::int64_t>(0, rows);
   }
   curves.global_step.resize(rows);
   for (auto& [name, values] : curves.series) values.resize(rows);

@@ -8,6 +8,11 @@
 //   /global_step                 (rows,) int64
 //   /<metric>                    (rows,) float64, NaN where a row had no value
 //   root attribute `metrics`     the metric names in column order (1-D UTF-8 strings)
+//   /visitation/counts           (rows, bins_x * bins_y) int64, optional: the cumulative
+//                                state-visitation histogram at each row, cell (ix, iy) at column
+//                                ix * bins_y + iy; group attributes bins_x, bins_y, x_index,
+//                                y_index, x_lo, x_hi, y_lo, y_hi. In h5py:
+//                                f["visitation/counts"][:].reshape(-1, bins_x, bins_y)
 // A metric name's '/' is an HDF5 group separator, so "eval/return_mean" is the dataset
 // /eval/return_mean in group /eval: h5py users read f["eval/return_mean"][:], and all series as
 //   {k: f[k][:] for k in f.attrs["metrics"]}
@@ -19,6 +24,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -32,12 +38,20 @@ inline constexpr std::int64_t kCurvesSchemaVersion = 1;
 // one row: metric name -> value (metrics not named get NaN)
 using CurveRow = std::map<std::string, double, std::less<>>;
 
+// the optional visitation histogram of a curves file: its shape and the plane it covers
+struct CurveGrid {
+  int bins_x = 0, bins_y = 0;
+  int x_index = 0, y_index = 0;
+  double x_lo = 0, x_hi = 0, y_lo = 0, y_hi = 0;
+  std::size_t cells() const { return static_cast<std::size_t>(bins_x) * static_cast<std::size_t>(bins_y); }
+};
+
 class CurveWriter {
  public:
   // a new file (an existing one is truncated) with the given metrics and root stamp
   // (stamp.format and schema_version are set by the writer)
   static CurveWriter create(const std::string& path, const std::vector<std::string>& metrics, h5::RootStamp stamp,
-                            const h5::FileOptions& options = {});
+                            const h5::FileOptions& options = {}, const std::optional<CurveGrid>& grid = std::nullopt);
   // reopen an existing curves.h5 to continue it (resume): checks the format, that the file's
   // metrics equal `metrics`, and that every series has as many rows as global_step; a file left
   // by a kill with series of unequal length is cut back to the shortest
@@ -45,8 +59,8 @@ class CurveWriter {
                           const h5::FileOptions& options = {});
 
   // append one row; `step` must be greater than the last step (no duplicate rows). Unknown
-  // metric names throw. Flushes the file.
-  void append(std::int64_t step, const CurveRow& values);
+  // metric names throw. With a grid, `grid` holds its cells (else it must be empty). Flushes.
+  void append(std::int64_t step, const CurveRow& values, std::span<const std::int64_t> grid = {});
   // drop every row with global_step > step (resume from a checkpoint at `step`); flushes
   void truncate_to(std::int64_t step);
   void flush();
@@ -67,6 +81,8 @@ class CurveWriter {
   h5::File file_;
   h5::Dataset steps_;
   std::vector<h5::Dataset> series_;  // parallel to metrics_
+  std::optional<CurveGrid> grid_;
+  h5::Dataset grid_counts_;
   std::size_t rows_ = 0;
   std::optional<std::int64_t> last_step_;
 };
@@ -77,6 +93,8 @@ struct Curves {
   std::vector<std::int64_t> global_step;
   std::vector<std::string> metrics;
   std::map<std::string, std::vector<double>> series;  // each as long as global_step
+  std::optional<CurveGrid> grid;
+  std::vector<std::int64_t> grid_counts;  // (rows x cells) when grid
 };
 Curves read_curves(const std::string& path, const h5::FileOptions& options = {});
 

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "algorithms/registry.hpp"
 #include "algorithms/trainer.hpp"
 #include "engine/error.hpp"
 #include "envs/registry.hpp"
@@ -83,6 +84,7 @@ struct RunDriver {
   std::optional<ProgressCsv> progress;
   std::optional<CurveWriter> curves;
   std::optional<CheckpointDir> checkpoints;
+  VisitationConfig visitation;  // the trainer's resolved histogram plane (curves.h5's grid)
 
   std::string file(const char* name) const { return (dir / name).string(); }
 
@@ -103,7 +105,11 @@ struct RunDriver {
     stamp.format = "curio.curves";
     stamp.mujoco_version = std::to_string(mj_version());
     stamp.config = config_text;
-    curves.emplace(CurveWriter::create(file("curves.h5"), names, stamp));
+    std::optional<CurveGrid> grid;
+    if (visitation.enabled)
+      grid = CurveGrid{visitation.bins, visitation.bins, visitation.x,    visitation.y,
+                       visitation.x_lo, visitation.x_hi, visitation.y_lo, visitation.y_hi};
+    curves.emplace(CurveWriter::create(file("curves.h5"), names, stamp, {}, grid));
   }
 
   void append(const LogRow& row) {
@@ -120,7 +126,7 @@ struct RunDriver {
       cr[k] = v;
     }
     progress->append(pr);
-    curves->append(row.step, cr);
+    curves->append(row.step, cr, row.visitation);
   }
 
   // a resumed run: progress.csv and curves.h5 are rewritten from the checkpoint's rows, so they
@@ -215,6 +221,7 @@ void run_train(const TrainOptions& o) {
   d.tc = trainer_config(cfg);
   d.outputs = run_outputs(cfg);
   auto task = make_task(d.tc.env, env_overrides(cfg));  // rejects unknown ids and parameters first
+  d.visitation = resolve_visitation(d.tc.visitation, task->info());
 
   // the run directory: refuse to overwrite another run
   namespace fs = std::filesystem;
@@ -253,6 +260,7 @@ ExistingRun open_run(const std::string& run_dir, std::optional<std::int64_t> thr
   r.d.outputs = run_outputs(cfg);
   r.d.config_text = cfg.to_toml();
   r.task = make_task(r.d.tc.env, env_overrides(cfg));
+  r.d.visitation = resolve_visitation(r.d.tc.visitation, r.task->info());
   return r;
 }
 
@@ -357,7 +365,7 @@ void add_train_commands(CLI::App& app) {
   auto* train = app.add_subcommand("train", "train an agent; writes config.toml, progress.csv, curves.h5, policy.h5 to --out");
   train->add_option("--config", o->config_file, "TOML configuration file (see --print-config for every key)");
   train->add_option("--env", o->env, "task id (env.id)");
-  train->add_option("--algo", o->algo, "sac | td3 (algo.name)");
+  train->add_option("--algo", o->algo, algorithm_choices_text() + " (algo.name)");
   train->add_option("--steps", o->steps, "training budget in env steps (run.steps)");
   train->add_option("--seed", o->seed, "seed (run.seed)");
   train->add_option("--envs", o->envs, "envs in the training pool (env.envs)");

@@ -1,7 +1,9 @@
 #include "io/train_config.hpp"
 
+#include <cmath>
 #include <sstream>
 
+#include "algorithms/registry.hpp"
 #include "engine/error.hpp"
 
 namespace curio {
@@ -11,7 +13,7 @@ std::vector<ConfigKey> train_schema() {
   const TrainerConfig d;
   const AgentConfig& a = d.agent;
   constexpr double kBig = 1e12;
-  return {
+  std::vector<ConfigKey> keys{
       // the task
       config_string("env.id", d.env, "task id as Gymnasium spells it (see `curio envs`)"),
       config_string("env.params", "", "task parameter overrides, comma-separated name=value (see `curio envs --params`)"),
@@ -22,28 +24,27 @@ std::vector<ConfigKey> train_schema() {
       config_int("run.threads", d.env_threads, 1, 1024, "threads of the env pools (TBB arena); results do not depend on it"),
       config_int("run.learner_threads", d.learner_threads, 1, 1024, "threads of the learning kernels; results do not depend on it"),
       config_int("run.log_interval", d.log_interval, 1, kBig, "env steps between rows of progress.csv / curves.h5"),
-      // the algorithm
-      config_enum("algo.name", a.algo, {"sac", "td3"}, "off-policy algorithm"),
+      // the algorithm: the keys every agent shares; each algorithm's own keys follow in its section
+      config_enum("algo.name", a.algo, algorithm_names(), "off-policy algorithm: " + algorithm_choices_text()),
       config_int_list("algo.hidden", std::vector<std::int64_t>(a.hidden.begin(), a.hidden.end()), 1, 65536, "hidden layer widths of actor and critics"),
+      config_bool("algo.layer_norm", a.layer_norm, "LayerNorm in the hidden layers of actors and critics"),
       config_int("algo.batch_size", a.batch_size, 1, 1 << 20, "mini-batch size of each update"),
       config_real("algo.gamma", a.gamma, 0.0, 1.0, "discount factor"),
       config_real("algo.tau", a.tau, 0.0, 1.0, "Polyak factor of the target networks"),
-      config_real("algo.policy_lr", a.policy_lr, 0.0, 1.0, "SAC: Adam learning rate of the actor"),
-      config_real("algo.q_lr", a.q_lr, 0.0, 1.0, "SAC: Adam learning rate of the critics and the temperature"),
-      config_real("algo.learning_rate", a.learning_rate, 0.0, 1.0, "TD3: Adam learning rate of actor and critics"),
-      config_real("algo.alpha", a.alpha, 0.0, 1e6, "SAC: initial temperature (fixed when autotune = false)"),
-      config_bool("algo.autotune", a.autotune, "SAC: learn the temperature towards the target entropy -|A|"),
-      config_int("algo.policy_frequency", 0, 0, 1000,
-                 "actor (TD3: and target) update every k updates; 0 = the algorithm's default (SAC 1, TD3 2)"),
-      config_real("algo.exploration_noise", a.exploration_noise, 0.0, 10.0, "TD3: Gaussian exploration noise, in units of the action scale"),
-      config_real("algo.policy_noise", a.policy_noise, 0.0, 10.0, "TD3: target policy smoothing noise, in units of the action scale"),
-      config_real("algo.noise_clip", a.noise_clip, 0.0, 10.0, "TD3: clip of the target smoothing noise"),
       config_int("algo.shards", a.n_shards, 0, 1024,
                  "fixed mini-batch shards of the kernels (the result depends on it, not on threads); 0 = auto: batch_size / 64, 1 to 4"),
       // data collection and updates
       config_int("train.learning_starts", d.learning_starts, 0, kBig, "env steps of uniform random actions before learning starts"),
       config_real("train.updates_per_step", d.updates_per_step, 0.0, 1000.0, "update-to-data ratio: gradient updates per env step"),
       config_int("train.buffer_size", d.buffer_capacity, 1, kBig, "replay buffer capacity in transitions"),
+      // state visitation
+      config_enum("visitation.mode", d.visitation.mode, {"auto", "on", "off"},
+                  "2-D histogram of the behaviour states in curves.h5 and explore/* metrics: auto = where the task has a "
+                  "default plane (MountainCarContinuous: position x velocity) or x, y and range are set"),
+      config_int("visitation.x", d.visitation.x, -1, 1 << 20, "observation index along the histogram's x axis; -1 = the task's"),
+      config_int("visitation.y", d.visitation.y, -1, 1 << 20, "observation index along the histogram's y axis; -1 = the task's"),
+      config_string("visitation.range", "", "\"x_lo, x_hi, y_lo, y_hi\" of the histogram; empty = the task's (its observation bounds)"),
+      config_int("visitation.bins", d.visitation.bins, 1, 1000, "cells per axis"),
       // evaluation
       config_int("eval.interval", d.eval_interval, 1, kBig, "env steps between evaluations (and one at the end)"),
       config_int("eval.episodes", d.eval_episodes, 1, 100000, "deterministic-policy episodes per evaluation"),
@@ -60,6 +61,9 @@ std::vector<ConfigKey> train_schema() {
                   "HDF5 file locking (flock) of the run's files: off is needed on file systems without flock "
                   "(NFS, Lustre: errno 37/38/524); auto keeps HDF5's default (HDF5_USE_FILE_LOCKING)"),
   };
+  // every registered algorithm's own keys, in their sections
+  for (const ConfigKey& k : algorithm_keys()) keys.push_back(k);
+  return keys;
 }
 
 RunOutputs run_outputs(const Config& c) {
@@ -98,24 +102,49 @@ TrainerConfig trainer_config(const Config& c) {
   t.buffer_capacity = c.get_int("train.buffer_size");
   t.eval_interval = c.get_int("eval.interval");
   t.eval_episodes = static_cast<int>(c.get_int("eval.episodes"));
+  t.visitation.mode = c.get_string("visitation.mode");
+  t.visitation.x = static_cast<int>(c.get_int("visitation.x"));
+  t.visitation.y = static_cast<int>(c.get_int("visitation.y"));
+  t.visitation.bins = static_cast<int>(c.get_int("visitation.bins"));
+  {
+    std::stringstream in(c.get_string("visitation.range"));
+    for (std::string item; std::getline(in, item, ',');) {
+      if (item.find_first_not_of(" \t") == std::string::npos) continue;
+      std::size_t used = 0;
+      double v = 0;
+      try {
+        v = std::stod(item, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || item.find_first_not_of(" \t", used) != std::string::npos || !std::isfinite(v))
+        throw Error("configuration: visitation.range = \"" + c.get_string("visitation.range") +
+                    "\" is not four comma-separated numbers x_lo, x_hi, y_lo, y_hi");
+      t.visitation.range.push_back(v);
+    }
+    if (!t.visitation.range.empty() && t.visitation.range.size() != 4)
+      throw Error("configuration: visitation.range needs four numbers x_lo, x_hi, y_lo, y_hi, got " +
+                  std::to_string(t.visitation.range.size()));
+  }
   AgentConfig& a = t.agent;
   a.algo = c.get_string("algo.name");
   a.hidden.clear();
   for (auto w : c.get_int_list("algo.hidden")) a.hidden.push_back(static_cast<int>(w));
   if (a.hidden.empty()) throw Error("configuration: algo.hidden must list at least one width");
+  a.layer_norm = c.get_bool("algo.layer_norm");
   a.batch_size = static_cast<int>(c.get_int("algo.batch_size"));
   a.gamma = c.get_real("algo.gamma");
   a.tau = c.get_real("algo.tau");
-  a.policy_lr = c.get_real("algo.policy_lr");
-  a.q_lr = c.get_real("algo.q_lr");
-  a.learning_rate = c.get_real("algo.learning_rate");
-  a.alpha = c.get_real("algo.alpha");
-  a.autotune = c.get_bool("algo.autotune");
-  const auto pf = c.get_int("algo.policy_frequency");
-  a.policy_frequency = pf > 0 ? static_cast<int>(pf) : (a.algo == "td3" ? 2 : 1);
-  a.exploration_noise = c.get_real("algo.exploration_noise");
-  a.policy_noise = c.get_real("algo.policy_noise");
-  a.noise_clip = c.get_real("algo.noise_clip");
+  for (const ConfigKey& k : algorithm_keys()) {
+    switch (k.type) {
+      case ConfigType::kInteger: a.settings.set(k.name, c.get_int(k.name)); break;
+      case ConfigType::kReal: a.settings.set(k.name, c.get_real(k.name)); break;
+      case ConfigType::kBool: a.settings.set(k.name, c.get_bool(k.name)); break;
+      case ConfigType::kString:
+      case ConfigType::kEnum: a.settings.set(k.name, c.get_string(k.name)); break;
+      case ConfigType::kIntList: a.settings.set(k.name, c.get_int_list(k.name)); break;
+    }
+  }
   a.n_shards = static_cast<int>(c.get_int("algo.shards"));
   if (a.n_shards > a.batch_size)
     throw Error("configuration: algo.shards = " + std::to_string(a.n_shards) + " exceeds algo.batch_size = " +

@@ -16,7 +16,7 @@ target_compile_definitions(curio_nn_config INTERFACE
 # AVX-512 packet code; they drown real warnings
 target_compile_options(curio_nn_config INTERFACE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 
-set(CURIO_NN_SOURCES gemm.cpp heads.cpp losses.cpp mlp.cpp optim.cpp sac_update.cpp td3_update.cpp threads.cpp)
+set(CURIO_NN_SOURCES gemm.cpp heads.cpp intrinsic.cpp losses.cpp mlp.cpp oac.cpp optim.cpp sac_update.cpp td3_update.cpp threads.cpp)
 add_library(curio_nn STATIC ${CURIO_NN_SOURCES})
 add_library(curio::nn ALIAS curio_nn)
 target_link_libraries(curio_nn PUBLIC curio::engine curio_nn_config PRIVATE OpenMP::OpenMP_CXX)

@@ -24,7 +24,6 @@ TrainerConfig small(const std::string& env, const std::string& algo) {
   c.agent.algo = algo;
   c.agent.hidden = {32, 32};
   c.agent.batch_size = 32;
-  c.agent.policy_frequency = algo == "td3" ? 2 : 1;
   return c;
 }
 

@@ -40,7 +40,6 @@ TrainerConfig small(const std::string& env, const std::string& algo) {
   c.agent.algo = algo;
   c.agent.hidden = {16, 16};
   c.agent.batch_size = 16;
-  c.agent.policy_frequency = algo == "td3" ? 2 : 1;
   return c;
 }
 
