@@ -5,6 +5,8 @@
 
 #include "algorithms/nn_views.hpp"
 #include "engine/error.hpp"
+#include "engine/nn/threads.hpp"
+#include "engine/nn/update_common.hpp"
 
 namespace curio {
 
@@ -47,7 +49,7 @@ nn::IntrinsicSpec spec_of(const Settings& s, const TaskInfo& task) {
 
 }  // namespace
 
-IntrinsicModel::IntrinsicModel(const Settings& s, const TaskInfo& task, int batch_size, std::uint64_t seed)
+IntrinsicModel::IntrinsicModel(const Settings& s, const TaskInfo& task, int batch_size, int n_shards, std::uint64_t seed)
     : spec_(spec_of(s, task)),
       batch_size_(batch_size),
       obs_norm_(s.get_bool("intrinsic.obs_norm")),
@@ -59,14 +61,22 @@ IntrinsicModel::IntrinsicModel(const Settings& s, const TaskInfo& task, int batc
       adam_(nets_.model.params().size()),
       obs_rms_(task.obs_dim),
       reward_rms_(1),
-      cache_(spec_, batch_size),
       obs_(nn::Matrix<float>::Zero(task.obs_dim, batch_size)),
       act_(nn::Matrix<float>::Zero(task.act_dim, batch_size)),
       next_obs_(nn::Matrix<float>::Zero(task.obs_dim, batch_size)),
+      z_(nn::Matrix<float>::Zero(1, batch_size)),
       grad_(nn::Vector<float>::Zero(nets_.model.params().size())),
       shift_(static_cast<size_t>(task.obs_dim), 0.f),
       scale_(static_cast<size_t>(task.obs_dim), 1.f) {
   adam_cfg_.lr = s.get_real("intrinsic.lr");
+  // shard k covers columns [k B / n, (k + 1) B / n), as the actor-critic updates cut them
+  n_shards = std::max(1, std::min(n_shards, batch_size));
+  for (int k = 0; k < n_shards; ++k) {
+    const int c0 = static_cast<int>(static_cast<long>(k) * batch_size / n_shards);
+    const int c1 = static_cast<int>(static_cast<long>(k + 1) * batch_size / n_shards);
+    shards_.push_back({c0, c1 - c0, nn::IntrinsicCache<float>(spec_, c1 - c0),
+                       nn::Vector<float>::Zero(nets_.model.params().size()), 0.0});
+  }
 }
 
 void IntrinsicModel::observe(std::span<const float> obs, int n) { obs_rms_.add(obs.data(), n, spec_.obs_dim); }
@@ -90,13 +100,27 @@ void IntrinsicModel::rewards(const MiniBatch& b, float* out) {
   normalise(b.obs.data(), spec_.obs_dim, obs_);
   act_ = col_view(b.action.data(), spec_.act_dim, b.batch_size);
   normalise(b.next_obs.data(), spec_.obs_dim, next_obs_);
-  // z per transition from the current model, then its running scale
-  loss_ = nn::intrinsic_forward(spec_, nets_, nn::cview(obs_), nn::cview(act_), nn::cview(next_obs_), cache_);
-  reward_rms_.add(cache_.z.data(), b.batch_size, 1, reward_decay_);
+  // z per transition from the current model (a unit per shard), then its running scale
+  const auto cols = [](const nn::Matrix<float>& m, int c0, int n) {
+    return nn::ConstMatView<float>(m.data() + static_cast<nn::Index>(c0) * m.rows(), m.rows(), n,
+                                   Eigen::OuterStride<>(m.rows()));
+  };
+  nn::parallel_units(static_cast<int>(shards_.size()), [&](int k) {
+    Shard& sh = shards_[static_cast<size_t>(k)];
+    sh.loss = nn::intrinsic_forward(spec_, nets_, cols(obs_, sh.col0, sh.cols), cols(act_, sh.col0, sh.cols),
+                                    cols(next_obs_, sh.col0, sh.cols), sh.cache);
+  });
+  loss_ = 0;
+  for (const Shard& sh : shards_) {
+    // each shard's loss and gradient are per its own columns: weigh them by its share of the batch
+    loss_ += sh.loss * sh.cols / b.batch_size;
+    z_.middleCols(sh.col0, sh.cols) = sh.cache.z;
+  }
+  reward_rms_.add(z_.data(), b.batch_size, 1, reward_decay_);
   const double inv_std = reward_norm_ ? 1.0 / (std::sqrt(reward_rms_.var(0)) + 1e-8) : 1.0;
   double raw = 0, scaled = 0;
   for (int j = 0; j < b.batch_size; ++j) {
-    const double z = cache_.z(0, j);
+    const double z = z_(0, j);
     double zs = z * inv_std;
     if (reward_clip_ > 0) zs = std::min(zs, reward_clip_);
     out[j] = static_cast<float>(zs);
@@ -108,8 +132,21 @@ void IntrinsicModel::rewards(const MiniBatch& b, float* out) {
 }
 
 void IntrinsicModel::train() {
-  nn::intrinsic_backward(nets_, cache_, grad_.data());
-  nn::adam_step(adam_cfg_, adam_, nets_.model.params(), grad_);
+  // each shard's gradient of its own mean loss, then their batch-weighted sum, then Adam
+  nn::parallel_units(static_cast<int>(shards_.size()), [&](int k) {
+    Shard& sh = shards_[static_cast<size_t>(k)];
+    nn::intrinsic_backward(nets_, sh.cache, sh.grad.data());
+  });
+  const nn::AdamStep<float> step = nn::adam_begin(adam_cfg_, adam_);
+  const float inv_batch = 1.f / static_cast<float>(batch_size_);
+  nn::parallel_ranges(grad_.size(), nn::detail::kGrain, [&](std::int64_t b, std::int64_t e) {
+    for (std::int64_t i = b; i < e; ++i) {
+      float sum = 0;
+      for (const Shard& sh : shards_) sum += sh.grad[i] * static_cast<float>(sh.cols);
+      grad_[i] = sum * inv_batch;
+    }
+    nn::adam_update(step, nets_.model.params().data(), grad_.data(), adam_.m.data(), adam_.v.data(), b, e);
+  });
 }
 
 void IntrinsicModel::visit(const StateVisitor& v) {

@@ -22,6 +22,9 @@
 //     the same mini-batch and the forward pass that produced its rewards.
 //  5. Everything, the normalisers' double statistics included, is in the agent's state: a
 //     checkpoint round trip is bit-exact. No allocation after construction.
+//  6. The mini-batch is cut into the agent's fixed shards; each shard's forward and backward pass
+//     is one unit on the kernels' threads, shard gradients are summed in shard order before
+//     Adam: bit-identical for any thread count.
 #include <array>
 #include <span>
 #include <vector>
@@ -37,7 +40,7 @@ std::vector<ConfigKey> intrinsic_keys();
 
 class IntrinsicModel {
  public:
-  IntrinsicModel(const Settings& s, const TaskInfo& task, int batch_size, std::uint64_t seed);
+  IntrinsicModel(const Settings& s, const TaskInfo& task, int batch_size, int n_shards, std::uint64_t seed);
 
   // behaviour states (n x obs_dim, row-major) into the observation statistics
   void observe(std::span<const float> obs, int n);
@@ -68,9 +71,16 @@ class IntrinsicModel {
   nn::IntrinsicNets<float> nets_;
   nn::AdamState<float> adam_;
   nn::RunningMeanStd obs_rms_, reward_rms_;
-  nn::IntrinsicCache<float> cache_;
+  struct Shard {
+    int col0 = 0, cols = 0;
+    nn::IntrinsicCache<float> cache;
+    nn::Vector<float> grad;  // (n_params)
+    double loss = 0;
+  };
+  std::vector<Shard> shards_;
   nn::Matrix<float> obs_, act_, next_obs_;  // (dim x batch_size) normalised inputs
-  nn::Vector<float> grad_;
+  nn::Matrix<float> z_;                     // (1 x batch_size) per-transition error
+  nn::Vector<float> grad_;                  // (n_params) summed over shards
   mutable std::vector<float> shift_, scale_;  // (obs_dim) of the current statistics
   double loss_ = 0, raw_mean_ = 0, scaled_mean_ = 0;
 };

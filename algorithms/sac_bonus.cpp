@@ -33,7 +33,7 @@ class SacBonusAgent final : public SacAgent {
   SacBonusAgent(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed)
       : SacAgent("sac-bonus", c, task, seed),
         coef_(c.settings.get_real("bonus.coef")),
-        model_(c.settings, task, c.batch_size, seed),
+        model_(c.settings, task, c.batch_size, resolved_shards(c), seed),
         z_(static_cast<size_t>(c.batch_size)),
         reward_(static_cast<size_t>(c.batch_size)) {
     first_ = metrics_.size();
@@ -75,7 +75,7 @@ const AlgorithmEntry& sac_bonus_algorithm() {
         return std::make_unique<SacBonusAgent>(c, t, seed);
       },
       [](const AgentConfig& c, const TaskInfo& t) {
-        return sac_flops(c, t) + IntrinsicModel(c.settings, t, c.batch_size, 0).flops();
+        return sac_flops(c, t) + IntrinsicModel(c.settings, t, c.batch_size, 1, 0).flops();
       }};
   return entry;
 }

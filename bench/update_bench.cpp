@@ -6,7 +6,10 @@
 //   gemm_peak_gflops   one 1024^3 float product (Eigen, 1 thread), the per-core reference
 //   mlp_gflops         one critic's forward + backward alone at the same batch, 1 thread
 //   peak_ratio         gflops / (threads x gemm_peak_gflops)
-// The three are measured in alternating rounds (--rounds, each a slice of --seconds) and each is
+//   with --baseline B:  baseline_updates_per_s (algorithm B on the same data and threads) and
+//                       cost_ratio = baseline_updates_per_s / updates_per_s (how many B updates one
+//                       update of --algo costs)
+// They are measured in alternating rounds (--rounds, each a slice of --seconds) and each is
 // reported as its median over the rounds, so a busy machine slows all of them alike.
 #include <CLI/CLI.hpp>
 
@@ -43,6 +46,7 @@ struct UpdateBenchOptions {
   int repeats = 1;
   int rounds = 5;
   std::uint64_t seed = 0;
+  std::string baseline;  // empty: none
 };
 
 double median(std::vector<double> v) {
@@ -138,24 +142,37 @@ void run_one(const UpdateBenchOptions& o, const std::vector<int>& hidden, int n_
   task.act_low.assign(static_cast<size_t>(o.act_dim), -1.f);
   task.act_high.assign(static_cast<size_t>(o.act_dim), 1.f);
   const double flops = entry.update_flops(c, task);
+  AgentConfig cb = c;
+  if (!o.baseline.empty()) cb.algo = o.baseline;
   for (int rep = 0; rep < o.repeats; ++rep) {
-    std::vector<double> peaks, mlps, rates;
+    std::vector<double> peaks, mlps, rates, base_rates;
     nn::set_threads(n_threads);
-    const std::unique_ptr<Agent> agent = entry.make(c, task, o.seed);
-    // acting once builds the agent's acting buffers; observe() feeds its observation statistics
-    std::vector<float> acts(static_cast<size_t>(o.batch) * o.act_dim);
-    Rng rng(o.seed, StreamPurpose::kLearner, 1);
-    for (const MiniBatch& b : tab) agent->observe(b.obs, o.batch);
-    agent->act(tab[0].obs, o.batch, true, rng, acts);
-    long n_updates = 0;
+    // an agent ready to update: acting once builds its acting buffers, observe() feeds its
+    // observation statistics
+    const auto ready = [&](const AgentConfig& cfg) {
+      std::unique_ptr<Agent> agent = make_agent(cfg, task, o.seed);
+      std::vector<float> acts(static_cast<size_t>(o.batch) * o.act_dim);
+      Rng r(o.seed, StreamPurpose::kLearner, 2);
+      for (const MiniBatch& b : tab) agent->observe(b.obs, o.batch);
+      agent->act(tab[0].obs, o.batch, true, r, acts);
+      return agent;
+    };
+    const std::unique_ptr<Agent> agent = ready(c);
+    const std::unique_ptr<Agent> base = o.baseline.empty() ? nullptr : ready(cb);
+    Rng rng(o.seed, StreamPurpose::kLearner, 1), base_rng = rng;
+    long n_updates = 0, n_base = 0;
     // one update on the next table of data; the update draws its own noise, as in training
     const auto update = [&] { agent->update(tab[static_cast<size_t>(n_updates++ % kTables)], rng); };
+    const auto base_update = [&] { base->update(tab[static_cast<size_t>(n_base++ % kTables)], base_rng); };
     for (int r = 0; r < o.rounds; ++r) {
       nn::set_threads(1);
       peaks.push_back(gemm_peak_gflops(slice / 4));
       mlps.push_back(mlp_gflops(critic, o.batch, slice / 4));
       nn::set_threads(n_threads);
+      // the baseline and the algorithm in alternating order, round by round
+      if (base && r % 2 == 0) base_rates.push_back(rate(slice / 2, base_update));
       rates.push_back(rate(slice / 2, update));
+      if (base && r % 2 == 1) base_rates.push_back(rate(slice / 2, base_update));
     }
     double qf1_loss = std::nan("");
     for (const Metric& m : agent->metrics())
@@ -165,15 +182,23 @@ void run_one(const UpdateBenchOptions& o, const std::vector<int>& hidden, int n_
     const double gflops = updates_per_s * flops / 1e9;
     std::string widths;
     for (size_t i = 0; i < hidden.size(); ++i) widths += (i ? "," : "") + std::to_string(hidden[i]);
+    std::string baseline_json;
+    if (base) {
+      const double b = median(base_rates);
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "\"baseline\":\"%s\",\"baseline_updates_per_s\":%.2f,\"cost_ratio\":%.4f,",
+                    o.baseline.c_str(), b, b / updates_per_s);
+      baseline_json = buf;
+    }
     std::printf(
         "{\"bench\":\"update\",\"algo\":\"%s\",\"obs_dim\":%d,\"act_dim\":%d,\"hidden\":[%s],\"batch\":%d,"
         "\"layer_norm\":%s,\"shards\":%d,\"threads\":%d,\"seconds\":%.3f,\"rounds\":%d,\"updates_per_s\":%.2f,"
         "\"updates_per_s_min\":%.2f,\"updates_per_s_max\":%.2f,\"mflop_per_update\":%.2f,\"gflops\":%.2f,"
-        "\"gemm_peak_gflops\":%.2f,\"peak_ratio\":%.4f,\"mlp_gflops\":%.2f,\"mlp_peak_ratio\":%.4f,\"qf1_loss\":%.6g,%s}\n",
+        "\"gemm_peak_gflops\":%.2f,\"peak_ratio\":%.4f,\"mlp_gflops\":%.2f,\"mlp_peak_ratio\":%.4f,\"qf1_loss\":%.6g,%s%s}\n",
         o.algo.c_str(), o.obs_dim, o.act_dim, widths.c_str(), o.batch, o.layer_norm ? "true" : "false", resolved_shards(c),
         n_threads, o.seconds, o.rounds, updates_per_s, *std::min_element(rates.begin(), rates.end()),
         *std::max_element(rates.begin(), rates.end()), flops / 1e6, gflops, peak, gflops / (n_threads * peak), mlp,
-        mlp / peak, qf1_loss, bench_context_json().c_str());
+        mlp / peak, qf1_loss, baseline_json.c_str(), bench_context_json().c_str());
     std::fflush(stdout);
   }
 }
@@ -202,6 +227,8 @@ void add_update_bench_command(CLI::App& bench) {
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--seed", o->seed, "seed")->capture_default_str();
+  cmd->add_option("--baseline", o->baseline, "also measure this algorithm in alternating rounds and report cost_ratio")
+      ->check(CLI::IsMember(algorithm_names()));
   cmd->callback([o] {
     const std::vector<int> hidden = parse_widths(o->hidden);
     if (o->shards > o->batch) throw CLI::ValidationError("--shards", "more shards than samples in the batch");

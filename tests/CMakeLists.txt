@@ -35,6 +35,10 @@ curio_add_test(envs_planar_test SOURCES envs/hopper_test.cpp envs/walker2d_test.
 curio_add_test(envs_ant_humanoid_test SOURCES envs/ant_test.cpp envs/humanoid_test.cpp LABELS unit LIBS curio::envs)
 curio_add_test(envs_small_test SOURCES envs/inverted_pendulum_test.cpp envs/inverted_double_pendulum_test.cpp envs/reacher_test.cpp envs/pusher_test.cpp LABELS unit LIBS curio::envs)
 curio_add_test(algorithms_trainer_test SOURCES algorithms/trainer_test.cpp LABELS unit LIBS curio::algorithms curio::envs)
+curio_add_test(algorithms_agents_test SOURCES algorithms/agents_test.cpp LABELS unit LIBS curio::algorithms)
+if(NOT CURIO_SANITIZE AND NOT CURIO_TSAN)
+  curio_add_test(algorithms_agent_alloc_test SOURCES algorithms/agent_alloc_test.cpp LABELS alloc LIBS curio::algorithms)
+endif()
 curio_add_test(algorithms_convergence_test SOURCES algorithms/convergence_test.cpp LABELS slow LIBS curio::algorithms curio::envs)
 curio_add_test(io_cli_test SOURCES io/cli_test.cpp LABELS "unit;cli" LIBS curio::engine)
 add_dependencies(io_cli_test curio)
@@ -45,7 +49,8 @@ curio_add_test(io_resume_test SOURCES io/resume_test.cpp LABELS cli LIBS curio::
 add_dependencies(io_resume_test curio)
 
 # engine/nn: batched network kernels
-curio_add_test(engine_nn_test SOURCES engine/nn/mlp_test.cpp engine/nn/heads_test.cpp engine/nn/losses_test.cpp engine/nn/optim_test.cpp LABELS unit LIBS curio::nn)
+curio_add_test(engine_nn_test SOURCES engine/nn/mlp_test.cpp engine/nn/heads_test.cpp engine/nn/losses_test.cpp engine/nn/optim_test.cpp
+               engine/nn/intrinsic_test.cpp engine/nn/oac_test.cpp LABELS unit LIBS curio::nn)
 curio_add_test(engine_nn_update_test SOURCES engine/nn/update_test.cpp engine/nn/noise_ahead_test.cpp LABELS "unit;threads" LIBS curio::nn)
 if(NOT CURIO_SANITIZE AND NOT CURIO_TSAN)
   # compiles the kernel sources itself, with EIGEN_RUNTIME_NO_MALLOC and Eigen's assertions on

@@ -1,9 +1,11 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <map>
 #include <string>
 
 #include "algorithms/trainer.hpp"
+#include "engine/error.hpp"
 #include "envs/registry.hpp"
 
 using namespace curio;
@@ -64,9 +66,11 @@ TEST_CASE("smoke training on every task gives finite metrics and the expected co
   }
 }
 
-TEST_CASE("a run is a function of its seed, not of the learner's thread count") {
-  auto run = [](int learner_threads, std::uint64_t seed) {
-    TrainerConfig c = small("Pendulum-v1", "sac");
+TEST_CASE("a run is a function of its seed, not of the learner's thread count (every algorithm)") {
+  for (const std::string algo : {"sac", "td3", "sac-bonus", "oac"}) {
+  CAPTURE(algo);
+  auto run = [&](int learner_threads, std::uint64_t seed) {
+    TrainerConfig c = small("Pendulum-v1", algo);
     c.learner_threads = learner_threads;
     c.seed = seed;
     Trainer t(c, short_task("Pendulum-v1"));
@@ -79,6 +83,41 @@ TEST_CASE("a run is a function of its seed, not of the learner's thread count") 
   CHECK(a == run(1, 5));
   CHECK(a == run(2, 5));
   CHECK(a != run(1, 6));
+  }
+}
+
+TEST_CASE("the exploration algorithms train on MountainCar and Hopper with finite metrics and a visitation histogram") {
+  for (const std::string env : {"MountainCarContinuous-v0", "Hopper-v4"}) {
+    for (const std::string algo : {"sac-bonus", "oac"}) {
+      CAPTURE(env);
+      CAPTURE(algo);
+      Trainer t(small(env, algo), short_task(env));
+      LogRow row;
+      std::map<std::string, double> last;
+      std::size_t cells = 0;
+      while (!t.done()) {
+        t.step();
+        while (t.pop_row(row)) {
+          for (const auto& [name, value] : row.values) last[name] = value;
+          cells = row.visitation.size();
+        }
+      }
+      for (const auto& [name, value] : last)
+        if (name.starts_with("train/") || name.starts_with("explore/intrinsic")) CHECK_MESSAGE(std::isfinite(value), name);
+      if (algo == "sac-bonus") CHECK(last.count("explore/intrinsic_reward") == 1);
+      // MountainCar has a default visitation plane (position x velocity, 50 x 50); Hopper none
+      const bool mc = env == "MountainCarContinuous-v0";
+      CHECK(cells == (mc ? 2500u : 0u));
+      CHECK(last.count("explore/coverage") == (mc ? 1u : 0u));
+      if (mc) {
+        CHECK(last["explore/coverage"] > 0);
+        CHECK(last["explore/coverage"] <= 1);
+        std::int64_t total = 0;
+        for (auto v : t.visitation().state().counts) total += v;
+        CHECK(total + t.visitation().state().outside == t.env_steps());
+      }
+    }
+  }
 }
 
 TEST_CASE("time-limit truncations bootstrap: they are stored as truncated, never as terminal") {
@@ -111,4 +150,51 @@ TEST_CASE("the automatic shard count depends on the batch size only: one shard p
   CHECK(resolved_shards(a) == 4);
   a.n_shards = 3;
   CHECK(resolved_shards(a) == 3);
+}
+
+TEST_CASE("visitation: cells, edges, coverage, entropy, first goal, and the plane's resolution") {
+  VisitationConfig c;
+  c.enabled = true;
+  c.x = 0;
+  c.y = 1;
+  c.x_lo = -1, c.x_hi = 1, c.y_lo = 0, c.y_hi = 2;
+  c.bins = 4;
+  c.termination_is_goal = true;
+  Visitation v(c);
+  // x = 1 (upper bound) is in the last cell; x = -1.5 is outside
+  const std::vector<float> obs = {-1.f, 0.f, 1.f, 2.f, 0.1f, 1.1f, 0.1f, 1.2f, -1.5f, 1.f};
+  v.add(obs, 5, 2);
+  const auto& s = v.state();
+  CHECK(s.counts[0 * 4 + 0] == 1);
+  CHECK(s.counts[3 * 4 + 3] == 1);
+  CHECK(s.counts[2 * 4 + 2] == 2);
+  CHECK(s.outside == 1);
+  CHECK(v.coverage() == doctest::Approx(3.0 / 16));
+  CHECK(v.entropy() == doctest::Approx(-(0.25 * std::log(0.25) * 2 + 0.5 * std::log(0.5))));
+  CHECK(v.max_x() == doctest::Approx(1.0));
+  CHECK(std::isnan(v.first_goal_step()));
+  v.terminated(300);
+  v.terminated(500);
+  CHECK(v.first_goal_step() == 300);
+  // a state of the wrong size is rejected
+  VisitationState bad = s;
+  bad.counts.pop_back();
+  CHECK_THROWS_AS(v.set_state(bad), Error);
+
+  // resolution against tasks: MountainCar has a plane, Hopper none
+  const TaskInfo mc = make_task("MountainCarContinuous-v0")->info(), hop = make_task("Hopper-v4")->info();
+  const VisitationConfig a = resolve_visitation({}, mc);
+  CHECK(a.enabled);
+  CHECK(a.x_lo == -1.2);
+  CHECK(a.y_hi == 0.07);
+  CHECK(a.termination_is_goal);
+  CHECK(!resolve_visitation({}, hop).enabled);
+  CHECK(!resolve_visitation({.mode = "off"}, mc).enabled);
+  CHECK_THROWS_AS(resolve_visitation({.mode = "on"}, hop), Error);
+  CHECK_THROWS_AS(resolve_visitation({.x = 0, .y = 3}, hop), Error);  // no range given
+  CHECK_THROWS_AS(resolve_visitation({.x = 0, .y = 40, .range = {0, 1, 0, 1}}, hop), Error);
+  const VisitationConfig h = resolve_visitation({.x = 0, .y = 5, .range = {0, 2, -3, 3}, .bins = 20}, hop);
+  CHECK(h.enabled);
+  CHECK(h.bins == 20);
+  CHECK(!h.termination_is_goal);
 }

@@ -281,3 +281,49 @@ TEST_CASE("wall-clock checkpoints (checkpoint.minutes) resume to the same state 
     fs::remove(p.string() + ".log");
   }
 }
+
+// the exploration algorithms carry more state (intrinsic models, their Adam moments, double
+// normaliser statistics, the visitation histogram); MountainCar keeps a visitation histogram
+TEST_CASE("sac-bonus and oac: killed and resumed on 2 threads, and run on 2 threads, end in the 1-thread run's state") {
+  const std::vector<std::vector<std::string>> variants = {
+      {"--algo", "sac-bonus"},
+      {"--algo", "sac-bonus", "--set", "intrinsic.model=rnd", "--set", "intrinsic.hidden=[16]"},
+      {"--algo", "sac-bonus", "--set", "intrinsic.features=random", "--set", "intrinsic.feature_dim=8"},
+      {"--algo", "oac"},
+  };
+  for (const auto& variant : variants) {
+    std::vector<std::string> base = {"train", "--env", "MountainCarContinuous-v0", "--envs", "2", "--steps", "3000",
+                                     "--seed", "5", "--set", "algo.hidden=[32,32]", "--set", "algo.batch_size=32",
+                                     "--set", "train.learning_starts=400", "--set", "checkpoint.interval=400",
+                                     "--set", "eval.interval=1500", "--set", "eval.episodes=1",
+                                     "--set", "env.params=max_episode_steps=300", "--set", "run.log_interval=200"};
+    base.insert(base.end(), variant.begin(), variant.end());
+    std::string name;
+    for (const auto& v : variant) name += v + " ";
+    INFO(name);
+    const fs::path ref = fresh_dir("explore_ref"), killed = fresh_dir("explore_killed"), two = fresh_dir("explore_two");
+    const auto with_out = [&](const fs::path& out, std::vector<std::string> extra) {
+      std::vector<std::string> a = base;
+      a.insert(a.end(), {"--out", out.string()});
+      a.insert(a.end(), extra.begin(), extra.end());
+      return a;
+    };
+    REQUIRE(finish(spawn(with_out(ref, {"--threads", "1"}), ref.string() + ".log")) == 0);
+    CHECK(finish(spawn(with_out(killed, {"--threads", "1"}), killed.string() + ".log", "kill-after-publish:2")) == -SIGKILL);
+    REQUIRE(finish(spawn({"resume", killed.string(), "--threads", "2"}, killed.string() + ".log")) == 0);
+    REQUIRE(finish(spawn(with_out(two, {"--threads", "2"}), two.string() + ".log")) == 0);
+    const std::string d = digest(ref);
+    REQUIRE(d.starts_with("digest: "));
+    CHECK(digest(killed) == d);
+    CHECK(digest(two) == d);
+    CHECK(progress_rows(killed) == progress_rows(ref));
+    CHECK(progress_rows(two) == progress_rows(ref));
+    // the exploration metrics are logged, and the visitation histogram is in the curves
+    CHECK(read_text(ref / "progress.csv").find("explore/coverage") != std::string::npos);
+    CHECK(capture(std::string(CURIO_BINARY) + " info " + (ref / "curves.h5").string()).find("curio.curves") != std::string::npos);
+    for (const auto& p : {ref, killed, two}) {
+      fs::remove_all(p);
+      fs::remove(p.string() + ".log");
+    }
+  }
+}

@@ -1,0 +1,240 @@
+// The algorithm registry and the agents it builds: keys and defaults, state completeness through
+// the typed visitor, the identities that tie the baselines to SAC, and the intrinsic model's
+// basic promises (a trained transition's reward falls; a novel state's stays higher).
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "algorithms/intrinsic.hpp"
+#include "algorithms/registry.hpp"
+#include "engine/error.hpp"
+
+using namespace curio;
+
+namespace {
+
+TaskInfo small_task(int obs_dim = 5, int act_dim = 2) {
+  TaskInfo t;
+  t.id = "test";
+  t.obs_dim = obs_dim;
+  t.act_dim = act_dim;
+  t.act_low.assign(static_cast<size_t>(act_dim), -2.f);
+  t.act_high.assign(static_cast<size_t>(act_dim), 1.f);
+  return t;
+}
+
+AgentConfig small_config(const std::string& algo) {
+  AgentConfig c;
+  c.algo = algo;
+  c.hidden = {16, 16};
+  c.batch_size = 24;
+  c.settings.set("intrinsic.hidden", std::vector<std::int64_t>{16});
+  c.settings.set("intrinsic.feature_hidden", std::vector<std::int64_t>{8});
+  c.settings.set("intrinsic.feature_dim", std::int64_t{6});
+  return c;
+}
+
+MiniBatch random_batch(const TaskInfo& t, int batch, std::uint64_t seed) {
+  MiniBatch b;
+  b.resize(batch, t.obs_dim, t.act_dim);
+  Rng rng(seed, StreamPurpose::kLearner, 9);
+  for (float& x : b.obs) x = static_cast<float>(rng.normal());
+  for (float& x : b.action) x = static_cast<float>(rng.uniform(-1, 1));
+  for (float& x : b.reward) x = static_cast<float>(rng.normal());
+  for (float& x : b.next_obs) x = static_cast<float>(rng.normal());
+  for (float& x : b.done) x = rng.uniform() < 0.1 ? 1.f : 0.f;
+  return b;
+}
+
+// every value of the agent's state, in visit order, as bytes
+std::vector<unsigned char> state_bytes(Agent& a) {
+  std::vector<unsigned char> out;
+  const auto put = [&](const void* p, size_t n) {
+    const auto* c = static_cast<const unsigned char*>(p);
+    out.insert(out.end(), c, c + n);
+  };
+  a.visit({.tensor = [&](const std::string&, float* d, std::int64_t r, std::int64_t c) { put(d, sizeof(float) * r * c); },
+           .counter = [&](const std::string&, std::int64_t& v) { put(&v, sizeof v); },
+           .rng = [&](const std::string&, RngState& s) { put(s.s.data(), sizeof s.s); },
+           .stats = [&](const std::string&, double* d, std::int64_t n) { put(d, sizeof(double) * n); }});
+  return out;
+}
+
+// copy every piece of state from a to b (same configuration, any seed)
+void copy_state(Agent& a, Agent& b) {
+  std::vector<std::vector<float>> tensors;
+  std::vector<std::int64_t> counters;
+  std::vector<RngState> rngs;
+  std::vector<std::vector<double>> stats;
+  a.visit({.tensor = [&](const std::string&, float* d, std::int64_t r, std::int64_t c) { tensors.emplace_back(d, d + r * c); },
+           .counter = [&](const std::string&, std::int64_t& v) { counters.push_back(v); },
+           .rng = [&](const std::string&, RngState& s) { rngs.push_back(s); },
+           .stats = [&](const std::string&, double* d, std::int64_t n) { stats.emplace_back(d, d + n); }});
+  size_t t = 0, c = 0, r = 0, s = 0;
+  b.visit({.tensor = [&](const std::string&, float* d, std::int64_t, std::int64_t) { std::copy(tensors[t].begin(), tensors[t].end(), d), ++t; },
+           .counter = [&](const std::string&, std::int64_t& v) { v = counters[c++]; },
+           .rng = [&](const std::string&, RngState& x) { x = rngs[r++]; },
+           .stats = [&](const std::string&, double* d, std::int64_t) { std::copy(stats[s].begin(), stats[s].end(), d), ++s; }});
+  CHECK(t == tensors.size());
+  CHECK(s == stats.size());
+}
+
+std::vector<float> actions(Agent& a, const std::vector<float>& obs, int n, int act_dim, bool explore) {
+  std::vector<float> out(static_cast<size_t>(n) * act_dim);
+  Rng rng(11, StreamPurpose::kEnvSample, 0);
+  a.act(obs, n, explore, rng, out);
+  return out;
+}
+
+bool same_bits(const std::vector<float>& a, const std::vector<float>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+}
+
+}  // namespace
+
+TEST_CASE("registry: unique names, sectioned keys, defaults for code-built configs, clear errors") {
+  std::set<std::string> names;
+  for (const AlgorithmEntry* e : algorithms()) {
+    CHECK(names.insert(e->name).second);
+    CHECK(!e->description.empty());
+    for (const ConfigKey& k : e->keys) CHECK(k.name.find('.') != std::string::npos);
+    CHECK(e->update_flops(small_config(e->name), small_task()) > 0);
+  }
+  for (const char* n : {"sac", "td3", "sac-bonus", "oac"}) CHECK(names.count(n) == 1);
+  // an AgentConfig built in code carries every algorithm's declared defaults
+  const AgentConfig c;
+  CHECK(c.settings.get_int("td3.policy_frequency") == 2);
+  CHECK(c.settings.get_int("sac.policy_frequency") == 1);
+  CHECK(c.settings.get_real("oac.delta") == 23.53);
+  CHECK(c.settings.get_string("intrinsic.model") == "forward");
+  AgentConfig bad;
+  bad.algo = "sacc";
+  try {
+    (void)make_agent(bad, small_task(), 0);
+    FAIL("an unknown algorithm was accepted");
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    CHECK(m.find("'sacc' is unknown") != std::string::npos);
+    CHECK(m.find("sac-bonus") != std::string::npos);
+  }
+  AgentConfig wrong;
+  CHECK_THROWS_AS(wrong.settings.set("oac.delta", std::int64_t{-1}), Error);
+  CHECK_THROWS_AS(wrong.settings.set("intrinsic.model", std::string("icm")), Error);
+  CHECK_THROWS_AS(wrong.settings.set("sac.nope", 1.0), Error);
+}
+
+TEST_CASE("every agent's visited state is complete: copied into another agent, it acts and learns bit for bit alike") {
+  const TaskInfo task = small_task();
+  for (const AlgorithmEntry* e : algorithms()) {
+    for (const char* model : {"forward", "rnd"}) {
+      const std::string model_name = model;
+      CAPTURE(e->name);
+      CAPTURE(model_name);
+      AgentConfig c = small_config(e->name);
+      c.settings.set("intrinsic.model", std::string(model));
+      auto a = e->make(c, task, 1), b = e->make(c, task, 2);
+      const MiniBatch batch = random_batch(task, c.batch_size, 3);
+      Rng ra(4, StreamPurpose::kLearner, 0);
+      for (int u = 0; u < 3; ++u) {
+        a->observe(batch.obs, c.batch_size);
+        a->update(batch, ra);
+      }
+      CHECK(state_bytes(*a) != state_bytes(*b));
+      copy_state(*a, *b);
+      CHECK(state_bytes(*a) == state_bytes(*b));
+      for (bool explore : {false, true})
+        CHECK(same_bits(actions(*a, batch.obs, 7, task.act_dim, explore), actions(*b, batch.obs, 7, task.act_dim, explore)));
+      // the next observation and update too
+      Rng rb = ra;
+      a->observe(batch.next_obs, c.batch_size);
+      b->observe(batch.next_obs, c.batch_size);
+      a->update(batch, ra);
+      b->update(batch, rb);
+      CHECK(state_bytes(*a) == state_bytes(*b));
+      if (std::string(e->name) != "sac-bonus") break;  // the intrinsic model matters to sac-bonus only
+    }
+  }
+}
+
+TEST_CASE("the baselines reduce to SAC: oac trains exactly SAC; sac-bonus with coef 0 trains SAC's networks") {
+  const TaskInfo task = small_task();
+  const MiniBatch batch = random_batch(task, 24, 5);
+  auto sac = make_agent(small_config("sac"), task, 7);
+  auto oac = make_agent(small_config("oac"), task, 7);
+  AgentConfig zero = small_config("sac-bonus");
+  zero.settings.set("bonus.coef", 0.0);
+  auto bonus = make_agent(zero, task, 7);
+  Rng r1(8, StreamPurpose::kLearner, 0), r2 = r1, r3 = r1;
+  for (int u = 0; u < 4; ++u) {
+    sac->update(batch, r1);
+    oac->update(batch, r2);
+    bonus->observe(batch.obs, 24);
+    bonus->update(batch, r3);
+  }
+  // the deterministic policies are identical, the exploring ones differ (OAC's shift)
+  CHECK(same_bits(actions(*sac, batch.obs, 5, task.act_dim, false), actions(*oac, batch.obs, 5, task.act_dim, false)));
+  CHECK(same_bits(actions(*sac, batch.obs, 5, task.act_dim, false), actions(*bonus, batch.obs, 5, task.act_dim, false)));
+  CHECK(same_bits(actions(*sac, batch.obs, 5, task.act_dim, true), actions(*bonus, batch.obs, 5, task.act_dim, true)));
+  CHECK(!same_bits(actions(*sac, batch.obs, 5, task.act_dim, true), actions(*oac, batch.obs, 5, task.act_dim, true)));
+  // and explore actions stay within the action bounds
+  for (float x : actions(*oac, batch.obs, 5, task.act_dim, true)) CHECK((x >= -2.f && x <= 1.f));
+  // with a positive coefficient the bonus changes the critics' targets
+  auto bonus1 = make_agent(small_config("sac-bonus"), task, 7);
+  Rng r4(8, StreamPurpose::kLearner, 0);
+  for (int u = 0; u < 4; ++u) {
+    bonus1->observe(batch.obs, 24);
+    bonus1->update(batch, r4);
+  }
+  CHECK(!same_bits(actions(*sac, batch.obs, 5, task.act_dim, false), actions(*bonus1, batch.obs, 5, task.act_dim, false)));
+  bool logged = false;
+  for (const Metric& m : bonus1->metrics())
+    if (std::string(m.name) == "explore/intrinsic_reward") logged = std::isfinite(m.value) && m.value > 0;
+  CHECK(logged);
+}
+
+TEST_CASE("intrinsic model: a trained transition's reward falls; a novel state's stays higher (forward and RND)") {
+  const TaskInfo task = small_task(4, 1);
+  for (const char* model : {"forward", "rnd"}) {
+    const std::string model_name = model;
+    CAPTURE(model_name);
+    Settings s(intrinsic_keys());
+    s.set("intrinsic.model", std::string(model));
+    s.set("intrinsic.hidden", std::vector<std::int64_t>{32, 32});
+    s.set("intrinsic.reward_norm", false);
+    s.set("intrinsic.reward_clip", 0.0);
+    const int batch = 32;
+    IntrinsicModel m(s, task, batch, 2, 3);
+    // visited: transitions near one state; statistics from a broad sample so that both fit
+    MiniBatch visited = random_batch(task, batch, 1), novel = random_batch(task, batch, 2);
+    Rng rng(5, StreamPurpose::kLearner, 1);
+    for (int j = 0; j < batch; ++j)
+      for (int i = 0; i < task.obs_dim; ++i) {
+        visited.obs[j * 4 + i] = static_cast<float>(0.1 * rng.normal());
+        visited.next_obs[j * 4 + i] = visited.obs[j * 4 + i] + 0.05f;
+        novel.obs[j * 4 + i] = static_cast<float>(3.0 + 0.1 * rng.normal());
+        novel.next_obs[j * 4 + i] = novel.obs[j * 4 + i] + 0.05f;
+      }
+    MiniBatch broad = random_batch(task, 512, 6);
+    for (float& x : broad.obs) x *= 2.f;
+    m.observe(broad.obs, 512);
+    std::vector<float> z(batch), zn(batch);
+    m.rewards(visited, z.data());
+    const double first = m.raw_mean();
+    for (int step = 0; step < 300; ++step) {
+      m.rewards(visited, z.data());
+      m.train();
+    }
+    m.rewards(visited, z.data());
+    const double trained = m.raw_mean();
+    m.rewards(novel, zn.data());
+    const double fresh = m.raw_mean();
+    MESSAGE(std::string(model) << ": visited " << first << " -> " << trained << ", novel " << fresh);
+    CHECK(trained < 0.1 * first);
+    CHECK(fresh > 10 * trained);
+  }
+}
