@@ -146,6 +146,12 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
 }
 
 std::string closest(std::string_view name, const std::vector<std::string>& known) {
+  // a key moved to another section (algo.alpha -> sac.alpha) is found by its last part
+  const std::string_view leaf = name.substr(name.rfind('.') + 1);
+  std::string same_leaf;
+  for (const std::string& k : known)
+    if (std::string_view(k).substr(k.rfind('.') + 1) == leaf) same_leaf += (same_leaf.empty() ? "" : " or ") + k;
+  if (!same_leaf.empty()) return same_leaf;
   std::string best;
   std::size_t best_distance = ~std::size_t{0};
   for (const std::string& k : known) {

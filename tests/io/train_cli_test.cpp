@@ -56,7 +56,28 @@ TEST_CASE("bad configuration values are rejected with the key, the value and the
   CHECK(r.out.find("did you mean algo.batch_size") != std::string::npos);
   r = run("train --env Pendulum-v1 --out /tmp/x --set algo.name=ppo");
   CHECK(r.code != 0);
-  CHECK(r.out.find("sac, td3") != std::string::npos);
+  CHECK(r.out.find("sac, td3, sac-bonus, oac") != std::string::npos);
+  // each algorithm's keys live in its own section; the pre-registry spelling is pointed to them
+  r = run("train --env Pendulum-v1 --out /tmp/x --set algo.alpha=0.2");
+  CHECK(r.code != 0);
+  CHECK(r.out.find("did you mean sac.alpha") != std::string::npos);
+  r = run("train --env Pendulum-v1 --out /tmp/x --set oac.delta=-1");
+  CHECK(r.code != 0);
+  CHECK(r.out.find("oac.delta") != std::string::npos);
+  r = run("train --env Pendulum-v1 --out /tmp/x --set intrinsic.model=icm");
+  CHECK(r.code != 0);
+  CHECK(r.out.find("forward, rnd") != std::string::npos);
+  r = run("train --env Pendulum-v1 --out /tmp/x --set visitation.mode=on");
+  CHECK(r.code != 0);
+  CHECK(r.out.find("no default plane") != std::string::npos);
+  r = run("train --env Pendulum-v1 --out /tmp/x --set visitation.range=1,2,3");
+  CHECK(r.code != 0);
+  CHECK(r.out.find("four numbers") != std::string::npos);
+  r = run("train --print-config");
+  CHECK(r.code == 0);
+  for (const char* section : {"[sac]", "[td3]", "[intrinsic]", "[bonus]", "[oac]", "[visitation]"})
+    CHECK_MESSAGE(r.out.find(section) != std::string::npos, section);
+  CHECK(r.out.find("policy_frequency = 2") != std::string::npos);  // TD3's own default
   r = run("train --env Pendulum-v1 --out /tmp/x --set algo.batch_size=big");
   CHECK(r.code != 0);
   CHECK(r.out.find("expected an integer") != std::string::npos);
