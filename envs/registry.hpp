@@ -1,6 +1,7 @@
 #pragma once
 // The explicit list of tasks (no self-registering statics: static libraries drop them).
 // Adding a task = one file + one line in registry.cpp.
+#include <limits>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -15,6 +16,8 @@ struct TaskEntry {
   std::string_view id;                                   // Gymnasium's spelling
   ParamSet (*defaults)();                                // the task's documented parameters
   std::shared_ptr<const Task> (*make)(const ParamSet&);  // build with resolved parameters
+  // Gymnasium's registered reward_threshold (an episode return that counts as solved); NaN: none
+  double reward_threshold = std::numeric_limits<double>::quiet_NaN();
 };
 
 // every task, in the order `curio envs` lists them

@@ -1,6 +1,6 @@
 # io: the outside world — command-line commands, CSV, HDF5, TOML config, progress, curves.
 add_library(curio_io STATIC commands.cpp csv.cpp config.cpp hdf5.cpp curves.cpp progress.cpp
-  agent_file.cpp train_config.cpp train_command.cpp checksum.cpp checkpoint.cpp replay_file.cpp info_command.cpp atomic_file.cpp)
+  agent_file.cpp train_config.cpp train_command.cpp checksum.cpp checkpoint.cpp replay_file.cpp info_command.cpp atomic_file.cpp run_lock.cpp study.cpp study_command.cpp)
 add_library(curio::io ALIAS curio_io)
 target_link_libraries(curio_io PUBLIC curio::algorithms curio::envs curio::engine)
 curio_target_defaults(curio_io)
@@ -14,4 +14,4 @@ target_link_libraries(curio_io PRIVATE hdf5::hdf5 tomlplusplus::tomlplusplus)
 # SHA-256 of checkpoints (io/checksum.cpp) from OpenSSL's libcrypto (Debian's libssl-dev)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 target_link_libraries(curio_io PRIVATE OpenSSL::Crypto TBB::tbb)
-target_compile_definitions(curio_io PRIVATE CURIO_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(curio_io PRIVATE CURIO_VERSION="${PROJECT_VERSION}" CURIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

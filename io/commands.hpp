@@ -11,5 +11,7 @@ void add_io_commands(CLI::App& app);
 void add_train_commands(CLI::App& app);
 // `curio info` (io/info_command.cpp)
 void add_info_command(CLI::App& app);
+// `curio study` (io/study_command.cpp)
+void add_study_command(CLI::App& app);
 
 }  // namespace curio

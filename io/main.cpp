@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   curio::add_io_commands(app);
   curio::add_train_commands(app);
   curio::add_info_command(app);
+  curio::add_study_command(app);
   curio::add_bench_commands(app);
   try {
     app.parse(argc, argv);

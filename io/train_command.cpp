@@ -25,6 +25,7 @@
 #include "io/agent_file.hpp"
 #include "io/checkpoint.hpp"
 #include "io/replay_file.hpp"
+#include "io/run_lock.hpp"
 #include "io/commands.hpp"
 #include "io/config.hpp"
 #include "io/curves.hpp"
@@ -230,6 +231,9 @@ void run_train(const TrainOptions& o) {
     throw Error("run directory " + o.out + " already holds a run (progress.csv / curves.h5 / checkpoints); choose another --out"
                 " or continue it with `curio resume " + o.out + "`");
   fs::create_directories(d.dir);
+  const RunLock lock(d.dir.string());  // held to the end of the run
+  if (fs::exists(d.dir / "progress.csv") || fs::exists(d.dir / "checkpoints"))  // started meanwhile
+    throw Error("run directory " + o.out + " already holds a run; continue it with `curio resume " + o.out + "`");
   d.config_text = cfg.to_toml();
   write_text(d.file("config.toml"), d.config_text);
   Trainer trainer(d.tc, task);
@@ -294,6 +298,7 @@ struct ResumeOptions {
 
 void run_resume(const ResumeOptions& o) {
   ExistingRun r = open_run(o.dir, o.threads);
+  const RunLock lock(o.dir);  // held to the end of the run
   RunDriver& d = r.d;
   const CheckpointDir ck(o.dir, d.outputs.checkpoint_keep);
   if (const int n = ck.remove_leftovers(); n > 0)

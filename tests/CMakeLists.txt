@@ -35,7 +35,7 @@ curio_add_test(envs_planar_test SOURCES envs/hopper_test.cpp envs/walker2d_test.
 curio_add_test(envs_ant_humanoid_test SOURCES envs/ant_test.cpp envs/humanoid_test.cpp LABELS unit LIBS curio::envs)
 curio_add_test(envs_small_test SOURCES envs/inverted_pendulum_test.cpp envs/inverted_double_pendulum_test.cpp envs/reacher_test.cpp envs/pusher_test.cpp LABELS unit LIBS curio::envs)
 curio_add_test(algorithms_trainer_test SOURCES algorithms/trainer_test.cpp LABELS unit LIBS curio::algorithms curio::envs)
-curio_add_test(algorithms_agents_test SOURCES algorithms/agents_test.cpp LABELS unit LIBS curio::algorithms)
+curio_add_test(algorithms_agents_test SOURCES algorithms/agents_test.cpp algorithms/statistics_test.cpp LABELS unit LIBS curio::algorithms)
 if(NOT CURIO_SANITIZE AND NOT CURIO_TSAN)
   curio_add_test(algorithms_agent_alloc_test SOURCES algorithms/agent_alloc_test.cpp LABELS alloc LIBS curio::algorithms)
 endif()

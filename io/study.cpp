@@ -1,0 +1,516 @@
+// Study files, run bookkeeping and the report (see study.hpp).
+#include "io/study.hpp"
+
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+
+#include "algorithms/registry.hpp"
+#include "algorithms/statistics.hpp"
+#include "engine/error.hpp"
+#include "envs/registry.hpp"
+#include "io/curves.hpp"
+#include "io/hdf5.hpp"
+#include "io/run_lock.hpp"
+
+namespace curio {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error("cannot read study file " + path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// typed reads of a table's keys, naming the file and key on error
+struct Reader {
+  const std::string& file;
+  const toml::table& table;
+  std::string section;
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw Error("study file " + file + ": " + (section.empty() ? "" : section + ".") + key + " " + what);
+  }
+  void only(std::initializer_list<const char*> keys) const {
+    for (const auto& [k, v] : table) {
+      bool known = false;
+      for (const char* n : keys) known = known || k.str() == n;
+      if (!known) {
+        std::string list;
+        for (const char* n : keys) list += std::string(list.empty() ? "" : ", ") + n;
+        fail(std::string(k.str()), "is not a study key (known: " + list + ")");
+      }
+    }
+  }
+  std::optional<std::string> string(const char* key) const {
+    const toml::node* n = table.get(key);
+    if (!n) return std::nullopt;
+    if (!n->is_string()) fail(key, "must be a string");
+    return n->as_string()->get();
+  }
+  std::optional<std::int64_t> integer(const char* key) const {
+    const toml::node* n = table.get(key);
+    if (!n) return std::nullopt;
+    if (!n->is_integer()) fail(key, "must be an integer");
+    return n->as_integer()->get();
+  }
+  std::vector<std::string> strings(const char* key) const {
+    std::vector<std::string> out;
+    const toml::node* n = table.get(key);
+    if (!n) return out;
+    if (!n->is_array()) fail(key, "must be an array of strings");
+    for (const toml::node& e : *n->as_array()) {
+      if (!e.is_string()) fail(key, "must be an array of strings");
+      out.push_back(e.as_string()->get());
+    }
+    return out;
+  }
+  std::vector<std::int64_t> integers(const char* key) const {
+    std::vector<std::int64_t> out;
+    const toml::node* n = table.get(key);
+    if (!n) return out;
+    if (!n->is_array()) fail(key, "must be an array of integers");
+    for (const toml::node& e : *n->as_array()) {
+      if (!e.is_integer()) fail(key, "must be an array of integers");
+      out.push_back(e.as_integer()->get());
+    }
+    return out;
+  }
+};
+
+bool valid_name(const std::string& s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-' || c == '.';
+  }) && s != "." && s != "..";
+}
+
+}  // namespace
+
+StudySpec load_study(const std::string& path) {
+  StudySpec s;
+  s.file = path;
+  s.text = read_file(path);
+  toml::table root;
+  try {
+    root = toml::parse(s.text, path);
+  } catch (const toml::parse_error& e) {
+    throw Error("study file " + path + ": " + std::string(e.description()) + " at line " +
+                std::to_string(e.source().begin.line) + ", column " + std::to_string(e.source().begin.column));
+  }
+  for (const auto& [k, v] : root)
+    if (k.str() != "study" && k.str() != "variant" && k.str() != "report")
+      throw Error("study file " + path + ": unknown section [" + std::string(k.str()) + "] (known: study, variant, report)");
+  const toml::table* study = root["study"].as_table();
+  if (!study) throw Error("study file " + path + ": no [study] table");
+  const Reader r{path, *study, "study"};
+  r.only({"name", "out", "envs", "algos", "seeds", "steps", "set"});
+  s.name = r.string("name").value_or("");
+  if (!valid_name(s.name)) r.fail("name", "must be a word of letters, digits, '_', '-', '.'");
+  const fs::path base = fs::path(path).parent_path();
+  s.out = (base / r.string("out").value_or(s.name)).lexically_normal().string();
+  s.envs = r.strings("envs");
+  if (s.envs.empty()) r.fail("envs", "must list at least one task");
+  for (const auto& e : s.envs) (void)find_task(e);  // unknown ids throw, listing the known ones
+  for (const auto& a : r.strings("algos")) {
+    (void)find_algorithm(a);
+    s.variants.push_back({a, a, {}});
+  }
+  if (const toml::node* n = study->get("seeds"); n && n->is_integer()) {
+    for (std::int64_t k = 0; k < n->as_integer()->get(); ++k) s.seeds.push_back(k);
+  } else {
+    s.seeds = r.integers("seeds");
+  }
+  if (s.seeds.empty()) r.fail("seeds", "must be a count or a list of seeds");
+  for (auto seed : s.seeds)
+    if (seed < 0) r.fail("seeds", "must be >= 0");
+  s.steps = r.integer("steps").value_or(0);
+  if (s.steps < 1) r.fail("steps", "must be an integer >= 1");
+  s.sets = r.strings("set");
+  if (const toml::node* v = root.get("variant")) {
+    if (!v->is_array_of_tables()) throw Error("study file " + path + ": variant must be [[variant]] tables");
+    for (const toml::node& t : *v->as_array()) {
+      const Reader vr{path, *t.as_table(), "variant"};
+      vr.only({"name", "algo", "set"});
+      StudyVariant var;
+      var.name = vr.string("name").value_or("");
+      if (!valid_name(var.name)) vr.fail("name", "must be a word of letters, digits, '_', '-', '.'");
+      var.algo = vr.string("algo").value_or("");
+      (void)find_algorithm(var.algo);
+      var.sets = vr.strings("set");
+      s.variants.push_back(std::move(var));
+    }
+  }
+  if (s.variants.empty()) throw Error("study file " + path + ": no variants (study.algos or [[variant]])");
+  std::set<std::string> names;
+  for (const auto& v : s.variants)
+    if (!names.insert(v.name).second) throw Error("study file " + path + ": variant '" + v.name + "' is listed twice");
+  if (const toml::table* rep = root["report"].as_table()) {
+    const Reader rr{path, *rep, "report"};
+    rr.only({"steps", "last_k", "bootstrap", "seed", "baseline", "threshold"});
+    s.report_steps = rr.integers("steps");
+    s.last_k = static_cast<int>(rr.integer("last_k").value_or(3));
+    if (s.last_k < 1) rr.fail("last_k", "must be >= 1");
+    s.bootstrap = static_cast<int>(rr.integer("bootstrap").value_or(2000));
+    if (s.bootstrap < 100) rr.fail("bootstrap", "must be >= 100 resamples");
+    s.bootstrap_seed = static_cast<std::uint64_t>(rr.integer("seed").value_or(0));
+    s.baseline = rr.string("baseline").value_or("");
+    if (!s.baseline.empty() && !names.count(s.baseline)) rr.fail("baseline", "names no variant of the study");
+    if (const toml::table* th = (*rep)["threshold"].as_table())
+      for (const auto& [k, v] : *th) {
+        if (!v.is_number()) rr.fail("threshold." + std::string(k.str()), "must be a number");
+        s.thresholds[std::string(k.str())] = v.value<double>().value();
+      }
+  }
+  if (s.baseline.empty()) s.baseline = s.variants.front().name;
+  return s;
+}
+
+std::vector<StudyRun> study_runs(const StudySpec& s) {
+  std::vector<StudyRun> runs;
+  for (const auto& env : s.envs)
+    for (const auto& v : s.variants)
+      for (auto seed : s.seeds) {
+        StudyRun r;
+        r.env = env;
+        r.variant = v.name;
+        r.algo = v.algo;
+        r.seed = seed;
+        r.dir = (fs::path(s.out) / env / v.name / ("s" + std::to_string(seed))).string();
+        r.log = (fs::path(s.out) / "logs" / (env + "__" + v.name + "__s" + std::to_string(seed) + ".log")).string();
+        r.sets = s.sets;
+        r.sets.insert(r.sets.end(), v.sets.begin(), v.sets.end());
+        runs.push_back(std::move(r));
+      }
+  return runs;
+}
+
+const char* state_name(RunState s) {
+  switch (s) {
+    case RunState::kNew: return "new";
+    case RunState::kPartial: return "partial";
+    case RunState::kDone: return "done";
+    case RunState::kBusy: return "busy";
+  }
+  return "?";
+}
+
+namespace {
+
+// env steps of the last row of a run's progress.csv (0 when it has none)
+std::int64_t logged_steps(const std::string& dir) {
+  std::ifstream in(fs::path(dir) / "progress.csv");
+  std::string line, last;
+  while (std::getline(in, line))
+    if (!line.empty()) last = line;
+  if (last.empty() || !(last[0] >= '0' && last[0] <= '9')) return 0;
+  return std::strtoll(last.c_str(), nullptr, 10);
+}
+
+}  // namespace
+
+RunStatus run_status(const StudyRun& r, std::int64_t budget) {
+  RunStatus st;
+  if (!fs::exists(r.dir)) return st;
+  st.steps = logged_steps(r.dir);
+  if (const auto holder = run_lock_holder(r.dir)) {
+    st.state = RunState::kBusy;
+    st.holder = *holder;
+    return st;
+  }
+  // done: the newest checkpoint (LATEST, written last) is at the budget
+  std::ifstream latest(fs::path(r.dir) / "checkpoints" / "LATEST");
+  std::string name;
+  char want[64];
+  std::snprintf(want, sizeof want, "ckpt-%012lld.h5", static_cast<long long>(budget));
+  if (latest >> name && name == want && fs::exists(fs::path(r.dir) / "policy.h5")) {
+    st.state = RunState::kDone;
+    st.steps = budget;
+  } else {
+    st.state = fs::exists(fs::path(r.dir) / "config.toml") ? RunState::kPartial : RunState::kNew;
+  }
+  return st;
+}
+
+}  // namespace curio
+
+// ---- the report -----------------------------------------------------------------------------
+
+namespace curio {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+struct RunCurves {
+  std::int64_t seed = 0;
+  std::vector<std::int64_t> eval_steps;
+  std::vector<double> eval;  // eval/return_mean at eval_steps
+  std::vector<std::int64_t> log_steps;
+  std::vector<double> coverage;  // explore/coverage at log_steps (empty without visitation)
+  double first_goal = kNaN;      // explore/first_goal_step at the end
+};
+
+RunCurves load_run(const StudyRun& r) {
+  const Curves c = read_curves((fs::path(r.dir) / "curves.h5").string());
+  RunCurves out;
+  out.seed = r.seed;
+  const auto it = c.series.find("eval/return_mean");
+  if (it == c.series.end()) throw Error("run " + r.dir + ": curves.h5 has no eval/return_mean");
+  for (size_t i = 0; i < c.global_step.size(); ++i)
+    if (!std::isnan(it->second[i])) {
+      out.eval_steps.push_back(c.global_step[i]);
+      out.eval.push_back(it->second[i]);
+    }
+  if (const auto cov = c.series.find("explore/coverage"); cov != c.series.end()) {
+    out.log_steps = c.global_step;
+    out.coverage = cov->second;
+  }
+  if (const auto g = c.series.find("explore/first_goal_step"); g != c.series.end() && !g->second.empty())
+    out.first_goal = g->second.back();
+  return out;
+}
+
+// the value of a series at the last step <= t (NaN when none)
+double at_step(const std::vector<std::int64_t>& steps, const std::vector<double>& v, std::int64_t t) {
+  double out = kNaN;
+  for (size_t i = 0; i < steps.size() && steps[i] <= t; ++i) out = v[i];
+  return out;
+}
+
+std::vector<double> finite(const std::vector<double>& x) {
+  std::vector<double> out;
+  for (double v : x)
+    if (!std::isnan(v)) out.push_back(v);
+  return out;
+}
+
+double std_of(const std::vector<double>& x) {
+  const double m = mean_of(x);
+  double s = 0;
+  for (double v : x) s += (v - m) * (v - m);
+  return x.size() > 1 ? std::sqrt(s / static_cast<double>(x.size() - 1)) : 0.0;
+}
+
+std::string num(double v, int digits = 1) {
+  if (std::isnan(v)) return "–";
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", digits, v);
+  return b;
+}
+
+std::string interval_text(const Interval& i, int digits = 1) {
+  return num(i.point, digits) + " [" + num(i.lo, digits) + ", " + num(i.hi, digits) + "]";
+}
+
+std::string steps_text(std::int64_t s) {
+  return s % 1000 == 0 ? std::to_string(s / 1000) + "k" : std::to_string(s);
+}
+
+void ensure_group(h5::File& f, const std::string& path) {
+  std::string at;
+  std::stringstream in(path);
+  for (std::string part; std::getline(in, part, '/');) {
+    if (part.empty()) continue;
+    at += (at.empty() ? "" : "/") + part;
+    if (!f.exists(at)) f.create_group(at);
+  }
+}
+
+}  // namespace
+
+std::string write_study_report(const StudySpec& s) {
+  const std::vector<StudyRun> runs = study_runs(s);
+  const std::string h5_path = (fs::path(s.out) / "study.h5").string();
+  const std::string tmp = h5_path + ".tmp";
+  h5::File f = h5::File::create(tmp);
+  h5::RootStamp stamp;
+  stamp.format = "curio.study";
+  stamp.config = s.text;
+  h5::stamp_root(f, stamp);
+  f.write_string_attr("study", s.name);
+  f.write_int_attr("steps", s.steps);
+  f.write_int_attr("bootstrap_resamples", s.bootstrap);
+  f.write_int_attr("bootstrap_seed", static_cast<std::int64_t>(s.bootstrap_seed));
+  f.write_real_attr("confidence", 0.95);
+  f.write_int_attr("last_k", s.last_k);
+  f.write_string_attr("baseline", s.baseline);
+  f.write_string_list_attr("envs", s.envs);
+  std::vector<std::string> variant_names;
+  for (const auto& v : s.variants) variant_names.push_back(v.name);
+  f.write_string_list_attr("variants", variant_names);
+
+  std::ostringstream md;
+  int n_done = 0;
+  for (const auto& r : runs) n_done += run_status(r, s.steps).state == RunState::kDone;
+  md << "# Study `" << s.name << "`\n\n"
+     << "Study file `" << s.file << "`; " << n_done << " of " << runs.size() << " runs finished; budget " << s.steps
+     << " env steps; seeds";
+  for (auto seed : s.seeds) md << " " << seed;
+  md << ". Scores are deterministic evaluations (`eval/return_mean`): *final* = the evaluation at the end, *last-"
+     << s.last_k << "* = the mean of the last " << s.last_k << " evaluations. IQM intervals: 95 % stratified bootstrap, "
+     << s.bootstrap << " resamples (seed " << s.bootstrap_seed << "); P(X > " << s.baseline
+     << "): Mann-Whitney probability of improvement on the final score, with its bootstrap interval.\n";
+
+  for (const auto& env : s.envs) {
+    const TaskEntry& task = find_task(env);
+    const double threshold = s.thresholds.count(env) ? s.thresholds.at(env) : task.reward_threshold;
+    // every variant's finished runs
+    std::map<std::string, std::vector<RunCurves>> loaded;
+    for (const auto& r : runs)
+      if (r.env == env && run_status(r, s.steps).state == RunState::kDone) loaded[r.variant].push_back(load_run(r));
+    // the aggregation steps: the study's, or the evaluation steps of the first finished run
+    std::vector<std::int64_t> steps = s.report_steps;
+    if (steps.empty())
+      for (const auto& [v, rc] : loaded)
+        if (!rc.empty()) {
+          steps = rc.front().eval_steps;
+          break;
+        }
+    md << "\n## " << env << "\n\n";
+    std::ostringstream curve_md, cov_md;
+    curve_md << "| IQM of the evaluation at | ";
+    for (auto t : steps) curve_md << steps_text(t) << " | ";
+    curve_md << "\n|---|";
+    for (size_t i = 0; i < steps.size(); ++i) curve_md << "---|";
+    curve_md << "\n";
+    bool any_coverage = false;
+    md << "| variant | runs | solved (final ≥ " << num(threshold, 2) << ") | final IQM [95% CI] | final mean ± std | final median | last-"
+       << s.last_k << " IQM [95% CI] | P(> " << s.baseline << ") [95% CI] |";
+    const bool goal_task = find_task(env).id == std::string_view("MountainCarContinuous-v0");
+    if (goal_task) md << " first goal step, median (reached) |";
+    md << "\n|---|---|---|---|---|---|---|---|" << (goal_task ? "---|" : "") << "\n";
+    // every variant's final scores first: P(X > baseline) needs the baseline's
+    std::map<std::string, ScoreMatrix> finals;
+    for (const auto& [name, rc] : loaded) {
+      std::vector<double> x;
+      for (const auto& r : rc) x.push_back(r.eval.empty() ? kNaN : r.eval.back());
+      finals[name] = {finite(x)};
+    }
+    for (const auto& v : s.variants) {
+      const auto& rc = loaded[v.name];
+      if (rc.empty()) {
+        md << "| " << v.name << " | 0 | | | | | | |" << (goal_task ? " |" : "") << "\n";
+        continue;
+      }
+      std::vector<double> fin, lastk, goals;
+      int solved = 0, reached = 0;
+      for (const auto& r : rc) {
+        fin.push_back(r.eval.empty() ? kNaN : r.eval.back());
+        const size_t k = std::min<size_t>(static_cast<size_t>(s.last_k), r.eval.size());
+        std::vector<double> tail(r.eval.end() - static_cast<std::ptrdiff_t>(k), r.eval.end());
+        lastk.push_back(mean_of(tail));
+        if (!std::isnan(threshold) && fin.back() >= threshold) ++solved;
+        if (!std::isnan(r.first_goal)) {
+          ++reached;
+          goals.push_back(r.first_goal);
+        }
+      }
+      const Interval fi = bootstrap_interval({finite(fin)}, iqm_of, s.bootstrap, s.bootstrap_seed);
+      const Interval li = bootstrap_interval({finite(lastk)}, iqm_of, s.bootstrap, s.bootstrap_seed);
+      const std::string g = "aggregate/" + env + "/" + v.name;
+      ensure_group(f, g);
+      // per step: mean, median, IQM and its interval over the runs
+      std::vector<double> mean, median, iqm, lo, hi, cov_iqm;
+      for (auto t : steps) {
+        std::vector<double> x, c;
+        for (const auto& r : rc) {
+          x.push_back(at_step(r.eval_steps, r.eval, t));
+          if (!r.coverage.empty()) c.push_back(at_step(r.log_steps, r.coverage, t));
+        }
+        x = finite(x);
+        c = finite(c);
+        const Interval i = x.empty() ? Interval{kNaN, kNaN, kNaN} : bootstrap_interval({x}, iqm_of, s.bootstrap, s.bootstrap_seed);
+        mean.push_back(mean_of(x));
+        median.push_back(x.empty() ? kNaN : median_of(x));
+        iqm.push_back(i.point);
+        lo.push_back(i.lo);
+        hi.push_back(i.hi);
+        cov_iqm.push_back(c.empty() ? kNaN : iqm_of(c));
+      }
+      const auto put = [&](const std::string& name, const std::vector<double>& x) {
+        f.write<double>(g + "/" + name, x, {x.size()});
+      };
+      f.write<std::int64_t>(g + "/steps", steps, {steps.size()});
+      put("mean", mean);
+      put("median", median);
+      put("iqm", iqm);
+      put("iqm_lo", lo);
+      put("iqm_hi", hi);
+      put("final", fin);
+      put("final_iqm", {fi.point, fi.lo, fi.hi});
+      put("last_k", lastk);
+      put("last_k_iqm", {li.point, li.lo, li.hi});
+      put("success_rate", {std::isnan(threshold) ? kNaN : static_cast<double>(solved) / static_cast<double>(rc.size())});
+      std::vector<std::int64_t> seeds;
+      for (const auto& r : rc) seeds.push_back(r.seed);
+      f.write<std::int64_t>(g + "/seeds", seeds, {seeds.size()});
+      if (rc.front().coverage.size()) {
+        any_coverage = true;
+        put("coverage_iqm", cov_iqm);
+        cov_md << "| " << v.name << " | ";
+        for (double c : cov_iqm) cov_md << num(c, 3) << " | ";
+        cov_md << "\n";
+      }
+      // every run's curve
+      for (const auto& r : rc) {
+        const std::string rg = "runs/" + env + "/" + v.name + "/s" + std::to_string(r.seed);
+        ensure_group(f, rg);
+        f.write<std::int64_t>(rg + "/eval_steps", r.eval_steps, {r.eval_steps.size()});
+        f.write<double>(rg + "/eval_return", r.eval, {r.eval.size()});
+        if (!r.coverage.empty()) {
+          f.write<std::int64_t>(rg + "/log_steps", r.log_steps, {r.log_steps.size()});
+          f.write<double>(rg + "/coverage", r.coverage, {r.coverage.size()});
+        }
+        f.open_group(rg).write_string_attr("dir", env + "/" + v.name + "/s" + std::to_string(r.seed));
+      }
+      // the table row; P(> baseline) is filled below, once every variant's finals are known
+      const auto fin_ok = finite(fin);
+      std::ostringstream row;
+      row << "| " << v.name << " | " << rc.size() << " | "
+          << (std::isnan(threshold) ? std::string("–") : std::to_string(solved) + " of " + std::to_string(rc.size())) << " | "
+          << interval_text(fi) << " | " << num(mean_of(fin_ok)) << " ± " << num(std_of(fin_ok)) << " | "
+          << num(median_of(fin_ok)) << " | " << interval_text(li) << " | @POI@ |";
+      if (goal_task) row << " " << (goals.empty() ? std::string("–") : num(median_of(goals), 0)) << " (" << reached << " of " << rc.size() << ") |";
+      curve_md << "| " << v.name << " | ";
+      for (size_t i = 0; i < steps.size(); ++i) curve_md << num(iqm[i]) << " [" << num(lo[i]) << ", " << num(hi[i]) << "] | ";
+      curve_md << "\n";
+      std::string line = row.str();
+      const auto at = line.find("@POI@");
+      std::string poi_text = "–";
+      if (v.name != s.baseline && finals.count(s.baseline) && !finals.at(s.baseline)[0].empty() && !fin_ok.empty()) {
+        const Interval p = probability_of_improvement({fin_ok}, finals[s.baseline], s.bootstrap, s.bootstrap_seed);
+        poi_text = interval_text(p, 2);
+        put("poi_vs_baseline", {p.point, p.lo, p.hi});
+      }
+      line.replace(at, 5, poi_text);
+      md << line << "\n";
+    }
+    md << "\n" << curve_md.str();
+    if (any_coverage) {
+      md << "\nState coverage (IQM over runs of the fraction of visitation cells visited):\n\n| variant | ";
+      for (auto t : steps) md << steps_text(t) << " | ";
+      md << "\n|---|";
+      for (size_t i = 0; i < steps.size(); ++i) md << "---|";
+      md << "\n" << cov_md.str();
+    }
+  }
+  f.close();
+  fs::rename(tmp, h5_path);
+  const std::string text = md.str();
+  std::ofstream out(fs::path(s.out) / "results.md");
+  out << text;
+  if (!out) throw Error("cannot write " + (fs::path(s.out) / "results.md").string());
+  return text;
+}
+
+}  // namespace curio

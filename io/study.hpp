@@ -1,0 +1,82 @@
+#pragma once
+// Multi-seed studies: a grid of tasks x variants x seeds at one step budget, described by a TOML
+// file, run as ordinary curio runs (one run directory each, resumable through curio resume), and
+// aggregated with rliable's statistics (algorithms/statistics.hpp) into study.h5, a Markdown
+// table and the plots of scripts/plot_study.py.
+//
+// The study file:
+//   [study]
+//   name  = "mountaincar-baselines"          # runs go to <file's directory>/<name>/ (or `out`)
+//   envs  = ["MountainCarContinuous-v0"]
+//   algos = ["sac", "td3", "oac", "sac-bonus"]   # each a variant with the algorithm's defaults
+//   seeds = [0, 1, 2, 3, 4]                  # or seeds = 5 for 0..4
+//   steps = 50000
+//   set   = ["eval.episodes=10"]             # --set overrides of every run
+//   [[variant]]                              # more variants (an ablation is a list of them)
+//   name = "sac-alpha0.2"; algo = "sac"; set = ["sac.autotune=false", "sac.alpha=0.2"]
+//   [report]
+//   steps = [5000, 10000, 25000, 50000]      # aggregation steps (default: every evaluation step)
+//   last_k = 3                               # evaluations averaged into the "last k" score
+//   bootstrap = 2000                         # stratified-bootstrap resamples (>= 2000)
+//   seed = 0                                 # of the bootstrap
+//   baseline = "sac"                         # P(X > baseline) for every other variant
+//   [report.threshold]                       # solved thresholds overriding Gymnasium's
+//   "MountainCarContinuous-v0" = 90.0
+// A run's directory is <out>/<env>/<variant>/s<seed>, its log <out>/logs/<env>__<variant>__s<seed>.log.
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace curio {
+
+struct StudyVariant {
+  std::string name;
+  std::string algo;
+  std::vector<std::string> sets;  // --set overrides, after the study's own
+};
+
+struct StudySpec {
+  std::string file;   // the study file
+  std::string text;   // its contents (stored in study.h5)
+  std::string name;
+  std::string out;    // the study directory
+  std::vector<std::string> envs;
+  std::vector<StudyVariant> variants;
+  std::vector<std::int64_t> seeds;
+  std::int64_t steps = 0;
+  std::vector<std::string> sets;
+  std::vector<std::int64_t> report_steps;  // empty: every evaluation step
+  int last_k = 3;
+  int bootstrap = 2000;
+  std::uint64_t bootstrap_seed = 0;
+  std::string baseline;                    // empty: the first variant
+  std::map<std::string, double> thresholds;
+};
+
+// parse and check a study file: unknown keys, envs and algorithms, duplicate variants, bad
+// numbers are errors naming the key and the file
+StudySpec load_study(const std::string& path);
+
+struct StudyRun {
+  std::string env, variant, algo;
+  std::int64_t seed = 0;
+  std::string dir, log;
+  std::vector<std::string> sets;  // every --set of the run
+};
+std::vector<StudyRun> study_runs(const StudySpec& s);
+
+enum class RunState { kNew, kPartial, kDone, kBusy };  // busy: another process holds its lock
+struct RunStatus {
+  RunState state = RunState::kNew;
+  std::int64_t steps = 0;  // env steps logged so far (progress.csv)
+  long holder = 0;         // pid holding the run's lock (busy)
+};
+RunStatus run_status(const StudyRun& r, std::int64_t budget);
+const char* state_name(RunState s);
+
+// aggregate the finished runs into <out>/study.h5 and <out>/results.md; returns the Markdown
+std::string write_study_report(const StudySpec& s);
+
+}  // namespace curio

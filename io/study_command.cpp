@@ -1,0 +1,260 @@
+// `curio study FILE.toml`: run a study's grid with concurrent curio processes, resumably, then
+// aggregate it (io/study.hpp). Each run is a child `curio train` (new) or `curio resume`
+// (interrupted) with its own thread budget; the run directory's lock keeps two processes, or two
+// studies, off one run. SIGINT / SIGTERM are passed to the children, which checkpoint and stop;
+// the next invocation resumes them. --shard i/N takes every N-th run (Slurm job arrays).
+#include <CLI/CLI.hpp>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "engine/error.hpp"
+#include "engine/parallel.hpp"
+#include "io/commands.hpp"
+#include "io/study.hpp"
+
+namespace curio {
+namespace {
+namespace fs = std::filesystem;
+
+struct StudyOptions {
+  std::string file;
+  int jobs = 0;             // 0: cores / threads_per_run
+  int threads_per_run = 1;
+  bool status = false;
+  bool report_only = false;
+  std::string shard;        // "i/N"
+  bool no_plots = false;
+};
+
+volatile std::sig_atomic_t g_study_stop = 0;
+void on_study_signal(int sig) { g_study_stop = sig; }
+
+std::string self_exe() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) throw Error("cannot find the curio executable (/proc/self/exe)");
+  return p.string();
+}
+
+// the runs of this shard
+std::vector<StudyRun> shard_runs(const std::vector<StudyRun>& all, const std::string& shard) {
+  if (shard.empty()) return all;
+  const auto slash = shard.find('/');
+  int i = -1, n = -1;
+  try {
+    if (slash != std::string::npos) {
+      i = std::stoi(shard.substr(0, slash));
+      n = std::stoi(shard.substr(slash + 1));
+    }
+  } catch (const std::exception&) {
+  }
+  if (n < 1 || i < 0 || i >= n) throw Error("--shard " + shard + ": expected i/N with 0 <= i < N");
+  std::vector<StudyRun> out;
+  for (size_t k = 0; k < all.size(); ++k)
+    if (static_cast<int>(k % static_cast<size_t>(n)) == i) out.push_back(all[k]);
+  return out;
+}
+
+// start one run as a child process, its output appended to the run's log
+pid_t spawn_run(const std::string& exe, const StudyRun& r, RunState state, std::int64_t steps, int threads) {
+  std::vector<std::string> args;
+  if (state == RunState::kPartial) {
+    args = {exe, "resume", r.dir, "--threads", std::to_string(threads)};
+  } else {
+    args = {exe, "train", "--env", r.env, "--algo", r.algo, "--steps", std::to_string(steps), "--seed",
+            std::to_string(r.seed), "--threads", std::to_string(threads), "--out", r.dir};
+    for (const auto& s : r.sets) args.insert(args.end(), {"--set", s});
+  }
+  fs::create_directories(fs::path(r.log).parent_path());
+  std::fflush(nullptr);
+  const pid_t pid = fork();
+  if (pid < 0) throw Error("cannot start a run: fork failed");
+  if (pid == 0) {
+    if (!std::freopen(r.log.c_str(), "a", stdout) || !std::freopen(r.log.c_str(), "a", stderr)) _exit(125);
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(exe.c_str(), argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+std::string duration_text(double s) {
+  if (!std::isfinite(s) || s < 0) return "--";
+  char b[32];
+  if (s >= 3600) std::snprintf(b, sizeof b, "%dh%02dm", static_cast<int>(s / 3600), static_cast<int>(s / 60) % 60);
+  else std::snprintf(b, sizeof b, "%dm%02ds", static_cast<int>(s / 60), static_cast<int>(s) % 60);
+  return b;
+}
+
+void print_status(const StudySpec& s, const std::vector<StudyRun>& runs) {
+  int counts[4] = {};
+  std::printf("study %s (%s): %zu runs, budget %lld steps\n", s.name.c_str(), s.out.c_str(), runs.size(),
+              static_cast<long long>(s.steps));
+  for (const auto& r : runs) {
+    const RunStatus st = run_status(r, s.steps);
+    ++counts[static_cast<int>(st.state)];
+    std::printf("  %-28s %-16s s%-4lld %-8s %9lld / %lld%s\n", r.env.c_str(), r.variant.c_str(),
+                static_cast<long long>(r.seed), state_name(st.state), static_cast<long long>(st.steps),
+                static_cast<long long>(s.steps),
+                st.state == RunState::kBusy ? (" (pid " + std::to_string(st.holder) + ")").c_str() : "");
+  }
+  std::printf("done %d, partial %d, new %d, busy %d\n", counts[2], counts[1], counts[0], counts[3]);
+}
+
+// run every unfinished run of `runs`, `jobs` at a time; returns the number that failed
+int run_local(const StudySpec& s, const std::vector<StudyRun>& runs, int jobs, int threads) {
+  const std::string exe = self_exe();
+  std::vector<size_t> pending;
+  std::int64_t total = 0, done_steps = 0;
+  for (size_t k = 0; k < runs.size(); ++k) {
+    const RunStatus st = run_status(runs[k], s.steps);
+    total += s.steps;
+    if (st.state == RunState::kDone) done_steps += s.steps;
+    else if (st.state == RunState::kBusy)
+      std::fprintf(stderr, "curio study: %s is being run by process %ld; skipped\n", runs[k].dir.c_str(), st.holder);
+    else pending.push_back(k);
+  }
+  std::map<pid_t, size_t> running;
+  int failed = 0, finished = 0;
+  g_study_stop = 0;
+  std::signal(SIGINT, on_study_signal);
+  std::signal(SIGTERM, on_study_signal);
+  const bool tty = isatty(fileno(stderr));
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  auto last_line = t0 - std::chrono::seconds(10);
+  std::int64_t steps0 = -1;
+  size_t next = 0;
+  bool forwarded = false;
+  while (next < pending.size() || !running.empty()) {
+    // start runs while there are free slots (none once stopping)
+    while (!g_study_stop && next < pending.size() && static_cast<int>(running.size()) < jobs) {
+      const StudyRun& r = runs[pending[next]];
+      const RunStatus st = run_status(r, s.steps);
+      const pid_t pid = spawn_run(exe, r, st.state, s.steps, threads);
+      running[pid] = pending[next++];
+    }
+    if (g_study_stop && !forwarded) {
+      for (const auto& [pid, k] : running) kill(pid, SIGTERM);  // they checkpoint and exit
+      forwarded = true;
+      next = pending.size();
+    }
+    // reap finished children
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, WNOHANG);
+    if (pid > 0 && running.count(pid)) {
+      const StudyRun& r = runs[running[pid]];
+      running.erase(pid);
+      const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0 && run_status(r, s.steps).state == RunState::kDone;
+      if (ok) {
+        ++finished;
+      } else if (!g_study_stop) {
+        ++failed;
+        std::fprintf(stderr, "%scurio study: run %s failed (%s %d); see %s\n", tty ? "\n" : "", r.dir.c_str(),
+                     WIFSIGNALED(status) ? "signal" : "exit code", WIFSIGNALED(status) ? WTERMSIG(status) : WEXITSTATUS(status),
+                     r.log.c_str());
+      }
+      continue;
+    }
+    // the live line: runs done / running / left, env steps/s over all runs, ETA
+    const auto now = Clock::now();
+    if (now - last_line >= std::chrono::seconds(tty ? 1 : 30)) {
+      std::int64_t steps = 0;
+      for (const auto& r : runs) steps += std::min(s.steps, run_status(r, s.steps).steps);
+      const double dt = std::chrono::duration<double>(now - t0).count();
+      if (steps0 < 0) steps0 = steps;
+      const double rate = dt > 0 ? static_cast<double>(steps - steps0) / dt : 0;
+      const int done = static_cast<int>(runs.size() - pending.size()) + finished;
+      std::fprintf(stderr, "%sstudy %s: %d done, %zu running, %zu left | %.0f steps/s | ETA %s%s", tty ? "\r" : "",
+                   s.name.c_str(), done, running.size(), pending.size() - next, rate,
+                   duration_text(rate > 0 ? static_cast<double>(total - steps) / rate : NAN).c_str(), tty ? "   " : "\n");
+      std::fflush(stderr);
+      last_line = now;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  if (tty) std::fputc('\n', stderr);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  (void)done_steps;
+  return failed;
+}
+
+void run_plots(const StudySpec& s) {
+  const fs::path script = fs::path(CURIO_SOURCE_DIR) / "scripts" / "plot_study.py";
+  if (!fs::exists(script) || !fs::exists("/usr/bin/python3")) {
+    std::printf("  plots: run /usr/bin/python3 scripts/plot_study.py %s/study.h5 (not found here)\n", s.out.c_str());
+    return;
+  }
+  const std::string cmd = "/usr/bin/python3 " + script.string() + " " + (fs::path(s.out) / "study.h5").string() + " --runs " +
+                          s.out + " > /dev/null";
+  if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "curio study: plotting failed: %s\n", cmd.c_str());
+  else std::printf("  plots: %s/*.png\n", s.out.c_str());
+}
+
+void run_study(const StudyOptions& o) {
+  const StudySpec s = load_study(o.file);
+  const std::vector<StudyRun> all = study_runs(s);
+  const std::vector<StudyRun> runs = shard_runs(all, o.shard);
+  if (o.status) {
+    print_status(s, runs);
+    return;
+  }
+  fs::create_directories(s.out);
+  int failed = 0;
+  if (!o.report_only) {
+    const int jobs = o.jobs > 0 ? o.jobs : std::max(1, hardware_threads() / o.threads_per_run);
+    failed = run_local(s, runs, jobs, o.threads_per_run);
+    if (g_study_stop) {
+      std::fprintf(stderr, "curio study: stopped by signal; the runs checkpointed; run the same command to continue\n");
+      std::exit(128 + g_study_stop);
+    }
+  }
+  // the report covers every finished run of the whole study (all shards)
+  int done = 0;
+  for (const auto& r : all) done += run_status(r, s.steps).state == RunState::kDone;
+  if (done > 0) {
+    write_study_report(s);
+    std::printf("study %s: %d of %zu runs finished\n  report: %s/results.md\n  data: %s/study.h5\n", s.name.c_str(), done,
+                all.size(), s.out.c_str(), s.out.c_str());
+    if (!o.no_plots) run_plots(s);
+  }
+  if (failed > 0) throw Error(std::to_string(failed) + " run(s) failed; their logs are named above");
+}
+
+}  // namespace
+
+void add_study_command(CLI::App& app) {
+  auto o = std::make_shared<StudyOptions>();
+  auto* cmd = app.add_subcommand("study", "run a multi-seed study (a TOML grid of tasks x algorithms x seeds), resumably, and aggregate it");
+  cmd->add_option("file", o->file, "study file (see studies/*.toml)")->required();
+  cmd->add_option("--jobs", o->jobs, "concurrent runs (default: cores / threads-per-run)")->check(CLI::Range(1, 4096));
+  cmd->add_option("--threads-per-run", o->threads_per_run, "threads of each run (env pool and kernels)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1024));
+  cmd->add_flag("--status", o->status, "print the state of every run and exit");
+  cmd->add_flag("--report", o->report_only, "only aggregate the finished runs (no runs started)");
+  cmd->add_option("--shard", o->shard, "i/N: run only every N-th run, starting at i (schedulers without MPI)");
+  cmd->add_flag("--no-plots", o->no_plots, "skip scripts/plot_study.py");
+  cmd->callback([o] { run_study(*o); });
+}
+
+}  // namespace curio
