@@ -47,6 +47,8 @@ add_dependencies(io_train_cli_test curio)
 curio_add_test(io_checkpoint_test SOURCES io/checkpoint_test.cpp LABELS unit LIBS curio::io)
 curio_add_test(io_resume_test SOURCES io/resume_test.cpp LABELS cli LIBS curio::engine)
 add_dependencies(io_resume_test curio)
+curio_add_test(io_study_test SOURCES io/study_test.cpp LABELS cli LIBS curio::io)
+add_dependencies(io_study_test curio)
 
 # engine/nn: batched network kernels
 curio_add_test(engine_nn_test SOURCES engine/nn/mlp_test.cpp engine/nn/heads_test.cpp engine/nn/losses_test.cpp engine/nn/optim_test.cpp

@@ -1,0 +1,174 @@
+// `curio study` end to end: a killed study resumes without re-running its finished runs, and the
+// aggregates do not depend on how many runs went at once; study files are checked; one process
+// per run directory.
+#include <doctest/doctest.h>
+
+#include "support/io_support.hpp"
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <string>
+#include <thread>
+
+#include "io/hdf5.hpp"
+#include "io/run_lock.hpp"
+#include "io/study.hpp"
+
+namespace fs = std::filesystem;
+using curio::test::run_command;
+
+namespace {
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("curio_study_test_" + std::to_string(getpid()) + "_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// a small grid: 2 tasks x 2 algorithms x 2 seeds of tiny runs
+void write_study(const fs::path& file, const std::string& name) {
+  std::ofstream out(file);
+  out << "[study]\nname = \"" << name << "\"\n"
+      << "envs = [\"Pendulum-v1\", \"MountainCarContinuous-v0\"]\nalgos = [\"sac\", \"oac\"]\nseeds = 2\nsteps = 800\n"
+      << "set = [\"algo.hidden=[16,16]\", \"algo.batch_size=16\", \"train.learning_starts=200\", \"eval.interval=200\","
+         " \"eval.episodes=2\", \"env.params=max_episode_steps=100\", \"run.log_interval=100\", \"checkpoint.interval=200\"]\n"
+      << "[[variant]]\nname = \"sac-fixed\"\nalgo = \"sac\"\nset = [\"sac.autotune=false\", \"sac.alpha=0.1\"]\n"
+      << "[report]\nlast_k = 2\nbootstrap = 500\n";
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+std::string cmd(const std::string& args) { return std::string(CURIO_BINARY) + " " + args; }
+
+// every aggregate dataset of a study.h5, as text
+std::string aggregates(const fs::path& h5) {
+  const curio::h5::File f = curio::h5::File::open_read(h5.string());
+  std::string out;
+  const std::string root = "aggregate/";
+  for (const std::string& env : f.list("aggregate"))
+    for (const std::string& v : f.list(root + env))
+      for (const std::string& k : f.list(root + env + "/" + v)) {
+        const std::string p = root + env + "/" + v + "/" + k;
+        out += p + ":";
+        if (k == "steps" || k == "seeds")
+          for (auto x : f.read<std::int64_t>(p)) out += " " + std::to_string(x);
+        else
+          for (double x : f.read<double>(p)) out += " " + std::to_string(x);
+        out += "\n";
+      }
+  return out;
+}
+
+// modification times of every run's policy.h5 (finished runs are never run again)
+std::map<std::string, fs::file_time_type> finished(const fs::path& study) {
+  std::map<std::string, fs::file_time_type> out;
+  if (!fs::exists(study)) return out;
+  for (const auto& e : fs::recursive_directory_iterator(study))
+    if (e.path().filename() == "policy.h5") out[e.path().string()] = fs::last_write_time(e.path());
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("a killed study resumes without re-running finished runs; 1 job and 2 jobs give the same aggregates") {
+  const fs::path a = fresh_dir("jobs1"), b = fresh_dir("jobs2");
+  write_study(a / "s.toml", "grid");
+  write_study(b / "s.toml", "grid");
+  // study a on one job, killed (SIGTERM) part-way, then resumed
+  const pid_t pid = fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    std::freopen((a / "first.log").c_str(), "w", stdout);
+    std::freopen((a / "first.log").c_str(), "a", stderr);
+    execl(CURIO_BINARY, CURIO_BINARY, "study", (a / "s.toml").c_str(), "--jobs", "1", "--no-plots", nullptr);
+    _exit(127);
+  }
+  // wait until some runs are finished, then stop the study
+  for (int k = 0; k < 600 && finished(a / "grid").size() < 3; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  CHECK(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 128 + SIGTERM);
+  const auto before = finished(a / "grid");
+  REQUIRE(before.size() >= 3);
+  REQUIRE(before.size() < 12);
+  const std::string status_text = run_command(cmd("study " + (a / "s.toml").string() + " --status")).out;
+  CHECK(curio::test::contains(status_text, "done " + std::to_string(before.size())));
+  auto r = run_command(cmd("study " + (a / "s.toml").string() + " --jobs 1 --no-plots"));
+  INFO(r.out);
+  REQUIRE(r.code == 0);
+  CHECK(curio::test::contains(r.out, "12 of 12 runs finished"));
+  const auto after = finished(a / "grid");
+  CHECK(after.size() == 12);
+  for (const auto& [path, when] : before) CHECK_MESSAGE(after.at(path) == when, path << " was run again");
+  // study b in one go on two jobs
+  r = run_command(cmd("study " + (b / "s.toml").string() + " --jobs 2 --no-plots"));
+  REQUIRE(r.code == 0);
+  const std::string agg = aggregates(a / "grid" / "study.h5");
+  CHECK(agg.find("aggregate/MountainCarContinuous-v0/oac/final_iqm") != std::string::npos);
+  CHECK(agg == aggregates(b / "grid" / "study.h5"));
+  // the Markdown names every variant and the solved threshold
+  const std::string md = read_text(a / "grid" / "results.md");
+  for (const char* s : {"| sac |", "| oac |", "| sac-fixed |", "final ≥ 90.00", "State coverage"}) CHECK_MESSAGE(curio::test::contains(md, s), s);
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+TEST_CASE("study files are checked: unknown keys, tasks, algorithms and duplicate variants are named") {
+  const fs::path d = fresh_dir("bad");
+  const auto error_of_study = [&](const std::string& text) {
+    std::ofstream(d / "bad.toml") << text;
+    const auto r = run_command(cmd("study " + (d / "bad.toml").string() + " --status"));
+    CHECK(r.code != 0);
+    return r.out;
+  };
+  const std::string ok = "[study]\nname = \"x\"\nenvs = [\"Pendulum-v1\"]\nalgos = [\"sac\"]\nseeds = 1\nsteps = 10\n";
+  CHECK(curio::test::contains(error_of_study(ok + "stpes = 3\n"), "study.stpes is not a study key"));
+  CHECK(curio::test::contains(error_of_study("[study]\nname = \"x\"\nenvs = [\"Pendulum-v9\"]\nalgos = [\"sac\"]\nseeds = 1\nsteps = 10\n"),
+                              "env 'Pendulum-v9' is unknown"));
+  CHECK(curio::test::contains(error_of_study("[study]\nname = \"x\"\nenvs = [\"Pendulum-v1\"]\nalgos = [\"ppo\"]\nseeds = 1\nsteps = 10\n"),
+                              "algorithm 'ppo' is unknown"));
+  CHECK(curio::test::contains(error_of_study(ok + "[[variant]]\nname = \"sac\"\nalgo = \"sac\"\n"), "listed twice"));
+  CHECK(curio::test::contains(error_of_study(ok + "[report]\nbootstrap = 10\n"), "report.bootstrap must be >= 100"));
+  CHECK(curio::test::contains(error_of_study("[study\n"), "bad.toml"));
+  fs::remove_all(d);
+}
+
+TEST_CASE("one process per run directory: a second curio resume on a running run stops at once, naming the holder") {
+  const fs::path d = fresh_dir("lock");
+  const fs::path run = d / "run";
+  const pid_t pid = fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    std::freopen((d / "first.log").c_str(), "w", stdout);
+    std::freopen((d / "first.log").c_str(), "a", stderr);
+    execl(CURIO_BINARY, CURIO_BINARY, "train", "--env", "Pendulum-v1", "--steps", "100000", "--out", run.c_str(), "--set",
+          "algo.hidden=[16,16]", nullptr);
+    _exit(127);
+  }
+  for (int k = 0; k < 200 && !fs::exists(run / "config.toml"); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const auto r = run_command(cmd("resume " + run.string()));
+  CHECK(r.code != 0);
+  CHECK(curio::test::contains(r.out, "is in use by process " + std::to_string(pid)));
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  // the lock died with its holder: the run resumes without clean-up
+  CHECK(!curio::run_lock_holder(run.string()).has_value());
+  const auto again = run_command(cmd("resume " + run.string() + " --threads 1 & sleep 1; kill -TERM $!; wait $!"));
+  CHECK(!curio::test::contains(again.out, "is in use"));
+  fs::remove_all(d);
+}
