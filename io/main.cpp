@@ -7,8 +7,13 @@
 #include "bench/bench.hpp"
 #include "engine/error.hpp"
 #include "io/commands.hpp"
+#include "io/study_mpi.hpp"
+
+#include <cstring>
 
 int main(int argc, char** argv) {
+  // `mpirun -np K curio study ...` (a build with MPI): every rank runs the study command
+  const bool mpi = argc > 1 && std::strcmp(argv[1], "study") == 0 && curio::study_mpi_start(argc, argv);
   CLI::App app{"curio: vectorised MuJoCo simulation and off-policy RL on CPU cores"};
   app.require_subcommand(1);
   curio::add_io_commands(app);
@@ -16,16 +21,21 @@ int main(int argc, char** argv) {
   curio::add_info_command(app);
   curio::add_study_command(app);
   curio::add_bench_commands(app);
+  int code = 0;
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    code = app.exit(e);
   } catch (const curio::Error& e) {
     std::fprintf(stderr, "curio: error: %s\n", e.what());
-    return 2;
+    code = 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "curio: internal error: %s\n", e.what());
-    return 3;
+    code = 3;
   }
-  return 0;
+  if (mpi) {
+    if (code != 0) curio::study_mpi_abort(code);
+    curio::study_mpi_finish();
+  }
+  return code;
 }

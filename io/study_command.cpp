@@ -25,6 +25,7 @@
 #include "engine/parallel.hpp"
 #include "io/commands.hpp"
 #include "io/study.hpp"
+#include "io/study_mpi.hpp"
 
 namespace curio {
 namespace {
@@ -198,6 +199,44 @@ int run_local(const StudySpec& s, const std::vector<StudyRun>& runs, int jobs, i
   return failed;
 }
 
+// one run to its end in a child process (an MPI worker's unit of work); a stop signal is passed on
+bool run_blocking(const StudySpec& s, const StudyRun& r, int threads) {
+  const RunStatus st = run_status(r, s.steps);
+  if (st.state == RunState::kDone) return true;
+  if (st.state == RunState::kBusy) {
+    std::fprintf(stderr, "curio study: %s is being run by process %ld; skipped\n", r.dir.c_str(), st.holder);
+    return true;
+  }
+  const pid_t pid = spawn_run(self_exe(), r, st.state, s.steps, threads);
+  bool forwarded = false;
+  int status = 0;
+  while (waitpid(pid, &status, WNOHANG) == 0) {
+    if (g_study_stop && !forwarded) {
+      kill(pid, SIGTERM);
+      forwarded = true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return WIFEXITED(status) && WEXITSTATUS(status) == 0 && run_status(r, s.steps).state == RunState::kDone;
+}
+
+int run_mpi(const StudySpec& s, const std::vector<StudyRun>& runs, int threads) {
+  g_study_stop = 0;
+  std::signal(SIGINT, on_study_signal);
+  std::signal(SIGTERM, on_study_signal);
+  // rank 0 hands out the unfinished runs; each worker runs them one at a time
+  std::vector<int> todo;
+  if (study_mpi_rank() == 0)
+    for (size_t k = 0; k < runs.size(); ++k)
+      if (run_status(runs[k], s.steps).state != RunState::kDone) todo.push_back(static_cast<int>(k));
+  const int failed = study_mpi_schedule(runs, todo, [&](const StudyRun& r) {
+    return !g_study_stop && run_blocking(s, r, threads);
+  });
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  return failed;
+}
+
 void run_plots(const StudySpec& s) {
   const fs::path script = fs::path(CURIO_SOURCE_DIR) / "scripts" / "plot_study.py";
   if (!fs::exists(script) || !fs::exists("/usr/bin/python3")) {
@@ -215,12 +254,15 @@ void run_study(const StudyOptions& o) {
   const std::vector<StudyRun> all = study_runs(s);
   const std::vector<StudyRun> runs = shard_runs(all, o.shard);
   if (o.status) {
-    print_status(s, runs);
+    if (study_mpi_rank() == 0) print_status(s, runs);
     return;
   }
   fs::create_directories(s.out);
   int failed = 0;
-  if (!o.report_only) {
+  if (!o.report_only && study_mpi_active()) {
+    failed = run_mpi(s, runs, o.threads_per_run);
+    if (study_mpi_rank() != 0) return;  // rank 0 writes the report
+  } else if (!o.report_only) {
     const int jobs = o.jobs > 0 ? o.jobs : std::max(1, hardware_threads() / o.threads_per_run);
     failed = run_local(s, runs, jobs, o.threads_per_run);
     if (g_study_stop) {

@@ -49,6 +49,9 @@ curio_add_test(io_resume_test SOURCES io/resume_test.cpp LABELS cli LIBS curio::
 add_dependencies(io_resume_test curio)
 curio_add_test(io_study_test SOURCES io/study_test.cpp LABELS cli LIBS curio::io)
 add_dependencies(io_study_test curio)
+if(CURIO_MPIEXEC)  # the study's MPI scale-out, 3 ranks on localhost
+  target_compile_definitions(io_study_test PRIVATE CURIO_MPIEXEC="${CURIO_MPIEXEC}")
+endif()
 
 # engine/nn: batched network kernels
 curio_add_test(engine_nn_test SOURCES engine/nn/mlp_test.cpp engine/nn/heads_test.cpp engine/nn/losses_test.cpp engine/nn/optim_test.cpp

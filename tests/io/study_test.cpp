@@ -62,9 +62,9 @@ std::string aggregates(const fs::path& h5) {
         const std::string p = root + env + "/" + v + "/" + k;
         out += p + ":";
         if (k == "steps" || k == "seeds")
-          for (auto x : f.read<std::int64_t>(p)) out += " " + std::to_string(x);
+          for (auto x : f.read<std::int64_t>(p)) out.append(" ").append(std::to_string(x));
         else
-          for (double x : f.read<double>(p)) out += " " + std::to_string(x);
+          for (double x : f.read<double>(p)) out.append(" ").append(std::to_string(x));
         out += "\n";
       }
   return out;
@@ -119,6 +119,18 @@ TEST_CASE("a killed study resumes without re-running finished runs; 1 job and 2 
   const std::string agg = aggregates(a / "grid" / "study.h5");
   CHECK(agg.find("aggregate/MountainCarContinuous-v0/oac/final_iqm") != std::string::npos);
   CHECK(agg == aggregates(b / "grid" / "study.h5"));
+#ifdef CURIO_MPIEXEC
+  // and with two MPI worker ranks (rank 0 assigns the runs); CI runs as root
+  const fs::path c = fresh_dir("mpi");
+  write_study(c / "s.toml", "grid");
+  r = run_command(std::string(CURIO_MPIEXEC) + " -np 3 --oversubscribe --allow-run-as-root " + cmd("study " + (c / "s.toml").string() + " --no-plots"));
+  INFO(r.out);
+  REQUIRE(r.code == 0);
+  CHECK(curio::test::contains(r.out, "rank 1 runs"));
+  CHECK(curio::test::contains(r.out, "rank 2 runs"));
+  CHECK(agg == aggregates(c / "grid" / "study.h5"));
+  fs::remove_all(c);
+#endif
   // the Markdown names every variant and the solved threshold
   const std::string md = read_text(a / "grid" / "results.md");
   for (const char* s : {"| sac |", "| oac |", "| sac-fixed |", "final ≥ 90.00", "State coverage"}) CHECK_MESSAGE(curio::test::contains(md, s), s);
