@@ -39,10 +39,18 @@ function(curio_target_defaults target)
   endif()
 endfunction()
 
-# flags string reported by the benchmarks
-set(CURIO_BUILD_FLAGS "${CMAKE_BUILD_TYPE} ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${CMAKE_BUILD_TYPE}}")
+# flags string reported by the benchmarks: the build type's flags (CMAKE_CXX_FLAGS_RELEASE: the
+# variable's suffix is upper case, whatever CMAKE_BUILD_TYPE's spelling) and curio's own
+string(TOUPPER "${CMAKE_BUILD_TYPE}" _curio_build_type)
+set(CURIO_BUILD_FLAGS "${CMAKE_BUILD_TYPE} ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_curio_build_type}}")
 if(CURIO_NATIVE)
   string(APPEND CURIO_BUILD_FLAGS " -march=native")
+endif()
+if(CURIO_SANITIZE)
+  string(APPEND CURIO_BUILD_FLAGS " -fsanitize=address,undefined")
+endif()
+if(CURIO_TSAN)
+  string(APPEND CURIO_BUILD_FLAGS " -fsanitize=thread")
 endif()
 string(STRIP "${CURIO_BUILD_FLAGS}" CURIO_BUILD_FLAGS)
 

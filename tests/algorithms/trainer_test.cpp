@@ -41,17 +41,26 @@ TEST_CASE("smoke training on every task gives finite metrics and the expected co
       CAPTURE(env);
       CAPTURE(algo);
       Trainer t(small(env, algo), short_task(env));
+      const std::int64_t c_learning_starts = t.config().learning_starts;
       int rows = 0, eval_rows = 0;
       LogRow row;
       while (!t.done()) {
         t.step();
         while (t.pop_row(row)) {
           ++rows;
+          int train_metrics = 0;
           for (const auto& [name, value] : row.values) {
             if (name.rfind("eval/", 0) == 0 && !std::isnan(value)) ++eval_rows;
-            // train/ metrics exist once updates ran; everything present is finite
+            // every row after the first update has finite train/ metrics (NaN only before)
+            if (name.rfind("train/", 0) == 0) {
+              ++train_metrics;
+              if (row.step > c_learning_starts) CHECK_MESSAGE(std::isfinite(value), name << " at step " << row.step);
+              else CHECK(std::isnan(value));
+            }
+            // time/ and rollout/ values that are present are finite
             if (!std::isnan(value)) CHECK(std::isfinite(value));
           }
+          CHECK(train_metrics >= 6);
         }
       }
       CHECK(t.env_steps() == 240);
