@@ -38,6 +38,7 @@ struct StudyOptions {
   bool status = false;
   bool report_only = false;
   std::string shard;        // "i/N"
+  std::string out;          // overrides the study file's directory
   bool no_plots = false;
 };
 
@@ -250,7 +251,8 @@ void run_plots(const StudySpec& s) {
 }
 
 void run_study(const StudyOptions& o) {
-  const StudySpec s = load_study(o.file);
+  StudySpec s = load_study(o.file);
+  if (!o.out.empty()) s.out = fs::path(o.out).lexically_normal().string();
   const std::vector<StudyRun> all = study_runs(s);
   const std::vector<StudyRun> runs = shard_runs(all, o.shard);
   if (o.status) {
@@ -296,6 +298,7 @@ void add_study_command(CLI::App& app) {
   cmd->add_flag("--report", o->report_only, "only aggregate the finished runs (no runs started)");
   cmd->add_option("--shard", o->shard, "i/N: run only every N-th run, starting at i (schedulers without MPI)");
   cmd->add_flag("--no-plots", o->no_plots, "skip scripts/plot_study.py");
+  cmd->add_option("--out", o->out, "study directory (default: the study file's directory / its name)");
   cmd->callback([o] { run_study(*o); });
 }
 
