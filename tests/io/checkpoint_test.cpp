@@ -95,9 +95,9 @@ std::string load_error(const std::string& path, const std::string& env = "Hopper
 
 }  // namespace
 
-TEST_CASE("save, load into a fresh trainer, continue: the same state as the run left alone (SAC and TD3)") {
-  for (const char* algo : {"sac", "td3"}) {
-    for (const char* env : {"Hopper-v4", "Pendulum-v1"}) {
+TEST_CASE("save, load into a fresh trainer, continue: the same state as the run left alone (every algorithm)") {
+  for (const char* algo : {"sac", "td3", "sac-bonus", "oac"}) {
+    for (const char* env : {"Hopper-v4", "Pendulum-v1", "MountainCarContinuous-v0"}) {
       CAPTURE(algo);
       CAPTURE(env);
       Trainer straight(small(env, algo), make_task(env));
@@ -120,6 +120,8 @@ TEST_CASE("save, load into a fresh trainer, continue: the same state as the run 
 
       CHECK(checkpoint_digest(a) == checkpoint_digest(b));
       CHECK(checkpoint_digest(a) != checkpoint_digest(mid));
+      // the rows' visitation histograms (MountainCar) come back too
+      for (size_t i = 0; i < rows.size(); ++i) CHECK(restored[i].visitation == rows[i].visitation);
       REQUIRE(restored.size() == rows_straight.size());
       for (size_t i = 0; i < restored.size(); ++i) {
         CHECK(restored[i].step == rows_straight[i].step);
