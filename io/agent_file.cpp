@@ -28,9 +28,10 @@ std::string parent_group(const std::string& path) {
 
 void save_agent(Agent& agent, const std::string& path, const std::string& config_text, const std::string& env_id) {
   const std::string tmp = path + ".tmp";
-  {
+  try {
     h5::FileOptions fo;
     fo.userblock = kSealBytes;  // sealed like checkpoints: verified before libhdf5 reads it
+    fo.scratch = true;
     h5::File f = h5::File::create(tmp, fo);
     h5::RootStamp stamp;
     stamp.format = "curio.policy";
@@ -62,9 +63,13 @@ void save_agent(Agent& agent, const std::string& path, const std::string& config
                        f.write<double>(dataset(name), {d, static_cast<size_t>(n)}, {static_cast<h5::Size>(n)});
                      }});
     f.close();
+    seal_file(tmp);
+    publish_file(tmp, path);
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);  // the previous policy.h5 stays as it was
+    throw;
   }
-  seal_file(tmp);
-  publish_file(tmp, path);
 }
 
 void load_agent(Agent& agent, const std::string& path, const std::string& env_id) {

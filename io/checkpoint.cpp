@@ -375,6 +375,7 @@ void write_checkpoint(const std::string& path, Trainer& t, const std::string& co
   try {
     h5::FileOptions fo;
     fo.userblock = kSealBytes;
+    fo.scratch = true;  // removed below when writing fails
     h5::File f = h5::File::create(tmp, fo);
     h5::RootStamp stamp;
     stamp.format = kFormat;
@@ -608,12 +609,45 @@ std::string checkpoint_digest(const std::string& path) {
 CheckpointDir::CheckpointDir(std::string run_dir, int keep)
     : dir_((fs::path(run_dir) / "checkpoints").string()), keep_(std::max(1, keep)) {}
 
+std::string storage_problem(const std::string& text) {
+  const auto has = [&](const char* s) { return text.find(s) != std::string::npos; };
+  if (has("errno = 28") || has("No space left on device")) return "no space left on device";
+  if (has("errno = 122") || has("Disk quota exceeded")) return "disk quota exceeded";
+  if (has("errno = 27") || has("File too large")) return "file size limit exceeded";
+  if (has("errno = 30") || has("Read-only file system")) return "read-only file system";
+  if (has("errno = 13") || has("Permission denied")) return "permission denied";
+  return "";
+}
+
 std::string CheckpointDir::publish(Trainer& t, const std::string& config_text, const std::vector<LogRow>& rows) {
-  fs::create_directories(dir_);
   char name[64];
   std::snprintf(name, sizeof name, "ckpt-%012lld.h5", static_cast<long long>(t.env_steps()));
   const std::string path = (fs::path(dir_) / name).string();
-  if (!fs::exists(path)) write_checkpoint(path, t, config_text, rows);
+  try {
+    fs::create_directories(dir_);
+    if (!fs::exists(path)) write_checkpoint(path, t, config_text, rows);
+  } catch (const std::exception& e) {
+    const std::string problem = storage_problem(e.what());
+    if (problem.empty()) throw;
+    // one readable line: what, why, how much space, what is still intact, how to continue
+    const std::vector<std::string> intact = names();
+    std::error_code ec;
+    const auto space = fs::space(dir_, ec);
+    const auto mib = [](double b) {
+      char s[32];
+      std::snprintf(s, sizeof s, "%.1f MiB", b / (1024.0 * 1024.0));
+      return std::string(s);
+    };
+    std::string msg = "checkpoint " + path + " could not be written: " + problem;
+    if (!ec) {
+      msg += " (";
+      if (!intact.empty()) msg += "needs about " + mib(static_cast<double>(fs::file_size(fs::path(dir_) / intact.front(), ec))) + ", ";
+      msg += mib(static_cast<double>(space.available)) + " free)";
+    }
+    msg += intact.empty() ? "; the run has no checkpoint yet" : "; the newest intact checkpoint is " + (fs::path(dir_) / intact.front()).string();
+    msg += "; once the problem is fixed, `curio resume " + fs::path(dir_).parent_path().string() + "` continues the run";
+    throw Error(msg);
+  }
   // LATEST names the newest published checkpoint; written last, by rename
   const std::string latest = (fs::path(dir_) / "LATEST").string();
   const std::string tmp = latest + ".tmp." + std::to_string(::getpid());

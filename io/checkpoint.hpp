@@ -73,6 +73,11 @@ class CheckpointDir {
   int keep_;
 };
 
+// what a failed write says about the storage (a full disk, a read-only or forbidden file system),
+// from the error text of HDF5 (errno = N), the C library or the filesystem library; empty when
+// the failure is of another kind
+std::string storage_problem(const std::string& error_text);
+
 // test hook: CURIO_FAULT="kill-in-checkpoint:K" raises SIGKILL in the middle of writing the K-th
 // checkpoint of this process (after the replay is written, before the seal); "kill-after-publish:K"
 // raises it after the K-th checkpoint is renamed into place, before LATEST is updated

@@ -4,12 +4,17 @@
 // its error stacks per thread in a thread-safe build).
 #include "io/hdf5.hpp"
 
+#include <unistd.h>
+
 #include <hdf5.h>
 
+#include <cerrno>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <type_traits>
 #include <utility>
+#include <vector>
 
 #include "engine/error.hpp"
 
@@ -29,6 +34,11 @@ namespace {
 void quiet() {
   thread_local bool done = false;
   if (!done) {
+    // no library shutdown in an atexit handler (before any other HDF5 call, or it has no effect):
+    // a file whose close failed (a full disk) stays open inside HDF5, and H5_term_library crashed
+    // closing it at exit (SIGSEGV in H5F__close_cb). The kernel closes the descriptors anyway;
+    // scratch files are closed properly (FileOptions::scratch).
+    H5dont_atexit();
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
     done = true;
   }
@@ -46,11 +56,13 @@ std::string hdf5_detail() {
   return detail;
 }
 
-[[noreturn]] void fail(const std::string& file, std::string_view operation, const std::string& object) {
+[[noreturn]] void fail(const std::string& file, std::string_view operation, const std::string& object,
+                       const std::string& system = "") {
   std::string message = "file " + file + ": " + std::string(operation);
   if (!object.empty()) message += " " + object;
   message += " failed";
-  const std::string detail = hdf5_detail();
+  std::string detail = hdf5_detail();
+  if (!system.empty()) detail += (detail.empty() ? "" : "; ") + system;
   if (!detail.empty()) message += ": " + detail;
   // HDF5 1.10 flock()s files: say what to do about it (io-and-reliability.md §2.2)
   if (detail.find("unable to lock file") != std::string::npos)
@@ -151,7 +163,11 @@ Handle::Handle(Hid id, Kind kind, std::string file, std::string path)
     : id_(id), kind_(kind), file_(std::move(file)), path_(std::move(path)) {}
 
 Handle::Handle(Handle&& other) noexcept
-    : id_(std::exchange(other.id_, -1)), kind_(other.kind_), file_(std::move(other.file_)), path_(std::move(other.path_)) {}
+    : id_(std::exchange(other.id_, -1)),
+      kind_(other.kind_),
+      scratch_(other.scratch_),
+      file_(std::move(other.file_)),
+      path_(std::move(other.path_)) {}
 
 Handle& Handle::operator=(Handle&& other) noexcept {
   if (this != &other) {
@@ -163,6 +179,7 @@ Handle& Handle::operator=(Handle&& other) noexcept {
     }
     id_ = std::exchange(other.id_, -1);
     kind_ = other.kind_;
+    scratch_ = other.scratch_;
     file_ = std::move(other.file_);
     path_ = std::move(other.path_);
   }
@@ -171,6 +188,25 @@ Handle& Handle::operator=(Handle&& other) noexcept {
 
 Handle::~Handle() {
   if (!valid()) return;
+  // a scratch file still open here was abandoned by an error: free its space first, so that
+  // HDF5 can flush what it still holds and really close it (retrying a failed H5Fclose crashes)
+  if (kind_ == Kind::kFile && scratch_) {
+    if (::truncate(file_.c_str(), 0) != 0) {
+      // nothing to free; the closes below may fail, and H5dont_atexit keeps the exit clean
+    }
+    // objects of the file that an error left open (a dataset whose close could not flush its
+    // chunks) would keep the file open: close them too
+    const ssize_t n = H5Fget_obj_count(id_, H5F_OBJ_DATASET | H5F_OBJ_GROUP | H5F_OBJ_DATATYPE | H5F_OBJ_ATTR);
+    if (n > 0) {
+      std::vector<hid_t> ids(static_cast<size_t>(n));
+      const ssize_t got = H5Fget_obj_ids(id_, H5F_OBJ_DATASET | H5F_OBJ_GROUP | H5F_OBJ_DATATYPE | H5F_OBJ_ATTR, ids.size(), ids.data());
+      for (ssize_t k = 0; k < got; ++k) {
+        if (H5Iget_type(ids[static_cast<size_t>(k)]) == H5I_ATTR) H5Aclose(ids[static_cast<size_t>(k)]);
+        else H5Oclose(ids[static_cast<size_t>(k)]);
+      }
+    }
+    H5Eclear2(H5E_DEFAULT);
+  }
   try {
     close();
   } catch (const Error&) {
@@ -179,6 +215,9 @@ Handle::~Handle() {
 
 void Handle::close() {
   if (!valid()) return;
+  // a scratch file is flushed before it is closed: a full disk fails the flush, which leaves the
+  // file open and intact for the destructor's discard, instead of a half-done H5Fclose
+  if (kind_ == Kind::kFile && scratch_) ok(H5Fflush(id_, H5F_SCOPE_LOCAL), file_, "flush", path_);
   const hid_t id = std::exchange(id_, -1);
   herr_t status = 0;
   switch (kind_) {
@@ -660,10 +699,37 @@ File File::create(const std::string& path, const FileOptions& options) {
     H5Pclose(fcpl);
     fail(path, "set a user block of " + std::to_string(options.userblock) + " bytes for", "");
   }
+  errno = 0;
   const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl, fapl.id());
+  const int create_errno = errno;
   H5Pclose(fcpl);
+  // HDF5's message for a failed create may lack the system's reason (the first superblock write)
+  if (id < 0 && create_errno != 0)
+    fail(path, "create", "", std::string("errno = ") + std::to_string(create_errno) + ", " + std::strerror(create_errno));
   if (id < 0) fail(path, "create", "");
-  return File(id, Kind::kFile, path, "/");
+  File f(id, Kind::kFile, path, "/");
+  f.scratch_ = options.scratch;
+  return f;
+}
+
+std::vector<std::string> open_file_names() {
+  quiet();
+  std::vector<std::string> names;
+  const ssize_t n = H5Fget_obj_count(static_cast<hid_t>(H5F_OBJ_ALL), H5F_OBJ_FILE);
+  if (n <= 0) return names;
+  std::vector<hid_t> ids(static_cast<size_t>(n));
+  const ssize_t got = H5Fget_obj_ids(static_cast<hid_t>(H5F_OBJ_ALL), H5F_OBJ_FILE, ids.size(), ids.data());
+  for (ssize_t k = 0; k < got; ++k) {
+    char buf[4096] = {};
+    H5Fget_name(ids[static_cast<size_t>(k)], buf, sizeof buf);
+    names.emplace_back(buf);
+  }
+  return names;
+}
+
+long open_file_count() {
+  quiet();
+  return static_cast<long>(H5Fget_obj_count(static_cast<hid_t>(H5F_OBJ_ALL), H5F_OBJ_FILE));
 }
 
 File File::open_read(const std::string& path, const FileOptions& options) {

@@ -68,6 +68,7 @@ class Handle {
  protected:
   Hid id_ = -1;
   Kind kind_ = Kind::kPropertyList;
+  bool scratch_ = false;  // a file: truncate and close again when closing fails (FileOptions::scratch)
   std::string file_;
   std::string path_;
 };
@@ -197,6 +198,11 @@ struct FileOptions {
   // create only: bytes reserved at the start of the file, which HDF5 skips (0 or a power of two
   // >= 512). curio keeps the file's checksum there (io/checksum.hpp)
   Size userblock = 0;
+  // create only: a temporary file its writer removes when writing fails. When closing it fails
+  // (a full disk: HDF5 cannot flush its metadata and keeps the file open, and the library's exit
+  // handler later crashed closing it), the file is truncated to free its space and closed again,
+  // so that no handle outlives the error
+  bool scratch = false;
 };
 
 class File : public Location {
@@ -210,6 +216,12 @@ class File : public Location {
   // H5Fflush: metadata and raw data go to the OS (no fsync)
   void flush();
 };
+
+// HDF5 files this process has open (H5Fget_obj_count over all files): zero after every error
+// path of io/ has run
+long open_file_count();
+// their names (for messages and tests)
+std::vector<std::string> open_file_names();
 
 class Group : public Location {
  public:

@@ -9,9 +9,13 @@
 #include "io/commands.hpp"
 #include "io/study_mpi.hpp"
 
+#include <csignal>
 #include <cstring>
 
 int main(int argc, char** argv) {
+  // a file size limit (RLIMIT_FSIZE) then fails the write with EFBIG, reported like a full disk,
+  // instead of killing the process with SIGXFSZ halfway through a file
+  std::signal(SIGXFSZ, SIG_IGN);
   // `mpirun -np K curio study ...` (a build with MPI): every rank runs the study command
   const bool mpi = argc > 1 && std::strcmp(argv[1], "study") == 0 && curio::study_mpi_start(argc, argv);
   CLI::App app{"curio: vectorised MuJoCo simulation and off-policy RL on CPU cores"};

@@ -98,7 +98,9 @@ void write_snapshot_file(const ReplayBuffer& rb, const std::string& tmp, const R
   check_bool_field(tmp, "terminals", rb.terminated(), segments);
   check_bool_field(tmp, "timeouts", rb.truncated(), segments);
 
-  h5::File f = h5::File::create(tmp);
+  h5::FileOptions fo;
+  fo.scratch = true;  // removed by the caller when writing fails
+  h5::File f = h5::File::create(tmp, fo);
   h5::RootStamp stamp;
   stamp.format = std::string(kFormat);
   stamp.schema_version = kSchemaVersion;

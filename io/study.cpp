@@ -332,7 +332,9 @@ std::string write_study_report(const StudySpec& s) {
   const std::vector<StudyRun> runs = study_runs(s);
   const std::string h5_path = (fs::path(s.out) / "study.h5").string();
   const std::string tmp = h5_path + ".tmp";
-  h5::File f = h5::File::create(tmp);
+  h5::FileOptions fo;
+  fo.scratch = true;
+  h5::File f = h5::File::create(tmp, fo);
   h5::RootStamp stamp;
   stamp.format = "curio.study";
   stamp.config = s.text;

@@ -155,8 +155,31 @@ struct RunDriver {
     }
   }
 
-  // train to the budget or to a signal; checkpoints every interval, at the end and on a stop
+  // train to the budget or to a signal; checkpoints every interval, at the end and on a stop. A
+  // file that cannot be written because of the storage (full, read-only, over a size limit) ends
+  // the run with one line naming the file, the problem, the free space, the newest intact
+  // checkpoint and how to continue
   void run(Trainer& trainer) {
+    try {
+      run_loop(trainer);
+    } catch (const std::exception& e) {
+      const std::string problem = storage_problem(e.what());
+      const std::string text = e.what();
+      if (problem.empty() || text.starts_with("checkpoint ")) throw;  // checkpoints say it themselves
+      std::string file = text.starts_with("file ") ? text.substr(5, text.find(':') - 5) : std::string("a file of the run");
+      std::error_code ec;
+      const auto space = std::filesystem::space(dir, ec);
+      char free_text[64] = "";
+      if (!ec) std::snprintf(free_text, sizeof free_text, " (%.1f MiB free)", static_cast<double>(space.available) / (1024.0 * 1024.0));
+      const std::vector<std::string> intact = CheckpointDir(dir.string(), outputs.checkpoint_keep).candidates();
+      throw Error("could not write " + file + ": " + problem + free_text +
+                  (intact.empty() ? std::string("; the run has no checkpoint yet")
+                                  : "; the newest intact checkpoint is " + intact.front()) +
+                  "; once the problem is fixed, `curio resume " + dir.string() + "` continues the run");
+    }
+  }
+
+  void run_loop(Trainer& trainer) {
     // HDF5 reads HDF5_USE_FILE_LOCKING at every file open: the one switch for all of the run's files
     if (outputs.file_locking != "auto") ::setenv("HDF5_USE_FILE_LOCKING", outputs.file_locking == "on" ? "TRUE" : "FALSE", 1);
     checkpoints.emplace(dir.string(), outputs.checkpoint_keep);

@@ -2,7 +2,10 @@
 // kind of bad file is rejected with a message naming the file and the problem, without a crash.
 #include <doctest/doctest.h>
 
+#include <sys/resource.h>
 #include <unistd.h>
+
+#include <csignal>
 
 #include <cmath>
 #include <filesystem>
@@ -15,7 +18,9 @@
 #include "algorithms/trainer.hpp"
 #include "engine/error.hpp"
 #include "envs/registry.hpp"
+#include "io/agent_file.hpp"
 #include "io/checkpoint.hpp"
+#include "io/replay_file.hpp"
 #include "io/checksum.hpp"
 #include "io/hdf5.hpp"
 
@@ -288,4 +293,94 @@ TEST_CASE("bad checkpoint files are rejected with the file and the problem named
     CHECK(probe_file(p) == FileKind::kHdf5);
     CHECK(load_error(p).find("no valid curio seal") != std::string::npos);
   }
+}
+
+namespace {
+// RLIMIT_FSIZE for the scope of one test (SIGXFSZ ignored, so a write past it fails with EFBIG
+// like a full disk does with ENOSPC, instead of killing the process): faults without root
+struct FileSizeLimit {
+  rlimit old{};
+  void (*old_handler)(int);
+  explicit FileSizeLimit(rlim_t bytes) {
+    old_handler = std::signal(SIGXFSZ, SIG_IGN);
+    getrlimit(RLIMIT_FSIZE, &old);
+    rlimit lim = old;
+    lim.rlim_cur = bytes;
+    setrlimit(RLIMIT_FSIZE, &lim);
+  }
+  ~FileSizeLimit() {
+    setrlimit(RLIMIT_FSIZE, &old);
+    std::signal(SIGXFSZ, old_handler);
+  }
+};
+}  // namespace
+
+TEST_CASE("a write past the file size limit fails cleanly: named, and nothing is left behind") {
+  Trainer t(small("Hopper-v4", "sac-bonus"), make_task("Hopper-v4"));
+  const auto rows = run_to(t, 300);
+  const fs::path dir = scratch("limited");
+  fs::create_directories(dir / "checkpoints");
+  // a file written under a limit either fails with the storage named and leaves no file, or is
+  // complete; three limits fail the writers in different places (creation, data, metadata)
+  const auto clean = [&](const std::string& error, const fs::path& file) {
+    if (error.empty()) return fs::exists(file);
+    CHECK_MESSAGE(storage_problem(error) == "file size limit exceeded", error);
+    return !fs::exists(file);
+  };
+  for (rlim_t limit : {rlim_t{4096}, rlim_t{100000}, rlim_t{600000}}) {
+    CAPTURE(limit);
+    std::string checkpoint_error, policy_error, snapshot_error;
+    {
+      const FileSizeLimit guard(limit);
+      checkpoint_error = error_of([&] { CheckpointDir(dir.string(), 3).publish(t, kConfig, rows); });
+      policy_error = error_of([&] { save_agent(t.agent(), (dir / "policy.h5").string(), kConfig, "Hopper-v4"); });
+      ReplaySnapshotInfo info;
+      info.env_id = "Hopper-v4";
+      info.algo = "sac-bonus";
+      snapshot_error = error_of([&] { write_replay_snapshot(t.replay(), (dir / "replay.h5").string(), info); });
+    }
+    // the checkpoint (about 0.8 MB) fails under every limit, with the whole story in one line
+    CHECK(contains(checkpoint_error, "could not be written: file size limit exceeded"));
+    CHECK(contains(checkpoint_error, "the run has no checkpoint yet"));
+    CHECK(contains(checkpoint_error, "`curio resume " + dir.string() + "` continues"));
+    CHECK(clean(policy_error, dir / "policy.h5"));
+    CHECK(clean(snapshot_error, dir / "replay.h5"));
+    for (const auto& e : fs::recursive_directory_iterator(dir))
+      CHECK_MESSAGE(e.path().string().find(".tmp") == std::string::npos, e.path().string());
+    fs::remove(dir / "policy.h5");
+    fs::remove(dir / "replay.h5");
+  }
+  // without the limit the checkpoint is written; a later failure names it as the intact one
+  CheckpointDir(dir.string(), 3).publish(t, kConfig, rows);
+  run_to(t, 400);
+  std::string err;
+  {
+    const FileSizeLimit guard(100000);
+    err = error_of([&] { CheckpointDir(dir.string(), 3).publish(t, kConfig, rows); });
+  }
+  CHECK(contains(err, "the newest intact checkpoint is " + (dir / "checkpoints" / "ckpt-000000000300.h5").string()));
+  // (past a file size limit HDF5 1.10 cannot write a file's metadata at all, and keeps the handle
+  // of such a scratch file; the full-disk test below frees the space and checks the handle count)
+  fs::remove_all(dir);
+}
+
+TEST_CASE("a full disk (a small tmpfs, where this process may mount one): the same, and HDF5 holds no file open") {
+  const fs::path mnt = scratch("tmpfs");
+  fs::create_directories(mnt);
+  if (std::system(("mount -t tmpfs -o size=400k tmpfs " + mnt.string() + " 2>/dev/null").c_str()) != 0) {
+    MESSAGE("mounting a tmpfs is not allowed here; the RLIMIT_FSIZE test above covers the error paths");
+    return;
+  }
+  Trainer t(small("Hopper-v4", "sac-bonus"), make_task("Hopper-v4"));
+  const auto rows = run_to(t, 300);
+  fs::create_directories(mnt / "run" / "checkpoints");
+  const long open_before = h5::open_file_count();  // (the file size limit test may leave some)
+  const std::string checkpoint_error = error_of([&] { CheckpointDir((mnt / "run").string(), 3).publish(t, kConfig, rows); });
+  const std::string policy_error = error_of([&] { save_agent(t.agent(), (mnt / "run" / "policy.h5").string(), kConfig, "Hopper-v4"); });
+  CHECK(contains(checkpoint_error, "could not be written: no space left on device"));
+  CHECK(storage_problem(policy_error) == "no space left on device");
+  CHECK(h5::open_file_count() == open_before);
+  for (const auto& e : fs::recursive_directory_iterator(mnt)) CHECK_MESSAGE(!e.is_regular_file(), e.path().string());
+  CHECK(std::system(("umount " + mnt.string()).c_str()) == 0);
+  fs::remove_all(mnt);
 }

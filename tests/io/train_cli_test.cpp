@@ -163,3 +163,22 @@ TEST_CASE("SIGINT stops a run cleanly with its files written") {
   CHECK(r.code == 0);
   fs::remove_all(dir);
 }
+
+TEST_CASE("storage faults end a run with one line and an exit code, never a signal; the run resumes") {
+  const fs::path dir = fresh_dir("fsize");
+  // a 300 KiB file size limit: curves.h5 outgrows it first
+  const std::string train = std::string(CURIO_BINARY) + " train --env Pendulum-v1 --steps 2000 --out " + dir.string() +
+                            kQuick + " --set checkpoint.interval=1000 --set algo.hidden=[64,64]";
+  Result r = curio::test::run_command("ulimit -f 300; " + train);
+  INFO(r.out);
+  CHECK(r.code == 2);
+  CHECK(r.out.find("could not write " + (dir / "curves.h5").string() + ": file size limit exceeded") != std::string::npos);
+  CHECK(r.out.find("the run has no checkpoint yet") != std::string::npos);
+  CHECK(r.out.find("curio resume " + dir.string()) != std::string::npos);
+  CHECK(r.out.find("errno") == std::string::npos);  // HDF5's dump is not the message
+  // with the limit gone, the same run continues (from step 0: it had no checkpoint yet)
+  r = run("resume " + dir.string());
+  CHECK(r.code == 0);
+  CHECK(fs::exists(dir / "checkpoints" / "ckpt-000000002000.h5"));
+  fs::remove_all(dir);
+}
