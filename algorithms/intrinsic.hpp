@@ -11,9 +11,9 @@
 //  1. The observation statistics come from every behaviour state added to the replay buffer,
 //     the warm-up's random actions included (Burda et al. estimate theirs from random-agent steps).
 //  2. Rewards are recomputed from the current model on each mini-batch at update time, never
-//     stored (a stale early novelty would be replayed for ever; method.md §2.5 row 9).
+//     stored (a stale early novelty would be replayed for ever; docs/method.md §2).
 //  3. The reward's running std is over the per-transition z of recent mini-batches, older ones
-//     down-weighted by intrinsic.reward_decay per batch (method.md §3.5; RND divides by the std of
+//     down-weighted by intrinsic.reward_decay per batch (docs/method.md §2; RND divides by the std of
 //     intrinsic returns). Measured on MountainCarContinuous: with all batches weighted alike the
 //     std stays at the scale of the first, untrained batches (0.06) while z falls to 1e-5 within
 //     2000 updates, and the bonus vanishes (mean z~ 1.4e-4); with 0.999, 0.035 and 2.5e-4 still.

@@ -1,4 +1,4 @@
-// SAC with an intrinsic-reward bonus: the trivial curiosity baseline (method.md §3; e.g. Burda et
+// SAC with an intrinsic-reward bonus: the trivial curiosity baseline (docs/method.md §3; e.g. Burda et
 // al. 2018 mix intrinsic and extrinsic rewards the same way). Training is exactly SAC on
 //
 //   r' = r + lambda z~(s, a, s')

@@ -1,6 +1,6 @@
 #pragma once
 // State visitation of the behaviour policy: a 2-D histogram of two observation dimensions of every
-// behaviour state added to the replay buffer (the paper's missing figure; method.md §5), with the
+// behaviour state added to the replay buffer (the paper's missing figure; docs/method.md §5), with the
 // summary numbers logged under explore/:
 //   coverage         fraction of the bins x bins cells visited at least once
 //   entropy          -sum p log p of the normalised histogram (nats; log(bins^2) when uniform)
