@@ -1,0 +1,124 @@
+// One SAC update against an independent reference: scripts/sac_reference.py recomputes it in
+// numpy (float64) from the documented equations (CleanRL's losses, Adam, Polyak) on the same
+// networks, mini-batch and noise, and compares every parameter and loss. The case is written in
+// double precision, so agreement is to rounding (1e-9 relative), and with 1 and 4 shards.
+#include <doctest/doctest.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "engine/nn/sac_update.hpp"
+#include "io/hdf5.hpp"
+#include "support/io_support.hpp"
+
+using namespace curio;
+using namespace curio::nn;
+namespace fs = std::filesystem;
+
+namespace {
+
+Matrix<double> random(int rows, int cols, std::uint64_t seed, double lo, double hi, bool normal = false) {
+  Rng rng(seed, StreamPurpose::kLearner, 5);
+  Matrix<double> m(rows, cols);
+  for (Index j = 0; j < cols; ++j)
+    for (Index i = 0; i < rows; ++i) m(i, j) = normal ? rng.normal() : rng.uniform(lo, hi);
+  return m;
+}
+
+// a (dim x B) column-major matrix is the (B, dim) row-major array the file holds
+std::vector<double> rows_of(const Matrix<double>& m) { return std::vector<double>(m.data(), m.data() + m.size()); }
+
+void write_nets(h5::File& f, const std::string& group, SacState<double>& st) {
+  f.create_group(group);
+  for (const char* net : {"actor", "qf1", "qf2", "qf1_target", "qf2_target"}) f.create_group(group + "/" + net);
+  st.visit(
+      [&](const std::string& name, TensorRef<double> t) {
+        if (name.find("_adam") != std::string::npos) return;
+        std::vector<double> rm(static_cast<size_t>(t.rows * t.cols));
+        copy_to_row_major(t, rm.data());
+        if (name == "log_alpha") f.write<double>(group + "/log_alpha", rm, {1});
+        else if (t.cols == 1) f.write<double>(group + "/" + name, rm, {static_cast<h5::Size>(t.rows)});
+        else f.write<double>(group + "/" + name, rm, {static_cast<h5::Size>(t.rows), static_cast<h5::Size>(t.cols)});
+      },
+      [](const std::string&, std::int64_t&) {});
+}
+
+}  // namespace
+
+TEST_CASE("one SAC update equals an independent numpy reference of the same losses and steps") {
+  for (int shards : {1, 4}) {
+    CAPTURE(shards);
+    SacParams p;
+    p.obs_dim = 5;
+    p.act_dim = 3;
+    p.hidden = {16, 12};
+    p.batch_size = 32;
+    p.n_shards = shards;
+    p.action_low = {-2.0, -1.0, 0.0};
+    p.action_high = {2.0, 1.0, 0.5};
+    p.alpha = 0.3;  // log alpha starts at log 0.3
+    const int B = p.batch_size;
+    SacState<double> st = sac_init<double>(p, 9);
+    SacWorkspace<double> ws(p);
+    const Matrix<double> obs = random(5, B, 1, 0, 0, true), next_obs = random(5, B, 2, 0, 0, true);
+    Matrix<double> actions = random(3, B, 3, -1, 1), rewards = random(1, B, 4, -1, 1), dones = Matrix<double>::Zero(1, B);
+    for (int j = 0; j < 3; ++j) actions(0, j) *= 2;
+    dones(0, 5) = dones(0, 17) = 1;
+    const Matrix<double> noise_next = random(3, B, 5, 0, 0, true), noise_pi = random(3, B, 6, 0, 0, true);
+
+    const fs::path path = fs::temp_directory_path() / ("curio_sac_reference_" + std::to_string(getpid()) + ".h5");
+    h5::File f = h5::File::create(path.string());
+    f.write_real_attr("gamma", p.gamma);
+    f.write_real_attr("tau", p.tau);
+    f.write_real_attr("q_lr", p.q_lr);
+    f.write_real_attr("policy_lr", p.policy_lr);
+    f.write_real_attr("target_entropy", -static_cast<double>(p.act_dim));
+    f.write_real_attr("adam_beta1", p.adam_beta1);
+    f.write_real_attr("adam_beta2", p.adam_beta2);
+    f.write_real_attr("adam_eps", p.adam_eps);
+    std::vector<double> scale, bias;
+    for (int i = 0; i < 3; ++i) {
+      scale.push_back((p.action_high[i] - p.action_low[i]) / 2);
+      bias.push_back((p.action_high[i] + p.action_low[i]) / 2);
+    }
+    f.write<double>("scale", scale, {3});
+    f.write<double>("bias", bias, {3});
+    const auto put = [&](const char* name, const Matrix<double>& m) {
+      if (m.rows() == 1) f.write<double>(name, rows_of(m), {static_cast<h5::Size>(B)});
+      else f.write<double>(name, rows_of(m), {static_cast<h5::Size>(B), static_cast<h5::Size>(m.rows())});
+    };
+    put("obs", obs);
+    put("actions", actions);
+    put("rewards", rewards);
+    put("next_obs", next_obs);
+    put("dones", dones);
+    put("noise_next", noise_next);
+    put("noise_pi", noise_pi);
+    write_nets(f, "before", st);
+
+    SacMetrics m;
+    const SacBatch<double> batch{cview(obs), cview(actions), cview(rewards), cview(next_obs), cview(dones), cview(noise_next), cview(noise_pi)};
+    sac_update(p, st, ws, batch, m);
+    REQUIRE(m.actor_updated);
+    write_nets(f, "after", st);
+    {
+      h5::Group metrics = f.create_group("metrics");
+      metrics.write_real_attr("qf1_loss", m.qf1_loss);
+      metrics.write_real_attr("qf2_loss", m.qf2_loss);
+      metrics.write_real_attr("actor_loss", m.actor_loss);
+      metrics.write_real_attr("alpha_loss", m.alpha_loss);
+    }
+    f.close();
+
+    const auto r = curio::test::run_command("/usr/bin/python3 " + std::string(CURIO_SOURCE_DIR) + "/scripts/sac_reference.py " +
+                                            path.string());
+    INFO(r.out);
+    MESSAGE(r.out);  // the largest difference: 4.5e-16 when written
+    CHECK(r.code == 0);
+    CHECK(curio::test::contains(r.out, "largest relative difference"));
+    fs::remove(path);
+  }
+}
