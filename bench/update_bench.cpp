@@ -6,6 +6,9 @@
 //   gemm_peak_gflops   one 1024^3 float product (Eigen, 1 thread), the per-core reference
 //   mlp_gflops         one critic's forward + backward alone at the same batch, 1 thread
 //   peak_ratio         gflops / (threads x gemm_peak_gflops)
+//   updates_per_s_replay  the training-like form (with --replay N): every update gathers a fresh
+//                      mini-batch from a replay buffer of N random transitions (1M: far beyond
+//                      the caches), as training does, instead of cycling 8 cache-resident tables
 //   with --baseline B:  baseline_updates_per_s (algorithm B on the same data and threads) and
 //                       cost_ratio = baseline_updates_per_s / updates_per_s (how many B updates one
 //                       update of --algo costs)
@@ -25,6 +28,7 @@
 
 #include "bench/bench.hpp"
 #include "algorithms/registry.hpp"
+#include "engine/replay.hpp"
 #include "engine/nn/mlp.hpp"
 #include "engine/nn/threads.hpp"
 #include "engine/parallel.hpp"
@@ -47,6 +51,7 @@ struct UpdateBenchOptions {
   int rounds = 5;
   std::uint64_t seed = 0;
   std::string baseline;  // empty: none
+  std::int64_t replay = 0;  // 0: no training-like form
 };
 
 double median(std::vector<double> v) {
@@ -163,6 +168,25 @@ void run_one(const UpdateBenchOptions& o, const std::vector<int>& hidden, int n_
     long n_updates = 0, n_base = 0;
     // one update on the next table of data; the update draws its own noise, as in training
     const auto update = [&] { agent->update(tab[static_cast<size_t>(n_updates++ % kTables)], rng); };
+    // the training-like form: a fresh mini-batch gathered from a large replay buffer per update
+    std::unique_ptr<ReplayBuffer> rb;
+    MiniBatch gathered;
+    std::vector<double> replay_rates;
+    if (o.replay > 0) {
+      rb = std::make_unique<ReplayBuffer>(o.replay, o.obs_dim, o.act_dim, o.seed);
+      auto f = rb->mutable_fields();
+      Rng fill(o.seed, StreamPurpose::kLearner, 3);
+      for (float& x : f.obs) x = static_cast<float>(fill.normal());
+      for (float& x : f.next_obs) x = static_cast<float>(fill.normal());
+      for (float& x : f.action) x = static_cast<float>(fill.uniform(-1, 1));
+      for (float& x : f.reward) x = static_cast<float>(fill.uniform(-1, 1));
+      rb->set_extent(o.replay, 0);
+      gathered.resize(o.batch, o.obs_dim, o.act_dim);
+    }
+    const auto replay_update = [&] {
+      rb->sample(gathered);
+      agent->update(gathered, rng);
+    };
     const auto base_update = [&] { base->update(tab[static_cast<size_t>(n_base++ % kTables)], base_rng); };
     for (int r = 0; r < o.rounds; ++r) {
       nn::set_threads(1);
@@ -173,6 +197,7 @@ void run_one(const UpdateBenchOptions& o, const std::vector<int>& hidden, int n_
       if (base && r % 2 == 0) base_rates.push_back(rate(slice / 2, base_update));
       rates.push_back(rate(slice / 2, update));
       if (base && r % 2 == 1) base_rates.push_back(rate(slice / 2, base_update));
+      if (rb) replay_rates.push_back(rate(slice / 2, replay_update));
     }
     double qf1_loss = std::nan("");
     for (const Metric& m : agent->metrics())
@@ -183,12 +208,18 @@ void run_one(const UpdateBenchOptions& o, const std::vector<int>& hidden, int n_
     std::string widths;
     for (size_t i = 0; i < hidden.size(); ++i) widths += (i ? "," : "") + std::to_string(hidden[i]);
     std::string baseline_json;
+    if (rb) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "\"replay\":%lld,\"updates_per_s_replay\":%.2f,", static_cast<long long>(o.replay),
+                    median(replay_rates));
+      baseline_json += buf;
+    }
     if (base) {
       const double b = median(base_rates);
       char buf[160];
       std::snprintf(buf, sizeof buf, "\"baseline\":\"%s\",\"baseline_updates_per_s\":%.2f,\"cost_ratio\":%.4f,",
                     o.baseline.c_str(), b, b / updates_per_s);
-      baseline_json = buf;
+      baseline_json += buf;
     }
     std::printf(
         "{\"bench\":\"update\",\"algo\":\"%s\",\"obs_dim\":%d,\"act_dim\":%d,\"hidden\":[%s],\"batch\":%d,"
@@ -227,6 +258,8 @@ void add_update_bench_command(CLI::App& bench) {
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--seed", o->seed, "seed")->capture_default_str();
+  cmd->add_option("--replay", o->replay, "also the training-like form: mini-batches gathered from a buffer of N transitions")
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 32));
   cmd->add_option("--baseline", o->baseline, "also measure this algorithm in alternating rounds and report cost_ratio")
       ->check(CLI::IsMember(algorithm_names()));
   cmd->callback([o] {
