@@ -3,7 +3,11 @@
 // number of bytes with plain write() + fsync() and read(), measured in the same run, alternating.
 // Loads are measured twice: with the file in the page cache (just written) and cold (its pages
 // dropped with posix_fadvise(DONTNEED) after fsync, for the checkpoint and the baseline alike).
-// Both loads fill new memory: the checkpoint a freshly built trainer, the baseline a new buffer.
+// Like with like: the checkpoint loads into a freshly built trainer, whose replay buffer its
+// constructor zero-fills (the pages are touched before the load), so the baseline reads into a
+// buffer touched the same way outside the timing. (An earlier "new memory" mode read the baseline
+// into untouched memory, which charged it the page faults the trainer had already paid, and
+// flattered the checkpoint: ratios 0.58 / 0.62 against 1.30-1.48 like with like.)
 #include <CLI/CLI.hpp>
 #include <fcntl.h>
 #include <unistd.h>
@@ -69,11 +73,10 @@ double plain_write(const std::string& path, const std::vector<char>& src, std::u
   return now_seconds() - t0;
 }
 
-// the baseline: read() the file into new memory (as a resumed process loads into new memory: a
-// checkpoint is restored into a freshly built trainer, whose pages the load touches first)
-double plain_read(const std::string& path, std::uint64_t bytes, bool touched) {
-  std::unique_ptr<char[]> fresh(new char[bytes]);  // uninitialised: pages not yet touched
-  if (touched) std::fill_n(fresh.get(), bytes, char{0});
+// the baseline: read() the file into memory touched beforehand, as the trainer's is
+double plain_read(const std::string& path, std::uint64_t bytes) {
+  std::unique_ptr<char[]> fresh(new char[bytes]);
+  std::fill_n(fresh.get(), bytes, char{0});  // outside the timing
   const std::span<char> dst(fresh.get(), bytes);
   const double t0 = now_seconds();
   const int fd = ::open(path.c_str(), O_RDONLY);
@@ -113,7 +116,7 @@ void run(const CheckpointBenchOptions& o) {
   const std::string ck = (fs::path(o.dir) / "bench-ckpt.h5").string();
   const std::string raw = (fs::path(o.dir) / "bench-raw.bin").string();
   const std::string config = "# bench\n";
-  std::vector<double> w_ck, w_raw, l_ck_hot, l_raw_hot, l_ck_touch, l_raw_touch, l_ck_cold, l_raw_cold;
+  std::vector<double> w_ck, w_raw, l_ck_hot, l_raw_hot, l_ck_cold, l_raw_cold;
   std::uint64_t bytes = 0;
   std::vector<char> src;
   for (int rep = 0; rep < o.repeats; ++rep) {
@@ -129,35 +132,23 @@ void run(const CheckpointBenchOptions& o) {
       for (std::size_t i = 0; i < src.size(); i += 8) src[i] = static_cast<char>(r.next());
     }
     if (rep % 2 == 0) w_raw.push_back(plain_write(raw, src, bytes));
-    // loads: hot (just written) into new memory, hot into memory already touched (page faults
-    // excluded: the pure I/O path), then cold into new memory
-    for (int mode = 0; mode < 3; ++mode) {
-      const bool touched = mode == 1, cold = mode == 2;
+    // loads: hot (just written), then cold; both into touched memory
+    for (int mode = 0; mode < 2; ++mode) {
+      const bool cold = mode == 1;
       if (cold) {
         drop_cache(ck);
         drop_cache(raw);
       }
-      auto fresh = std::make_unique<Trainer>(c, task);  // allocation outside the timing
-      if (touched) {
-        auto m = fresh->replay().mutable_fields();
-        std::fill(m.obs.begin(), m.obs.end(), 0.f);
-        std::fill(m.next_obs.begin(), m.next_obs.end(), 0.f);
-        std::fill(m.action.begin(), m.action.end(), 0.f);
-        std::fill(m.reward.begin(), m.reward.end(), 0.f);
-        std::fill(m.terminated.begin(), m.terminated.end(), 0);
-        std::fill(m.truncated.begin(), m.truncated.end(), 0);
-        std::fill(m.env_index.begin(), m.env_index.end(), 0);
-        std::fill(m.episode_id.begin(), m.episode_id.end(), 0);
-      }
+      auto fresh = std::make_unique<Trainer>(c, task);  // allocation (and zero-fill) outside the timing
       // the order alternates between repeats (this VM's page cache favours whichever read of a
       // pair comes first or second by up to 15x, so a fixed order would bias the ratio)
       auto ckpt_load = [&] {
         const double s = now_seconds();
         read_checkpoint(ck, *fresh, config);
-        (mode == 0 ? l_ck_hot : mode == 1 ? l_ck_touch : l_ck_cold).push_back(now_seconds() - s);
+        (cold ? l_ck_cold : l_ck_hot).push_back(now_seconds() - s);
       };
       auto raw_load = [&] {
-        (mode == 0 ? l_raw_hot : mode == 1 ? l_raw_touch : l_raw_cold).push_back(plain_read(raw, bytes, touched));
+        (cold ? l_raw_cold : l_raw_hot).push_back(plain_read(raw, bytes));
       };
       if (rep % 2 == 0) {
         ckpt_load();
@@ -171,15 +162,14 @@ void run(const CheckpointBenchOptions& o) {
   if (!o.keep) fs::remove(ck);
   fs::remove(raw);
   const double wc = median(w_ck), wr = median(w_raw), lch = median(l_ck_hot), lrh = median(l_raw_hot),
-               lcc = median(l_ck_cold), lrc = median(l_raw_cold), lct = median(l_ck_touch), lrt = median(l_raw_touch);
+               lcc = median(l_ck_cold), lrc = median(l_raw_cold);
   std::printf(
       "{\"bench\":\"checkpoint\",\"env\":\"%s\",\"algo\":\"%s\",\"transitions\":%lld,\"file_bytes\":%llu,\"repeats\":%d,"
       "\"write_s\":%.4f,\"plain_write_fsync_s\":%.4f,\"write_ratio\":%.3f,"
       "\"load_hot_s\":%.4f,\"plain_read_hot_s\":%.4f,\"load_hot_ratio\":%.3f,"
-      "\"load_hot_touched_s\":%.4f,\"plain_read_hot_touched_s\":%.4f,\"load_hot_touched_ratio\":%.3f,"
       "\"load_cold_s\":%.4f,\"plain_read_cold_s\":%.4f,\"load_cold_ratio\":%.3f,%s}\n",
       o.env.c_str(), o.algo.c_str(), static_cast<long long>(o.transitions), static_cast<unsigned long long>(bytes),
-      o.repeats, wc, wr, wc / wr, lch, lrh, lch / lrh, lct, lrt, lct / lrt, lcc, lrc, lcc / lrc, bench_context_json().c_str());
+      o.repeats, wc, wr, wc / wr, lch, lrh, lch / lrh, lcc, lrc, lcc / lrc, bench_context_json().c_str());
   std::fflush(stdout);
 }
 
