@@ -51,7 +51,9 @@ struct Metric {
 
 // the agent's state, typed as a checkpoint stores it: float tensors (column-major rows x cols in
 // memory), int64 counters, RNG streams (four uint64 words) and double statistics (running means
-// and variances, which must round-trip bit for bit). Each callback may be empty.
+// and variances, which must round-trip bit for bit). Each callback may be empty. The references
+// handed out stay valid until the agent is next used: a checkpoint collects them all, reads the
+// file, checks it, and only then writes through them.
 struct StateVisitor {
   std::function<void(const std::string& name, float* data, std::int64_t rows, std::int64_t cols)> tensor;
   std::function<void(const std::string& name, std::int64_t& value)> counter;

@@ -9,6 +9,7 @@ const AlgorithmEntry& sac_algorithm();
 const AlgorithmEntry& td3_algorithm();
 const AlgorithmEntry& sac_bonus_algorithm();
 const AlgorithmEntry& oac_algorithm();
+const AlgorithmEntry& cae_sac_algorithm();
 
 const std::vector<const AlgorithmEntry*>& algorithms() {
   static const std::vector<const AlgorithmEntry*> list{
@@ -16,6 +17,7 @@ const std::vector<const AlgorithmEntry*>& algorithms() {
       &td3_algorithm(),
       &sac_bonus_algorithm(),
       &oac_algorithm(),
+      &cae_sac_algorithm(),
   };
   return list;
 }

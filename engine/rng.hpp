@@ -57,6 +57,8 @@ class Rng {
 
   const RngState& state() const { return state_; }
   void set_state(const RngState& s) { state_ = s; }
+  // the state in place, for state visitors that read or restore it later (checkpoints)
+  RngState& mutable_state() { return state_; }
 
  private:
   static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }

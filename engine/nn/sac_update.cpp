@@ -164,6 +164,7 @@ void actor_backward(const SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S
   UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
   TanhGaussianCache<S>& head = ws.heads_pi[static_cast<size_t>(s)];
   head.g_action = sh.dq_da[0] + sh.dq_da[1];
+  sh.extra_loss = b.actor_extra ? (*b.actor_extra)(s, sh.col0, sh.cols, head) : 0.0;
   tanh_gaussian_backward(ws.squash, head);
   mlp_backward(st.actor, cols(b.obs, sh.col0, sh.cols), ws.actor_pi[static_cast<size_t>(s)], cview(head.grad_raw),
                sh.grad_actor.data(), false);
@@ -381,10 +382,11 @@ void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const 
   }
   m.qf_loss = 0.5 * (m.qf1_loss + m.qf2_loss);
   if (m.actor_updated) {
-    m.actor_loss = m.log_pi = m.alpha_loss = 0;
+    m.actor_loss = m.log_pi = m.alpha_loss = m.actor_extra = 0;
     for (const auto& sh : ws.shards) {
       m.actor_loss += sh.actor_loss;
       m.log_pi += sh.log_prob_sum;
+      m.actor_extra += sh.extra_loss;
       m.alpha_loss += sh.temperature_loss;
     }
     m.log_pi /= p.batch_size;

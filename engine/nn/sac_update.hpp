@@ -87,6 +87,12 @@ struct SacBatch {
   // draws the next update's ahead of time (NoiseAhead): on the second core at the end of a
   // two-lane update, in the background after a sharded one
   Rng* noise_rng = nullptr;
+  // when set, called for each shard s (columns [col0, col0 + cols)) of the actor step after the
+  // SAC actor loss, with the policy head at [s; a ~ pi(.|s)]: adds an extra loss term's gradients
+  // to the head's accumulators (g_mean, g_log_std, g_u) and returns the term's part of the loss
+  // (already divided by the batch size). Called concurrently for different shards: it must touch
+  // only that shard's data. (CAE's KL leash to the target policy.)
+  std::function<double(int shard, int col0, int cols, TanhGaussianCache<S>& head)>* actor_extra = nullptr;
 };
 
 struct SacMetrics {
@@ -97,6 +103,7 @@ struct SacMetrics {
   double alpha = 0;                       // temperature used in this update
   double alpha_loss = 0;
   double log_pi = 0;                      // mean log pi of the last actor step
+  double actor_extra = 0;                 // the extra actor term (SacBatch::actor_extra), if any
   bool actor_updated = false;
 };
 

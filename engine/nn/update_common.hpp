@@ -54,6 +54,7 @@ struct UpdateShard {
   double actor_loss = 0;
   double log_prob_sum = 0;                // sum over the shard of log pi (SAC)
   double temperature_loss = 0;
+  double extra_loss = 0;                  // an extra actor term's part (SAC's actor_extra hook)
 };
 
 // shard s covers columns [s B / n_shards, (s + 1) B / n_shards)

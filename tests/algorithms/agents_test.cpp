@@ -238,3 +238,57 @@ TEST_CASE("intrinsic model: a trained transition's reward falls; a novel state's
     CHECK(fresh > 10 * trained);
   }
 }
+
+TEST_CASE("cae-sac: the mixture draws the explorer with probability eta (binomial bound)") {
+  const TaskInfo task = small_task();
+  for (double eta : {0.1, 0.25, 0.5, 0.9}) {
+    CAPTURE(eta);
+    AgentConfig c = small_config("cae-sac");
+    c.settings.set("cae.eta", eta);
+    auto agent = make_agent(c, task, 3);
+    const int n = 4000;
+    const MiniBatch big = random_batch(task, n, 8);
+    std::vector<float> out(static_cast<size_t>(n) * task.act_dim);
+    Rng rng(12, StreamPurpose::kEnvSample, 0);
+    agent->act(big.obs, n, true, rng, out);
+    // the next update logs the explorer's share of the actions since the previous one
+    Rng learner(1, StreamPurpose::kLearner, 0);
+    agent->update(random_batch(task, c.batch_size, 4), learner);
+    double frac = -1;
+    for (const Metric& m : agent->metrics())
+      if (std::string(m.name) == "explore/explorer_fraction") frac = m.value;
+    const double sd = std::sqrt(eta * (1 - eta) / n);
+    CHECK(std::abs(frac - eta) < 4 * sd);
+    for (float x : out) CHECK((x >= -2.f && x <= 1.f));
+  }
+}
+
+TEST_CASE("cae-sac with eta = 0: the target policy and its training are SAC's, bit for bit") {
+  const TaskInfo task = small_task();
+  AgentConfig c = small_config("cae-sac");
+  c.settings.set("cae.eta", 0.0);
+  auto cae = make_agent(c, task, 7);
+  auto sac = make_agent(small_config("sac"), task, 7);
+  const MiniBatch batch = random_batch(task, 24, 9);
+  Rng r1(8, StreamPurpose::kLearner, 0), r2 = r1;
+  for (int u = 0; u < 5; ++u) {
+    cae->observe(batch.obs, 24);
+    cae->update(batch, r1);
+    sac->update(batch, r2);
+  }
+  for (bool explore : {false, true})
+    CHECK(same_bits(actions(*sac, batch.obs, 5, task.act_dim, explore), actions(*cae, batch.obs, 5, task.act_dim, explore)));
+  // the same eight train/ metrics, and the learner stream moved alike
+  for (size_t i = 0; i < 8; ++i) CHECK(sac->metrics()[i].value == cae->metrics()[i].value);
+  CHECK(r1.state() == r2.state());
+  // the explorer learnt: it acts differently from the target now
+  AgentConfig all = c;
+  all.settings.set("cae.eta", 1.0);
+  auto explorer_only = make_agent(all, task, 7);
+  copy_state(*cae, *explorer_only);
+  CHECK(!same_bits(actions(*sac, batch.obs, 5, task.act_dim, true), actions(*explorer_only, batch.obs, 5, task.act_dim, true)));
+  bool kl_logged = false;
+  for (const Metric& m : cae->metrics())
+    if (std::string(m.name) == "explore/kl") kl_logged = std::isfinite(m.value) && m.value >= 0;
+  CHECK(kl_logged);
+}

@@ -101,10 +101,11 @@ std::string load_error(const std::string& path, const std::string& env = "Hopper
 }  // namespace
 
 TEST_CASE("save, load into a fresh trainer, continue: the same state as the run left alone (every algorithm)") {
-  for (const char* algo : {"sac", "td3", "sac-bonus", "oac"}) {
+  for (const char* algo : {"sac", "td3", "sac-bonus", "oac", "cae-sac"}) {
     for (const char* env : {"Hopper-v4", "Pendulum-v1", "MountainCarContinuous-v0"}) {
-      CAPTURE(algo);
-      CAPTURE(env);
+      const std::string algo_name = algo, env_name = env;
+      CAPTURE(algo_name);
+      CAPTURE(env_name);
       Trainer straight(small(env, algo), make_task(env));
       auto rows_straight = run_to(straight, 600);
       const std::string a = scratch(std::string("straight_") + algo + env + ".h5").string();
