@@ -81,7 +81,7 @@ class IntrinsicModel {
   nn::Matrix<float> obs_, act_, next_obs_;  // (dim x batch_size) normalised inputs
   nn::Matrix<float> z_;                     // (1 x batch_size) per-transition error
   nn::Vector<float> grad_;                  // (n_params) summed over shards
-  mutable std::vector<float> shift_, scale_;  // (obs_dim) of the current statistics
+  std::vector<float> shift_, scale_;  // (obs_dim) of the current statistics
   double loss_ = 0, raw_mean_ = 0, scaled_mean_ = 0;
 };
 

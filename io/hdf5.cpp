@@ -712,21 +712,6 @@ File File::create(const std::string& path, const FileOptions& options) {
   return f;
 }
 
-std::vector<std::string> open_file_names() {
-  quiet();
-  std::vector<std::string> names;
-  const ssize_t n = H5Fget_obj_count(static_cast<hid_t>(H5F_OBJ_ALL), H5F_OBJ_FILE);
-  if (n <= 0) return names;
-  std::vector<hid_t> ids(static_cast<size_t>(n));
-  const ssize_t got = H5Fget_obj_ids(static_cast<hid_t>(H5F_OBJ_ALL), H5F_OBJ_FILE, ids.size(), ids.data());
-  for (ssize_t k = 0; k < got; ++k) {
-    char buf[4096] = {};
-    H5Fget_name(ids[static_cast<size_t>(k)], buf, sizeof buf);
-    names.emplace_back(buf);
-  }
-  return names;
-}
-
 long open_file_count() {
   quiet();
   return static_cast<long>(H5Fget_obj_count(static_cast<hid_t>(H5F_OBJ_ALL), H5F_OBJ_FILE));

@@ -220,8 +220,6 @@ class File : public Location {
 // HDF5 files this process has open (H5Fget_obj_count over all files): zero after every error
 // path of io/ has run
 long open_file_count();
-// their names (for messages and tests)
-std::vector<std::string> open_file_names();
 
 class Group : public Location {
  public:

@@ -125,14 +125,13 @@ void print_status(const StudySpec& s, const std::vector<StudyRun>& runs) {
 int run_local(const StudySpec& s, const std::vector<StudyRun>& runs, int jobs, int threads) {
   const std::string exe = self_exe();
   std::vector<size_t> pending;
-  std::int64_t total = 0, done_steps = 0;
+  std::int64_t total = 0;
   for (size_t k = 0; k < runs.size(); ++k) {
     const RunStatus st = run_status(runs[k], s.steps);
     total += s.steps;
-    if (st.state == RunState::kDone) done_steps += s.steps;
-    else if (st.state == RunState::kBusy)
+    if (st.state == RunState::kBusy)
       std::fprintf(stderr, "curio study: %s is being run by process %ld; skipped\n", runs[k].dir.c_str(), st.holder);
-    else pending.push_back(k);
+    else if (st.state != RunState::kDone) pending.push_back(k);
   }
   std::map<pid_t, size_t> running;
   int failed = 0, finished = 0;
@@ -196,7 +195,6 @@ int run_local(const StudySpec& s, const std::vector<StudyRun>& runs, int jobs, i
   if (tty) std::fputc('\n', stderr);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
-  (void)done_steps;
   return failed;
 }
 

@@ -70,12 +70,13 @@ std::string aggregates(const fs::path& h5) {
   return out;
 }
 
-// modification times of every run's policy.h5 (finished runs are never run again)
+// modification times of every finished run's final checkpoint (finished runs are never run
+// again). Not policy.h5: a run writes it at every evaluation, so a killed run may have one too.
 std::map<std::string, fs::file_time_type> finished(const fs::path& study) {
   std::map<std::string, fs::file_time_type> out;
   if (!fs::exists(study)) return out;
   for (const auto& e : fs::recursive_directory_iterator(study))
-    if (e.path().filename() == "policy.h5") out[e.path().string()] = fs::last_write_time(e.path());
+    if (e.path().filename() == "ckpt-000000000800.h5") out[e.path().string()] = fs::last_write_time(e.path());
   return out;
 }
 
