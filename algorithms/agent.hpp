@@ -3,6 +3,7 @@
 // update from a replay mini-batch, metrics under CleanRL/SB3 names, and a visitor over all
 // state (for checkpoints and tests). An agent does no I/O and allocates nothing after warm-up.
 // Agents are built through the registry (algorithms/registry.hpp), never named elsewhere.
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -61,6 +62,12 @@ struct StateVisitor {
   std::function<void(const std::string& name, double* data, std::int64_t n)> stats;
 };
 
+// what the training loop tells an agent when it acts for its envs, and what it hears back
+struct ActStep {
+  std::span<const std::int64_t> episode_id;  // (n) the episode each env's observation belongs to (per env slot)
+  std::span<std::uint8_t> source;            // (n) out: ReplaySource code of the policy that acted in each env
+};
+
 class Agent {
  public:
   virtual ~Agent() = default;
@@ -69,6 +76,13 @@ class Agent {
   // algorithm's exploration (SAC: sample the policy; TD3: Gaussian noise; OAC: the optimistic
   // shift) from rng; without explore, the deterministic target policy
   virtual void act(std::span<const float> obs, int n, bool explore, Rng& rng, std::span<float> out) = 0;
+  // the training loop's exploring actions for its n envs (env i in row i): act(explore = true),
+  // plus each env's episode (agents that choose a policy per episode) and, back, which policy
+  // acted (recorded in the replay buffer). Default: act() and ReplaySource::kPolicy everywhere
+  virtual void act_training(std::span<const float> obs, int n, Rng& rng, std::span<float> out, const ActStep& step) {
+    act(obs, n, true, rng, out);
+    std::fill(step.source.begin(), step.source.begin() + n, static_cast<std::uint8_t>(ReplaySource::kPolicy));
+  }
   // the behaviour states of the transitions about to be stored (n x obs_dim), warm-up included:
   // observation statistics of intrinsic models
   virtual void observe(std::span<const float> obs, int n) {

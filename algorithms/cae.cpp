@@ -8,7 +8,9 @@
 //               J(phi) = mean [ alpha_phi log pi_phi(a|s) - min_i Q_psi_i(s, a) + (1/beta) KL(s) ]
 //             KL(s) = KL(N_phi(.|s) || N_theta(.|s)) in closed form: the shared tanh bijection
 //             leaves the KL of the squashed policies equal to that of their Gaussians
-//   acting    each env's action from pi_phi with probability eta, else from pi_theta (per step)
+//   acting    each env's action from pi_phi with probability eta, else from pi_theta: drawn per
+//             step (cae.mixing = step, the paper) or once per episode (episode); the component
+//             that acted is recorded in the replay buffer (ReplaySource: 0 = pi_theta, 1 = pi_phi)
 //   evaluate  tanh(mu_theta(s)) scale + bias, as SAC
 //
 // Implementation details:
@@ -25,6 +27,17 @@
 //  5. z~ is the intrinsic model's (algorithms/intrinsic.hpp), recomputed on each mini-batch.
 //  6. explore/explorer_fraction: the explorer's share of the exploring actions taken since the
 //     previous update (those of a checkpoint's probe included).
+//  7. Per-episode mixing draws env i's component of episode k from the stream (seed, kEpisode,
+//     (i << 40) + k): a pure function of the seed and the episode, so the choice needs no state of
+//     its own, resumes exactly and does not depend on threads. act() without episode ids (the
+//     checkpoint probe, benchmarks) takes row j as episode 0 of env j.
+//  8. cae.kl = sample: the leash is the one-sample log-ratio log N_phi(u) - log N_theta(u) at the
+//     explorer's pre-tanh sample u (never atanh of an action): in the actor loss at the kernel's
+//     reparameterised sample, in the critic target at a sample of pi_phi(.|s') drawn from the
+//     explorer's stream (an unbiased estimate of KL(s'), independent of the kernel's a').
+//  9. cae.intrinsic = none sets z = 0: the mixture and the leash alone (the model is not trained).
+// 10. eta anneals linearly to cae.eta_end over cae.eta_anneal updates when that is > 0 (a function
+//     of the update count, which the checkpoint holds).
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -44,6 +57,15 @@ std::vector<ConfigKey> cae_keys() {
   keys.push_back(config_real("cae.beta", 1.0, 1e-6, 1e6, "CAE: the leash (1/beta) KL(pi_phi || pi_theta); larger beta = weaker leash"));
   keys.push_back(config_real("cae.alpha", 0.2, 0.0, 1e6, "CAE: the explorer's initial (or, without autotune, fixed) temperature"));
   keys.push_back(config_bool("cae.autotune", true, "CAE: learn the explorer's temperature towards the target entropy -|A|"));
+  keys.push_back(config_enum("cae.mixing", "step", {"step", "episode"},
+                             "CAE: draw the acting policy for every step (the paper) or once per episode and env"));
+  keys.push_back(config_enum("cae.kl", "closed", {"closed", "sample"},
+                             "CAE: the leash's KL in closed form (Gaussians) or as the one-sample log-ratio at the explorer's pre-tanh sample"));
+  keys.push_back(config_enum("cae.intrinsic", "model", {"model", "none"},
+                             "CAE: the explorer's reward: model = z~ of the intrinsic.* model, none = 0 (the mixture and the leash alone)"));
+  keys.push_back(config_real("cae.eta_end", 0.0, 0.0, 1.0, "CAE: eta at the end of the anneal (cae.eta_anneal > 0)"));
+  keys.push_back(config_int("cae.eta_anneal", 0, 0, 1000000000000LL,
+                            "CAE: updates over which eta falls linearly from cae.eta to cae.eta_end; 0 = constant eta"));
   return keys;
 }
 
@@ -52,7 +74,13 @@ class CaeSacAgent final : public SacAgent {
   CaeSacAgent(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed)
       : SacAgent("cae-sac", c, task, seed),
         eta_(c.settings.get_real("cae.eta")),
+        eta_end_(c.settings.get_real("cae.eta_end")),
+        eta_anneal_(c.settings.get_int("cae.eta_anneal")),
         inv_beta_(1.0 / c.settings.get_real("cae.beta")),
+        per_episode_(c.settings.get_string("cae.mixing") == "episode"),
+        sample_kl_(c.settings.get_string("cae.kl") == "sample"),
+        intrinsic_(c.settings.get_string("cae.intrinsic") == "model"),
+        seed_(seed),
         model_(c.settings, task, c.batch_size, resolved_shards(c), seed),
         explorer_rng_(seed, StreamPurpose::kLearner, 7) {
     ep_ = p_;
@@ -68,6 +96,7 @@ class CaeSacAgent final : public SacAgent {
     phi_next_ = nn::TanhGaussianCache<float>(p_.act_dim, B);
     mlp_next_ = nn::MlpCache<float>(state_.actor.layout(), B);
     kl_next_ = nn::Matrix<float>::Zero(1, B);
+    noise_next_ = nn::Matrix<float>::Zero(p_.act_dim, B);
     for (const auto& sh : ews_.shards) {
       theta_pi_.emplace_back(p_.act_dim, sh.cols);
       kl_pi_.push_back(nn::Matrix<float>::Zero(1, sh.cols));
@@ -77,7 +106,12 @@ class CaeSacAgent final : public SacAgent {
     actor_extra_ = [this](int s, int col0, int cols, nn::TanhGaussianCache<float>& head) {
       // (1/beta) KL(N_phi || N_theta) at s, its gradient into the explorer's head
       const float coef = static_cast<float>(inv_beta_) / static_cast<float>(ep_.batch_size);
-      nn::gaussian_kl(head, theta_pi_[static_cast<size_t>(s)], coef, false, nn::view(kl_pi_[static_cast<size_t>(s)]));
+      auto& theta = theta_pi_[static_cast<size_t>(s)];
+      auto kl = nn::view(kl_pi_[static_cast<size_t>(s)]);
+      if (sample_kl_)
+        nn::gaussian_log_ratio(head, theta, coef, kl);
+      else
+        nn::gaussian_kl(head, theta, coef, false, kl);
       (void)col0;
       (void)cols;
       return static_cast<double>(kl_pi_[static_cast<size_t>(s)].sum()) * inv_beta_ / ep_.batch_size;
@@ -90,42 +124,46 @@ class CaeSacAgent final : public SacAgent {
   }
 
   void act(std::span<const float> obs, int n, bool explore, Rng& rng, std::span<float> out) override {
-    if (!explore || eta_ <= 0) return SacAgent::act(obs, n, explore, rng, out);
-    // both policies' Gaussians on the n observations, then per env a Bernoulli(eta) choice
-    ActCache& t = act_forward(obs, n);
-    ActCache& e = explorer_cache(obs, n);
-    const nn::ConstMatView<float> rt(t.mlp.output().data(), 2 * p_.act_dim, n, Eigen::OuterStride<>(2 * p_.act_dim));
-    const nn::ConstMatView<float> re(e.mlp.output().data(), 2 * p_.act_dim, n, Eigen::OuterStride<>(2 * p_.act_dim));
-    nn::tanh_gaussian_stats(squash_, rt, t.head);
-    nn::tanh_gaussian_stats(squash_, re, e.head);
-    nn::MatView<float> action = col_view(out.data(), p_.act_dim, n);
-    for (int j = 0; j < n; ++j) {
-      const bool phi = eta_ >= 1 || rng.uniform() < eta_;
-      const nn::TanhGaussianCache<float>& h = phi ? e.head : t.head;
-      explorer_actions_ += phi;
-      ++actions_;
-      for (int i = 0; i < p_.act_dim; ++i) {
-        const float u = h.mean(i, j) + h.std(i, j) * static_cast<float>(rng.normal());
-        action(i, j) = std::tanh(u) * squash_.scale(i) + squash_.bias(i);
-      }
-    }
+    if (!explore) return SacAgent::act(obs, n, explore, rng, out);
+    mixed_act(obs, n, rng, out, {}, {});
   }
 
-  void observe(std::span<const float> obs, int n) override { model_.observe(obs, n); }
+  void act_training(std::span<const float> obs, int n, Rng& rng, std::span<float> out, const ActStep& step) override {
+    mixed_act(obs, n, rng, out, step.episode_id, step.source);
+  }
+
+  // eta after u updates
+  double eta_at(std::int64_t u) const {
+    if (eta_anneal_ <= 0) return eta_;
+    const double t = std::min(1.0, static_cast<double>(u) / static_cast<double>(eta_anneal_));
+    return eta_ + (eta_end_ - eta_) * t;
+  }
+
+  void observe(std::span<const float> obs, int n) override {
+    if (intrinsic_) model_.observe(obs, n);
+  }
 
   void update(const MiniBatch& b, Rng& rng) override {
     const int B = b.batch_size;
     // the target: SAC on the extrinsic reward
-    model_.rewards(b, z_.data());
+    if (intrinsic_) model_.rewards(b, z_.data());
     sac_step(b, b.reward.data(), rng);
     // the target's and the explorer's Gaussians at s' (no gradient): KL(s') for the critic target
     const auto obs_next = col_view(b.next_obs.data(), p_.obs_dim, B);
     nn::mlp_forward(state_.actor, obs_next, mlp_next_);
     nn::tanh_gaussian_stats(squash_, nn::cview(mlp_next_.output()), theta_next_);
     nn::mlp_forward(explorer_.actor, obs_next, mlp_next_);
-    nn::tanh_gaussian_stats(squash_, nn::cview(mlp_next_.output()), phi_next_);
-    phi_next_.zero_grads();
-    nn::gaussian_kl(phi_next_, theta_next_, 0.f, false, nn::view(kl_next_));
+    if (sample_kl_) {
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < p_.act_dim; ++i) noise_next_(i, j) = static_cast<float>(explorer_rng_.normal());
+      nn::tanh_gaussian_forward(squash_, nn::cview(mlp_next_.output()), nn::cview(noise_next_), phi_next_);
+      phi_next_.zero_grads();
+      nn::gaussian_log_ratio(phi_next_, theta_next_, 0.f, nn::view(kl_next_));
+    } else {
+      nn::tanh_gaussian_stats(squash_, nn::cview(mlp_next_.output()), phi_next_);
+      phi_next_.zero_grads();
+      nn::gaussian_kl(phi_next_, theta_next_, 0.f, false, nn::view(kl_next_));
+    }
     const float g = static_cast<float>(p_.gamma), ib = static_cast<float>(inv_beta_);
     for (int j = 0; j < B; ++j) reward_[j] = z_[j] - g * (1.f - b.done[j]) * ib * kl_next_(0, j);
     // the target's Gaussian at s, per shard of the explorer's actor step
@@ -144,14 +182,14 @@ class CaeSacAgent final : public SacAgent {
     eb.noise_rng = &explorer_rng_;
     eb.actor_extra = &actor_extra_;
     nn::sac_update(ep_, explorer_, ews_, eb, em_);
-    model_.train();
+    if (intrinsic_) model_.train();
     double kl = 0;
     for (int j = 0; j < B; ++j) kl += kl_next_(0, j);
     const double v[] = {kl / B,
                         -em_.log_pi,
                         actions_ > 0 ? static_cast<double>(explorer_actions_) / static_cast<double>(actions_) : fraction_,
-                        model_.raw_mean(),
-                        model_.scaled_mean(),
+                        intrinsic_ ? model_.raw_mean() : 0.0,
+                        intrinsic_ ? model_.scaled_mean() : 0.0,
                         em_.qf1_values,
                         em_.qf_loss,
                         em_.actor_loss + em_.actor_extra,
@@ -169,6 +207,45 @@ class CaeSacAgent final : public SacAgent {
   }
 
  private:
+  // the exploring actions: per env pi_phi or pi_theta (module comment 1 and 7); sources, when
+  // given, gets each env's ReplaySource
+  void mixed_act(std::span<const float> obs, int n, Rng& rng, std::span<float> out, std::span<const std::int64_t> episode,
+                 std::span<std::uint8_t> source) {
+    const double eta = eta_at(updates());
+    if (eta <= 0) {
+      // every draw as SAC's (module comment 4)
+      SacAgent::act(obs, n, true, rng, out);
+      if (!source.empty()) std::fill_n(source.begin(), n, static_cast<std::uint8_t>(ReplaySource::kPolicy));
+      return;
+    }
+    ActCache& t = act_forward(obs, n);
+    ActCache& e = explorer_cache(obs, n);
+    const nn::ConstMatView<float> rt(t.mlp.output().data(), 2 * p_.act_dim, n, Eigen::OuterStride<>(2 * p_.act_dim));
+    const nn::ConstMatView<float> re(e.mlp.output().data(), 2 * p_.act_dim, n, Eigen::OuterStride<>(2 * p_.act_dim));
+    nn::tanh_gaussian_stats(squash_, rt, t.head);
+    nn::tanh_gaussian_stats(squash_, re, e.head);
+    nn::MatView<float> action = col_view(out.data(), p_.act_dim, n);
+    for (int j = 0; j < n; ++j) {
+      bool phi;
+      if (per_episode_) {
+        const std::int64_t k = episode.empty() ? 0 : episode[static_cast<size_t>(j)];
+        const std::uint64_t index = (static_cast<std::uint64_t>(j) << 40) + static_cast<std::uint64_t>(k);
+        phi = eta >= 1 || Rng(seed_, StreamPurpose::kEpisode, index).uniform() < eta;
+      } else {
+        phi = eta >= 1 || rng.uniform() < eta;
+      }
+      const nn::TanhGaussianCache<float>& h = phi ? e.head : t.head;
+      explorer_actions_ += phi;
+      ++actions_;
+      if (!source.empty())
+        source[static_cast<size_t>(j)] = static_cast<std::uint8_t>(phi ? ReplaySource::kExplorer : ReplaySource::kPolicy);
+      for (int i = 0; i < p_.act_dim; ++i) {
+        const float u = h.mean(i, j) + h.std(i, j) * static_cast<float>(rng.normal());
+        action(i, j) = std::tanh(u) * squash_.scale(i) + squash_.bias(i);
+      }
+    }
+  }
+
   ActCache& explorer_cache(std::span<const float> obs, int n) {
     ActCache& c = explorer_caches_.get(n, [&](int cols) {
       return ActCache{nn::MlpCache<float>(explorer_.actor.layout(), cols), nn::TanhGaussianCache<float>(p_.act_dim, cols),
@@ -178,7 +255,11 @@ class CaeSacAgent final : public SacAgent {
     return c;
   }
 
-  double eta_, inv_beta_;
+  double eta_, eta_end_;
+  std::int64_t eta_anneal_;
+  double inv_beta_;
+  bool per_episode_, sample_kl_, intrinsic_;
+  std::uint64_t seed_;
   IntrinsicModel model_;
   Rng explorer_rng_;
   nn::SacParams ep_;
@@ -192,6 +273,7 @@ class CaeSacAgent final : public SacAgent {
   std::vector<nn::TanhGaussianCache<float>> theta_pi_;  // per shard: the target's Gaussian at s
   std::vector<nn::Matrix<float>> kl_pi_;                // per shard: KL(s)
   nn::Matrix<float> kl_next_;                           // (1 x batch_size) KL(s')
+  nn::Matrix<float> noise_next_;                        // (act_dim x batch_size) cae.kl = sample: the draw at s'
   std::function<double(int, int, int, nn::TanhGaussianCache<float>&)> actor_extra_;
   // explorer actions among the exploring actions since the previous update (a logging statistic,
   // not state: a checkpoint's probe acts too, and must not change what the run does or logs)

@@ -55,6 +55,8 @@ Trainer::Trainer(const TrainerConfig& config, std::shared_ptr<const Task> task)
   batch_.resize(config.agent.batch_size, ti.obs_dim, ti.act_dim);
   obs_ = pool_.reset().obs;
   actions_.assign(static_cast<size_t>(config.n_env) * ti.act_dim, 0.f);
+  act_episode_.assign(static_cast<size_t>(config.n_env), 0);
+  act_source_.assign(static_cast<size_t>(config.n_env), static_cast<std::uint8_t>(ReplaySource::kPolicy));
   eval_actions_.assign(static_cast<size_t>(config.eval_episodes) * ti.act_dim, 0.f);
   next_log_ = config.log_interval;
   next_eval_ = config.eval_interval;
@@ -73,12 +75,14 @@ void Trainer::step() {
   {
     Stopwatch sw(timing_.act);
     if (env_steps_ < config_.learning_starts) {
+      std::fill(act_source_.begin(), act_source_.end(), static_cast<std::uint8_t>(ReplaySource::kRandom));
       for (int i = 0; i < n_env; ++i)
         for (int j = 0; j < ti.act_dim; ++j)
           actions_[static_cast<size_t>(i) * ti.act_dim + j] =
               static_cast<float>(sampler_rng_.uniform(ti.act_low[j], ti.act_high[j]));
     } else {
-      agent_->act(obs_, n_env, /*explore=*/true, sampler_rng_, actions_);
+      for (int i = 0; i < n_env; ++i) act_episode_[static_cast<size_t>(i)] = pool_.episode_id(i);
+      agent_->act_training(obs_, n_env, sampler_rng_, actions_, ActStep{act_episode_, act_source_});
     }
   }
 
@@ -100,7 +104,7 @@ void Trainer::step() {
     Stopwatch sw(timing_.store);
     agent_->observe(obs_, n_env);
     visits_.add(obs_, n_env, ti.obs_dim);
-    replay_.add(obs_, actions_, *b);
+    replay_.add(obs_, actions_, *b, act_source_);
     std::copy(b->obs.begin(), b->obs.end(), obs_.begin());
     for (int i = 0; i < n_env; ++i) {
       if (!b->done(i) || b->unstable[i]) continue;

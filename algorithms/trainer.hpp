@@ -124,6 +124,8 @@ class Trainer {
   Rng eval_rng_;     // (unused noise of deterministic acting; kept for symmetry of act())
   std::vector<float> obs_;          // (n_env x obs_dim) observations the next actions are taken in
   std::vector<float> actions_;      // (n_env x act_dim)
+  std::vector<std::int64_t> act_episode_;  // (n_env) the episode of each obs_ row
+  std::vector<std::uint8_t> act_source_;   // (n_env) ReplaySource of each action
   std::vector<float> eval_actions_;  // (eval_episodes x act_dim)
   std::int64_t env_steps_ = 0;
   std::int64_t episodes_ = 0;

@@ -54,6 +54,8 @@ class EnvPool {
   const Task& task() const { return *task_; }
   const TaskInfo& info() const { return task_->info(); }
   int n_env() const { return static_cast<int>(slots_.size()); }
+  // the episode env `env`'s current observation belongs to (per slot: 0, 1, ...; -1 before reset())
+  std::int64_t episode_id(int env) const { return slots_[static_cast<size_t>(env)].episode_id; }
   int threads() const { return arena_.threads(); }  // min(n_threads, n_env)
   // steps that were unsound (warnings or non-finite state), since construction
   std::int64_t unstable_count() const { return unstable_count_; }

@@ -34,6 +34,7 @@ ReplayBuffer::ReplayBuffer(std::int64_t capacity, int obs_dim, int act_dim, std:
   truncated_.resize(c);
   env_index_.resize(c);
   episode_id_.resize(c);
+  source_.resize(c);
 }
 
 void ReplayBuffer::set_extent(std::int64_t size, std::int64_t cursor) {
@@ -45,7 +46,8 @@ void ReplayBuffer::set_extent(std::int64_t size, std::int64_t cursor) {
 }
 
 void ReplayBuffer::add_one(const float* obs, const float* action, float reward, const float* next_obs, bool terminated,
-                           bool truncated, std::int32_t env_index, std::int64_t episode_id) {
+                           bool truncated, std::int32_t env_index, std::int64_t episode_id,
+                           ReplaySource source) {
   const auto r = static_cast<size_t>(cursor_);
   std::copy_n(obs, obs_dim_, obs_.data() + r * obs_dim_);
   std::copy_n(next_obs, obs_dim_, next_obs_.data() + r * obs_dim_);
@@ -55,11 +57,13 @@ void ReplayBuffer::add_one(const float* obs, const float* action, float reward, 
   truncated_[r] = truncated;
   env_index_[r] = env_index;
   episode_id_[r] = episode_id;
+  source_[r] = static_cast<std::uint8_t>(source);
   cursor_ = (cursor_ + 1) % capacity_;
   size_ = std::min(size_ + 1, capacity_);
 }
 
-int ReplayBuffer::add(std::span<const float> obs_before, std::span<const float> actions, const Batch& b) {
+int ReplayBuffer::add(std::span<const float> obs_before, std::span<const float> actions, const Batch& b,
+                      std::span<const std::uint8_t> sources) {
   int stored = 0;
   for (int i = 0; i < b.n_env; ++i) {
     // an unsound step is never a training sample
@@ -67,7 +71,8 @@ int ReplayBuffer::add(std::span<const float> obs_before, std::span<const float> 
     const float* next = b.done(i) ? b.final_obs.data() + static_cast<size_t>(i) * obs_dim_
                                   : b.obs.data() + static_cast<size_t>(i) * obs_dim_;
     add_one(obs_before.data() + static_cast<size_t>(i) * obs_dim_, actions.data() + static_cast<size_t>(i) * act_dim_,
-            b.reward[i], next, b.terminated[i], b.truncated[i], i, b.episode_id[i]);
+            b.reward[i], next, b.terminated[i], b.truncated[i], i, b.episode_id[i],
+            sources.empty() ? ReplaySource::kPolicy : static_cast<ReplaySource>(sources[static_cast<size_t>(i)]));
     ++stored;
   }
   return stored;
@@ -88,14 +93,14 @@ void ReplayBuffer::sample(MiniBatch& out) {
 }
 
 std::size_t ReplayBuffer::raw_bytes_per_transition(int obs_dim, int act_dim) {
-  return sizeof(float) * (2 * static_cast<size_t>(obs_dim) + act_dim + 1) + 2 * sizeof(std::uint8_t) +
+  return sizeof(float) * (2 * static_cast<size_t>(obs_dim) + act_dim + 1) + 3 * sizeof(std::uint8_t) +
          sizeof(std::int32_t) + sizeof(std::int64_t);
 }
 
 std::size_t ReplayBuffer::allocated_bytes() const {
   return obs_.capacity() * sizeof(float) + next_obs_.capacity() * sizeof(float) + action_.capacity() * sizeof(float) +
          reward_.capacity() * sizeof(float) + terminated_.capacity() + truncated_.capacity() +
-         env_index_.capacity() * sizeof(std::int32_t) + episode_id_.capacity() * sizeof(std::int64_t);
+         env_index_.capacity() * sizeof(std::int32_t) + episode_id_.capacity() * sizeof(std::int64_t) + source_.capacity();
 }
 
 }  // namespace curio

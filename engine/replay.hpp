@@ -16,6 +16,19 @@
 
 namespace curio {
 
+// which policy produced a stored transition (replay `source`, snapshot `infos/source`)
+enum class ReplaySource : std::uint8_t {
+  kPolicy = 0,    // the algorithm's exploring policy (CAE: the target policy pi_theta)
+  kExplorer = 1,  // CAE's exploration policy pi_phi
+  kRandom = 2,    // uniform random actions of the warm-up
+  kUnknown = 255, // restored from a checkpoint written before sources were recorded
+};
+// the codes as one line of text (the snapshot's `infos/source` attribute `codes`)
+inline const char* replay_source_codes() {
+  return "0 = the exploring policy (CAE: the target pi_theta), 1 = CAE's explorer pi_phi, 2 = uniform random warm-up, "
+         "255 = unknown (restored from a checkpoint that did not record it)";
+}
+
 // a sampled mini-batch, preallocated once; row-major (batch_size x dim), which reads as a
 // column-major (dim x batch_size) matrix for the kernels without a copy
 struct MiniBatch {
@@ -38,11 +51,14 @@ class ReplayBuffer {
 
   // store one pool step: obs_before (n_env x obs_dim) are the observations the actions
   // (n_env x act_dim) were taken in; the batch is the pool's output of that step.
+  // sources (n_env, ReplaySource codes) says which policy acted in each env; empty = kPolicy.
   // Returns the number of rows stored (unstable rows are skipped).
-  int add(std::span<const float> obs_before, std::span<const float> actions, const Batch& batch);
+  int add(std::span<const float> obs_before, std::span<const float> actions, const Batch& batch,
+          std::span<const std::uint8_t> sources = {});
   // store one transition
   void add_one(const float* obs, const float* action, float reward, const float* next_obs, bool terminated,
-               bool truncated, std::int32_t env_index, std::int64_t episode_id);
+               bool truncated, std::int32_t env_index, std::int64_t episode_id,
+               ReplaySource source = ReplaySource::kPolicy);
   // uniform sample (with replacement) of out.batch_size rows; allocates nothing
   void sample(MiniBatch& out);
 
@@ -64,6 +80,7 @@ class ReplayBuffer {
   std::span<const std::uint8_t> truncated() const { return truncated_; }
   std::span<const std::int32_t> env_index() const { return env_index_; }
   std::span<const std::int64_t> episode_id() const { return episode_id_; }
+  std::span<const std::uint8_t> source() const { return source_; }
   // row of the i-th oldest stored transition (chronological order)
   std::int64_t chronological_row(std::int64_t i) const {
     return size_ < capacity_ ? i : (cursor_ + i) % capacity_;
@@ -78,9 +95,10 @@ class ReplayBuffer {
     std::span<std::uint8_t> terminated, truncated;
     std::span<std::int32_t> env_index;
     std::span<std::int64_t> episode_id;
+    std::span<std::uint8_t> source;
   };
   MutableFields mutable_fields() {
-    return {obs_, action_, reward_, next_obs_, terminated_, truncated_, env_index_, episode_id_};
+    return {obs_, action_, reward_, next_obs_, terminated_, truncated_, env_index_, episode_id_, source_};
   }
   void set_extent(std::int64_t size, std::int64_t cursor);
 
@@ -98,6 +116,7 @@ class ReplayBuffer {
   std::vector<std::uint8_t> truncated_;   // (capacity)
   std::vector<std::int32_t> env_index_;   // (capacity)
   std::vector<std::int64_t> episode_id_;  // (capacity)
+  std::vector<std::uint8_t> source_;      // (capacity) ReplaySource codes
 };
 
 }  // namespace curio

@@ -15,6 +15,7 @@ enum class StreamPurpose : std::uint64_t {
   kLearner = 3,    // mini-batch sampling, policy noise
   kInit = 4,       // network initialisation
   kEval = 5,       // evaluation pool
+  kEpisode = 6,    // per-episode choices (CAE's policy per episode): index (env slot << 40) + episode id
 };
 
 struct RngState {

@@ -220,6 +220,7 @@ void write_replay(h5::Location& f, const std::string& g, const ReplayBuffer& rb)
   f.write_bool(g + "/timeouts", rb.truncated().first(n), {n});
   f.write<std::int32_t>(g + "/env_index", rb.env_index().first(n), {n});
   f.write<std::int64_t>(g + "/episode_id", rb.episode_id().first(n), {n});
+  f.write<std::uint8_t>(g + "/source", rb.source().first(n), {n});
   put_i64(f, g + "/size", rb.size());
   put_i64(f, g + "/cursor", rb.cursor());
   put_i64(f, g + "/capacity", rb.capacity());
@@ -251,9 +252,18 @@ void read_replay(const h5::Location& f, const std::string& g, ReplayBuffer& rb, 
   read_rows_into(f, g + "/timeouts", h5::Dtype::kBool, {n}, m.truncated.data());
   read_rows_into(f, g + "/env_index", h5::Dtype::kInt32, {n}, m.env_index.data());
   read_rows_into(f, g + "/episode_id", h5::Dtype::kInt64, {n}, m.episode_id.data());
+  // which policy acted: recorded since CAE; older checkpoints say kUnknown
+  if (f.exists(g + "/source"))
+    read_rows_into(f, g + "/source", h5::Dtype::kUint8, {n}, m.source.data());
+  else
+    std::fill_n(m.source.data(), n, static_cast<std::uint8_t>(ReplaySource::kUnknown));
   for (Size i = 0; i < n; ++i) {
     if (m.terminated[i] > 1 || m.truncated[i] > 1 || m.env_index[i] < 0 || m.env_index[i] >= n_env)
       throw Error("file " + f.file() + ": replay row " + std::to_string(i) + " has an invalid flag or env index");
+    if (m.source[i] > static_cast<std::uint8_t>(ReplaySource::kRandom) &&
+        m.source[i] != static_cast<std::uint8_t>(ReplaySource::kUnknown))
+      throw Error("file " + f.file() + ": replay row " + std::to_string(i) + " has source code " +
+                  std::to_string(m.source[i]) + " (known: " + replay_source_codes() + ")");
   }
   require_finite<float>(f.file(), g + "/observations", m.obs.first(n * od));
   require_finite<float>(f.file(), g + "/actions", m.action.first(n * ad));

@@ -129,6 +129,11 @@ void write_snapshot_file(const ReplayBuffer& rb, const std::string& tmp, const R
   write_field<float>(f, "next_observations", Dtype::kFloat32, rb.next_obs(), obs_dim, segments, n);
   write_field<std::int32_t>(f, "infos/env_index", Dtype::kInt32, rb.env_index(), 0, segments, n);
   write_field<std::int64_t>(f, "infos/episode_id", Dtype::kInt64, rb.episode_id(), 0, segments, n);
+  write_field<std::uint8_t>(f, "infos/source", Dtype::kUint8, rb.source(), 0, segments, n);
+  {
+    h5::Dataset ds = f.open_dataset("infos/source");
+    ds.write_string_attr("codes", replay_source_codes());
+  }
   f.flush();
   f.close();  // reports close errors, which the destructor would swallow
 }
@@ -200,6 +205,8 @@ ReplaySnapshotSummary read_replay_snapshot_summary(const std::string& path) {
   check_dataset(f, path, "next_observations", Dtype::kFloat32, obs_dim, n, "obs_dim");
   check_dataset(f, path, "infos/env_index", Dtype::kInt32, 0, n, "");
   check_dataset(f, path, "infos/episode_id", Dtype::kInt64, 0, n, "");
+  // recorded since CAE (snapshots written before it lack it)
+  if (f.exists("infos/source")) check_dataset(f, path, "infos/source", Dtype::kUint8, 0, n, "");
   if (n != static_cast<h5::Size>(size))
     throw Error(label + "the datasets have " + std::to_string(n) + " rows, but the root attribute size is " +
                 std::to_string(size));

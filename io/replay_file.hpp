@@ -13,6 +13,9 @@
 //   next_observations  (N, obs_dim) float32            the pre-reset final observation at episode ends
 //   infos/env_index    (N,)         int32              the vectorised env that produced the row
 //   infos/episode_id   (N,)         int64              per-env episode id
+//   infos/source       (N,)         uint8              which policy acted (attribute `codes`: 0 = the
+//                                                      exploring policy, CAE's target; 1 = CAE's explorer;
+//                                                      2 = random warm-up; 255 = unknown)
 //
 // N is the buffer's size; rows are the ring unrolled oldest -> newest, so readers need no cursor.
 // Datasets are chunked (≈256 KiB), shuffle + gzip(1) + fletcher32 when N > 0 (contiguous empties

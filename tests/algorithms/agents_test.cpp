@@ -292,3 +292,167 @@ TEST_CASE("cae-sac with eta = 0: the target policy and its training are SAC's, b
     if (std::string(m.name) == "explore/kl") kl_logged = std::isfinite(m.value) && m.value >= 0;
   CHECK(kl_logged);
 }
+
+namespace {
+
+double metric_value(const Agent& a, const std::string& name) {
+  for (const Metric& m : a.metrics())
+    if (name == m.name) return m.value;
+  return std::nan("");
+}
+
+// the explorer's parameters (tensors named explorer/actor/...), as doubles
+std::vector<double> explorer_actor(Agent& a) {
+  std::vector<double> out;
+  a.visit({.tensor = [&](const std::string& n, float* d, std::int64_t r, std::int64_t c) {
+    if (n.rfind("explorer/actor/", 0) == 0) out.insert(out.end(), d, d + r * c);
+  }});
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("cae-sac per-episode mixing: one component per episode and env, drawn with probability eta") {
+  const TaskInfo task = small_task();
+  const int n_env = 40, episodes = 80;
+  for (double eta : {0.25, 0.5}) {
+    CAPTURE(eta);
+    AgentConfig c = small_config("cae-sac");
+    c.settings.set("cae.eta", eta);
+    c.settings.set("cae.mixing", std::string("episode"));
+    auto agent = make_agent(c, task, 5);
+    const MiniBatch obs = random_batch(task, n_env, 3);
+    std::vector<float> out(static_cast<size_t>(n_env) * task.act_dim);
+    std::vector<std::int64_t> episode(n_env);
+    std::vector<std::uint8_t> source(n_env), again(n_env);
+    Rng rng(2, StreamPurpose::kEnvSample, 0);
+    std::int64_t explorer = 0;
+    for (int k = 0; k < episodes; ++k) {
+      // env i is in episode k + i: episodes of different envs do not line up
+      for (int i = 0; i < n_env; ++i) episode[i] = k + i;
+      agent->act_training(obs.obs, n_env, rng, out, ActStep{episode, source});
+      // a later step of the same episodes acts with the same components
+      agent->act_training(obs.obs, n_env, rng, out, ActStep{episode, again});
+      CHECK(source == again);
+      for (int i = 0; i < n_env; ++i) {
+        REQUIRE((source[i] == 0 || source[i] == 1));
+        explorer += source[i];
+      }
+    }
+    // n_env x episodes distinct (env, episode) pairs, each an independent Bernoulli(eta)
+    const double n = static_cast<double>(n_env) * episodes;
+    const double frac = static_cast<double>(explorer) / n;
+    CHECK(std::abs(frac - eta) < 4 * std::sqrt(eta * (1 - eta) / n));
+  }
+}
+
+TEST_CASE("cae-sac step mixing: the recorded sources are the logged explorer fraction") {
+  const TaskInfo task = small_task();
+  AgentConfig c = small_config("cae-sac");
+  c.settings.set("cae.eta", 0.3);
+  auto agent = make_agent(c, task, 5);
+  const int n = 3000;
+  const MiniBatch obs = random_batch(task, n, 3);
+  std::vector<float> out(static_cast<size_t>(n) * task.act_dim);
+  std::vector<std::int64_t> episode(n, 0);
+  std::vector<std::uint8_t> source(n, 9);
+  Rng rng(2, StreamPurpose::kEnvSample, 0);
+  agent->act_training(obs.obs, n, rng, out, ActStep{episode, source});
+  std::int64_t explorer = 0;
+  for (auto s : source) {
+    REQUIRE((s == 0 || s == 1));
+    explorer += s;
+  }
+  Rng learner(1, StreamPurpose::kLearner, 0);
+  agent->update(random_batch(task, c.batch_size, 4), learner);
+  CHECK(metric_value(*agent, "explore/explorer_fraction") == static_cast<double>(explorer) / n);
+  CHECK(std::abs(static_cast<double>(explorer) / n - 0.3) < 4 * std::sqrt(0.3 * 0.7 / n));
+}
+
+TEST_CASE("cae-sac: eta anneals linearly over cae.eta_anneal updates") {
+  const TaskInfo task = small_task();
+  AgentConfig c = small_config("cae-sac");
+  c.settings.set("cae.eta", 1.0);
+  c.settings.set("cae.eta_end", 0.0);
+  c.settings.set("cae.eta_anneal", std::int64_t{4});
+  auto agent = make_agent(c, task, 5);
+  const int n = 2000;
+  const MiniBatch obs = random_batch(task, n, 3);
+  std::vector<float> out(static_cast<size_t>(n) * task.act_dim);
+  std::vector<std::int64_t> episode(n, 0);
+  std::vector<std::uint8_t> source(n);
+  Rng rng(2, StreamPurpose::kEnvSample, 0), learner(1, StreamPurpose::kLearner, 0);
+  const MiniBatch batch = random_batch(task, c.batch_size, 4);
+  for (int u = 0; u <= 5; ++u) {
+    CAPTURE(u);
+    agent->act_training(obs.obs, n, rng, out, ActStep{episode, source});
+    double frac = 0;
+    for (auto s : source) frac += s;
+    frac /= n;
+    const double eta = std::max(0.0, 1.0 - u / 4.0);
+    CHECK(std::abs(frac - eta) <= 4 * std::sqrt(eta * (1 - eta) / n) + 1e-12);
+    agent->observe(batch.obs, c.batch_size);
+    agent->update(batch, learner);
+  }
+}
+
+TEST_CASE("cae-sac: with a large beta the explorer's update tends to SAC's on z~ (the leash's effect falls as 1/beta)") {
+  const TaskInfo task = small_task();
+  const MiniBatch batch = random_batch(task, 24, 9);
+  // the explorer after a few updates, for a leash of weight 1/beta
+  const auto explorer_after = [&](double beta, const std::string& kl) {
+    AgentConfig c = small_config("cae-sac");
+    c.settings.set("cae.beta", beta);
+    c.settings.set("cae.kl", kl);
+    auto a = make_agent(c, task, 7);
+    Rng r(8, StreamPurpose::kLearner, 0);
+    for (int u = 0; u < 4; ++u) {
+      a->observe(batch.obs, 24);
+      a->update(batch, r);
+    }
+    return explorer_actor(*a);
+  };
+  for (const std::string kl : {"closed", "sample"}) {
+    CAPTURE(kl);
+    const std::vector<double> limit = explorer_after(1e6, kl);
+    std::vector<double> dist;
+    for (double beta : {10.0, 100.0, 1000.0, 10000.0}) {
+      const std::vector<double> x = explorer_after(beta, kl);
+      REQUIRE(x.size() == limit.size());
+      double d = 0;
+      for (size_t i = 0; i < x.size(); ++i) d = std::max(d, std::abs(x[i] - limit[i]));
+      MESSAGE(kl << " beta " << beta << ": max |phi - phi(beta = 1e6)| = " << d);
+      dist.push_back(d);
+    }
+    // it falls with every tenfold beta, and by about 1/beta beyond 100 (measured: 100x from 100 to
+    // 10000 in closed form, 370x for the noisier sample form)
+    for (size_t i = 1; i < dist.size(); ++i) CHECK(dist[i] < dist[i - 1]);
+    CHECK(dist[3] < 0.03 * dist[1]);
+    CHECK(dist[3] > 0);
+  }
+}
+
+TEST_CASE("cae-sac with cae.intrinsic = none: z = 0, the model is not trained, and the explorer still learns") {
+  const TaskInfo task = small_task();
+  AgentConfig c = small_config("cae-sac");
+  c.settings.set("cae.intrinsic", std::string("none"));
+  auto a = make_agent(c, task, 7);
+  std::vector<double> model_before;
+  a->visit({.tensor = [&](const std::string& n, float* d, std::int64_t r, std::int64_t cc) {
+    if (n.rfind("intrinsic/model/", 0) == 0) model_before.insert(model_before.end(), d, d + r * cc);
+  }});
+  const std::vector<double> phi0 = explorer_actor(*a);
+  const MiniBatch batch = random_batch(task, 24, 9);
+  Rng r(8, StreamPurpose::kLearner, 0);
+  for (int u = 0; u < 3; ++u) {
+    a->observe(batch.obs, 24);
+    a->update(batch, r);
+  }
+  std::vector<double> model_after;
+  a->visit({.tensor = [&](const std::string& n, float* d, std::int64_t rr, std::int64_t cc) {
+    if (n.rfind("intrinsic/model/", 0) == 0) model_after.insert(model_after.end(), d, d + rr * cc);
+  }});
+  CHECK(model_before == model_after);
+  CHECK(metric_value(*a, "explore/intrinsic_reward") == 0);
+  CHECK(explorer_actor(*a) != phi0);
+}

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <map>
+#include <set>
 #include <string>
 
 #include "algorithms/trainer.hpp"
@@ -206,4 +207,45 @@ TEST_CASE("visitation: cells, edges, coverage, entropy, first goal, and the plan
   CHECK(h.enabled);
   CHECK(h.bins == 20);
   CHECK(!h.termination_is_goal);
+}
+
+TEST_CASE("the replay buffer records which policy acted: random warm-up, then the policy (SAC) or CAE's two components") {
+  for (const std::string algo : {"sac", "cae-sac"}) {
+    for (const std::string mixing : {"step", "episode"}) {
+      if (algo == "sac" && mixing == "episode") continue;
+      CAPTURE(algo);
+      CAPTURE(mixing);
+      TrainerConfig c = small("Pendulum-v1", algo);
+      c.agent.settings.set("cae.eta", 0.4);
+      c.agent.settings.set("cae.mixing", mixing);
+      c.total_steps = 2000;  // about 25 episodes of 40 steps per env
+      c.buffer_capacity = 4000;
+      Trainer t(c, short_task("Pendulum-v1"));
+      while (!t.done()) t.step();
+      const ReplayBuffer& rb = t.replay();
+      REQUIRE(rb.size() == t.env_steps());  // no wrap, no unstable step: row = step order
+      std::int64_t counts[3] = {0, 0, 0};
+      // per (env, episode): the components seen
+      std::map<std::pair<std::int32_t, std::int64_t>, std::set<int>> per_episode;
+      for (std::int64_t r = 0; r < rb.size(); ++r) {
+        const int s = rb.source()[r];
+        REQUIRE(s <= 2);
+        const bool warm_up = r < c.learning_starts;
+        CHECK((s == 2) == warm_up);
+        ++counts[s];
+        if (!warm_up) per_episode[{rb.env_index()[r], rb.episode_id()[r]}].insert(s);
+      }
+      if (algo == "sac") {
+        CHECK(counts[1] == 0);
+      } else {
+        const double n = static_cast<double>(counts[0] + counts[1]);
+        if (mixing == "step") CHECK(std::abs(counts[1] / n - 0.4) < 4 * std::sqrt(0.24 / n));
+        if (mixing == "episode") {
+          for (const auto& [key, set] : per_episode) CHECK(set.size() == 1);
+          CHECK(counts[1] > 0);
+          CHECK(counts[0] > 0);
+        }
+      }
+    }
+  }
 }

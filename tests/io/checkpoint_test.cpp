@@ -271,6 +271,20 @@ TEST_CASE("bad checkpoint files are rejected with the file and the problem named
     });
     CHECK(load_error(cap).find("replay capacity 999") != std::string::npos);
   }
+  SUBCASE("the replay's source codes: an unknown code is named; a checkpoint without them loads as unknown") {
+    const std::string bad = tampered("source.h5", [](h5::File& f) {
+      auto v = f.read<std::uint8_t>("state/replay/source");
+      v[3] = 7;
+      f.open_dataset("state/replay/source").write_all<std::uint8_t>(v);
+    });
+    CHECK(load_error(bad).find("replay row 3 has source code 7") != std::string::npos);
+    const std::string old = tampered("no_source.h5", [](h5::File& f) { f.remove("state/replay/source"); });
+    Trainer t(small("Hopper-v4", "sac"), make_task("Hopper-v4"));
+    read_checkpoint(old, t, kConfig);
+    REQUIRE(t.replay().size() > 0);
+    for (std::int64_t r = 0; r < t.replay().size(); ++r)
+      CHECK(t.replay().source()[r] == static_cast<std::uint8_t>(ReplaySource::kUnknown));
+  }
   SUBCASE("inconsistent counters") {
     const std::string p = tampered("counters.h5", [](h5::File& f) {
       const std::int64_t steps = 301;

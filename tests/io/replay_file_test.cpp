@@ -38,6 +38,7 @@ struct Transition {
   bool terminated, truncated;
   std::int32_t env_index;
   std::int64_t episode_id;
+  ReplaySource source;
 };
 
 Transition transition(std::int64_t k, int obs_dim, int act_dim) {
@@ -53,6 +54,7 @@ Transition transition(std::int64_t k, int obs_dim, int act_dim) {
   t.truncated = !t.terminated && k % 11 == 5;
   t.env_index = static_cast<std::int32_t>(k % 4);
   t.episode_id = (std::int64_t{1} << 40) + k / 6;
+  t.source = k < 5 ? ReplaySource::kRandom : k % 3 == 0 ? ReplaySource::kExplorer : ReplaySource::kPolicy;
   return t;
 }
 
@@ -60,7 +62,7 @@ void add_transitions(ReplayBuffer& rb, std::int64_t count) {
   for (std::int64_t k = 0; k < count; ++k) {
     const Transition t = transition(k, rb.obs_dim(), rb.act_dim());
     rb.add_one(t.obs.data(), t.action.data(), t.reward, t.next_obs.data(), t.terminated, t.truncated, t.env_index,
-               t.episode_id);
+               t.episode_id, t.source);
   }
 }
 
@@ -88,6 +90,7 @@ struct Expected {
   std::vector<std::uint8_t> terminals, timeouts;
   std::vector<std::int32_t> env_index;
   std::vector<std::int64_t> episode_id;
+  std::vector<std::uint8_t> source;
 };
 
 Expected expected_rows(std::int64_t count, std::int64_t capacity, int obs_dim, int act_dim) {
@@ -103,6 +106,7 @@ Expected expected_rows(std::int64_t count, std::int64_t capacity, int obs_dim, i
     e.timeouts.push_back(t.truncated ? 1 : 0);
     e.env_index.push_back(t.env_index);
     e.episode_id.push_back(t.episode_id);
+    e.source.push_back(static_cast<std::uint8_t>(t.source));
   }
   return e;
 }
@@ -124,10 +128,12 @@ void check_snapshot(const std::string& path, std::int64_t count, std::int64_t ca
   CHECK(f.read_bool("timeouts", {size}) == e.timeouts);
   CHECK(f.read<std::int32_t>("infos/env_index", {size}) == e.env_index);
   CHECK(f.read<std::int64_t>("infos/episode_id", {size}) == e.episode_id);
+  CHECK(f.read<std::uint8_t>("infos/source", {size}) == e.source);
+  CHECK(f.open_dataset("infos/source").read_string_attr("codes") == replay_source_codes());
   CHECK(f.is_group("infos"));
   CHECK(f.list() == std::vector<std::string>{"actions", "infos", "next_observations", "observations", "rewards",
                                              "terminals", "timeouts"});
-  CHECK(f.list("infos") == std::vector<std::string>{"env_index", "episode_id"});
+  CHECK(f.list("infos") == std::vector<std::string>{"env_index", "episode_id", "source"});
   CHECK(f.read_int_attr("size") == static_cast<std::int64_t>(size));
   CHECK(f.read_int_attr("capacity") == capacity);
 }

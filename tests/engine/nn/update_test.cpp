@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -118,6 +119,69 @@ TEST_CASE("SAC update: critic, actor and temperature gradients match finite diff
   check_gradient("log_alpha", &st.log_alpha, 1, &g_alpha, metric(&SacMetrics::alpha_loss));
   CHECK(st.qf1.params() == st0.qf1.params());
   CHECK(st.actor.params() == st0.actor.params());
+}
+
+TEST_CASE("CAE explorer: SAC's actor loss plus the KL leash (closed form and sample) matches finite differences (double)") {
+  // the explorer of cae-sac is a SAC update whose actor loss adds (1/beta) KL(pi_phi || pi_theta)
+  // through SacBatch::actor_extra; pi_theta is another actor, held fixed
+  for (const bool sample : {false, true}) {
+    CAPTURE(sample);
+    SacParams p = small_sac(2);
+    p.q_lr = 0;
+    p.policy_lr = 0;
+    p.tau = 0;
+    const Data<double> data(p.obs_dim, p.act_dim, p.batch_size, 11);
+    SacState<double> st = sac_init<double>(p, 3);
+    const SacState<double> other = sac_init<double>(p, 9);
+    SacWorkspace<double> ws(p);
+    MlpCache<double> theta_mlp(other.actor.layout(), p.batch_size);
+    mlp_forward(other.actor, view(data.obs), theta_mlp);
+    std::vector<TanhGaussianCache<double>> theta;
+    std::vector<Matrix<double>> kl;
+    for (const auto& sh : ws.shards) {
+      theta.emplace_back(p.act_dim, sh.cols);
+      TanhGaussianCache<double> all(p.act_dim, p.batch_size);
+      tanh_gaussian_stats(ws.squash, cview(theta_mlp.output()), all);
+      theta.back().mean = all.mean.middleCols(sh.col0, sh.cols);
+      theta.back().log_std = all.log_std.middleCols(sh.col0, sh.cols);
+      theta.back().std = all.std.middleCols(sh.col0, sh.cols);
+      kl.push_back(Matrix<double>::Zero(1, sh.cols));
+    }
+    const double inv_beta = 0.7;
+    std::function<double(int, int, int, TanhGaussianCache<double>&)> leash = [&](int s, int, int,
+                                                                                  TanhGaussianCache<double>& head) {
+      const double coef = inv_beta / p.batch_size;
+      if (sample)
+        gaussian_log_ratio(head, theta[static_cast<size_t>(s)], coef, view(kl[static_cast<size_t>(s)]));
+      else
+        gaussian_kl(head, theta[static_cast<size_t>(s)], coef, false, view(kl[static_cast<size_t>(s)]));
+      return kl[static_cast<size_t>(s)].sum() * coef;
+    };
+    SacBatch<double> b = data.sac();
+    b.actor_extra = &leash;
+    SacMetrics m;
+    sac_update(p, st, ws, b, m);
+    REQUIRE(m.actor_updated);
+    CHECK(m.actor_extra != 0);
+    const auto loss = [&] {
+      SacMetrics mm;
+      SacState<double> s = st;
+      sac_update(p, s, ws, b, mm);
+      return mm.actor_loss + mm.actor_extra;
+    };
+    check_gradient("explorer actor", st.actor.params().data(), st.actor.params().size(),
+                   Vector<double>(ws.grad_actor).data(), loss);
+    // the explorer's critics: SAC's TD loss on its reward (the update folds the leash at s' into it)
+    sac_update(p, st, ws, b, m);
+    const auto qloss = [&] {
+      SacMetrics mm;
+      SacState<double> s = st;
+      sac_update(p, s, ws, b, mm);
+      return mm.qf1_loss;
+    };
+    check_gradient("explorer qf1", st.qf1.params().data(), st.qf1.params().size(), Vector<double>(ws.grad_qf[0]).data(),
+                   qloss);
+  }
 }
 
 TEST_CASE("TD3 update: critic and actor gradients match finite differences (double)") {
