@@ -1,42 +1,51 @@
-// Curiosity Augmented Exploration with SAC as the base algorithm (`--algo cae-sac`): the seed
-// paper's method as docs/method.md §7 corrects it.
+// Curiosity Augmented Exploration (`--algo cae-sac`, `--algo cae-td3`): the seed paper's method
+// as docs/method.md §7 corrects it.
 //
-//   target    pi_theta: exactly SAC on the extrinsic reward r (the evaluated policy)
-//   explorer  pi_phi, its twin critics Q_psi and targets, trained on z~ with its own temperature
-//             alpha_phi and the leash (1/beta) KL(pi_phi || pi_theta):
+//   target    pi_theta: exactly SAC (or TD3) on the extrinsic reward r (the evaluated policy)
+//   explorer  pi_phi (tanh-Gaussian), its twin critics Q_psi and targets, trained on z~ with its
+//             own temperature alpha_phi and the leash (1/beta) KL(pi_phi || pi_theta):
 //               y    = z~ + gamma (1 - d) [ min_i Qbar_psi_i(s', a') - alpha_phi log pi_phi(a'|s') - (1/beta) KL(s') ]
 //               J(phi) = mean [ alpha_phi log pi_phi(a|s) - min_i Q_psi_i(s, a) + (1/beta) KL(s) ]
-//             KL(s) = KL(N_phi(.|s) || N_theta(.|s)) in closed form: the shared tanh bijection
-//             leaves the KL of the squashed policies equal to that of their Gaussians
-//   acting    each env's action from pi_phi with probability eta, else from pi_theta: drawn per
-//             step (cae.mixing = step, the paper) or once per episode (episode); the component
-//             that acted is recorded in the replay buffer (ReplaySource: 0 = pi_theta, 1 = pi_phi)
-//   evaluate  tanh(mu_theta(s)) scale + bias, as SAC
+//   acting    each env's action from pi_phi with probability eta, else from pi_theta (SAC: a sample
+//             of the policy; TD3: mu_theta(s) + N(0, sigma_e^2), clipped): drawn per step
+//             (cae.mixing = step, the paper) or once per episode (episode); the component that
+//             acted is recorded in the replay buffer (ReplaySource: 0 = pi_theta, 1 = pi_phi)
+//   evaluate  the target's deterministic action, as SAC / TD3
+//
+// The leash's KL (cae.kl):
+//   cae-sac, closed   KL(N_phi(.|s) || N_theta(.|s)) in closed form: the shared tanh bijection
+//                     leaves the KL of the squashed policies equal to that of their Gaussians
+//   cae-sac, sample   the one-sample log-ratio log N_phi(u) - log N_theta(u) at the explorer's
+//                     pre-tanh sample u (never atanh of an action)
+//   cae-td3           pi_theta is TD3's behaviour distribution N(mu_theta(s), sigma_e^2 I) in
+//                     action space, sigma_e = td3.exploration_noise * scale (method.md §2.6): no
+//                     shared bijection, so the sample form log pi_phi(a|s) - log N(a; mu_theta, sigma_e^2)
+//                     with pi_phi's tanh correction, at the explorer's sampled action a
 //
 // Implementation details:
 //  1. The explorer is a SAC kernel state (nn::sac_update) trained on the reward
-//     r_eff = z~ - gamma (1 - d) (1/beta) KL(s'): with the closed-form KL the leash's bootstrapped
-//     part depends on s' only, so folding it into the reward gives exactly the critic target above.
-//     The actor's KL term enters through the kernel's actor_extra hook (its gradient into the
-//     explorer's mean and log-std, per shard).
-//  2. pi_theta in the leash is the target policy after this update's SAC step (no gradient).
-//  3. phi starts as a copy of theta (KL = 0); the explorer's critics are its own, initialised
-//     from streams (seed, kInit, 10 / 11 / 12); its update noise comes from its own stream.
-//  4. eta = 0 leaves every draw of the sampler and learner streams as SAC's: the target policy,
-//     its critics and the evaluations are then bit-identical to `--algo sac` with the same seed.
-//  5. z~ is the intrinsic model's (algorithms/intrinsic.hpp), recomputed on each mini-batch.
+//     r_eff = z~ - gamma (1 - d) (1/beta) KL(s'): the leash's bootstrapped part depends on s'
+//     only, so folding it into the reward gives exactly the critic target above. In the sample
+//     forms KL(s') is estimated at a sample of pi_phi(.|s') drawn from a stream of its own (seed,
+//     kLearner, 8): an unbiased estimate, independent of the kernel's a'. The actor's KL term enters through the
+//     kernel's actor_extra hook (its gradient into the explorer's head, per shard).
+//  2. pi_theta in the leash is the target policy after this update's own step (no gradient).
+//  3. cae-sac starts phi as a copy of theta (KL = 0); cae-td3 cannot (a deterministic actor has
+//     no log-std) and starts phi at random. The explorer's critics are its own (seed-derived
+//     init); its update noise comes from its own stream (seed, kLearner, 7). Its learning rates
+//     are cae.policy_lr / cae.q_lr, its temperature cae.alpha (autotuned to -|A| by default).
+//  4. eta = 0 leaves every draw of the sampler and learner streams as the base algorithm's: the
+//     target policy, its critics and the evaluations are then bit-identical to `--algo sac`
+//     (`--algo td3`) with the same seed.
+//  5. z~ is the intrinsic model's (algorithms/intrinsic.hpp), recomputed on each mini-batch;
+//     cae.intrinsic = none sets z = 0 (the mixture and the leash alone; the model is not trained).
 //  6. explore/explorer_fraction: the explorer's share of the exploring actions taken since the
-//     previous update (those of a checkpoint's probe included).
+//     previous update (those of a checkpoint's probe included: a logging statistic, not state).
 //  7. Per-episode mixing draws env i's component of episode k from the stream (seed, kEpisode,
 //     (i << 40) + k): a pure function of the seed and the episode, so the choice needs no state of
 //     its own, resumes exactly and does not depend on threads. act() without episode ids (the
 //     checkpoint probe, benchmarks) takes row j as episode 0 of env j.
-//  8. cae.kl = sample: the leash is the one-sample log-ratio log N_phi(u) - log N_theta(u) at the
-//     explorer's pre-tanh sample u (never atanh of an action): in the actor loss at the kernel's
-//     reparameterised sample, in the critic target at a sample of pi_phi(.|s') drawn from the
-//     explorer's stream (an unbiased estimate of KL(s'), independent of the kernel's a').
-//  9. cae.intrinsic = none sets z = 0: the mixture and the leash alone (the model is not trained).
-// 10. eta anneals linearly to cae.eta_end over cae.eta_anneal updates when that is > 0 (a function
+//  8. eta anneals linearly to cae.eta_end over cae.eta_anneal updates when that is > 0 (a function
 //     of the update count, which the checkpoint holds).
 #include <algorithm>
 #include <cmath>
@@ -46,21 +55,27 @@
 #include "algorithms/intrinsic.hpp"
 #include "algorithms/registry.hpp"
 #include "algorithms/sac.hpp"
+#include "algorithms/td3.hpp"
 
 namespace curio {
 namespace {
 
-std::vector<ConfigKey> cae_keys() {
-  std::vector<ConfigKey> keys = sac_keys();
+enum class Leash { kClosed, kSample, kActionGaussian };
+
+// the keys CAE adds to its base algorithm's (with_kl: the choice of KL form, cae-sac only)
+std::vector<ConfigKey> cae_keys(std::vector<ConfigKey> keys, bool with_kl) {
   for (ConfigKey& k : intrinsic_keys()) keys.push_back(std::move(k));
   keys.push_back(config_real("cae.eta", 0.5, 0.0, 1.0, "CAE: probability that an action comes from the explorer pi_phi (else the target pi_theta)"));
   keys.push_back(config_real("cae.beta", 1.0, 1e-6, 1e6, "CAE: the leash (1/beta) KL(pi_phi || pi_theta); larger beta = weaker leash"));
   keys.push_back(config_real("cae.alpha", 0.2, 0.0, 1e6, "CAE: the explorer's initial (or, without autotune, fixed) temperature"));
   keys.push_back(config_bool("cae.autotune", true, "CAE: learn the explorer's temperature towards the target entropy -|A|"));
+  keys.push_back(config_real("cae.policy_lr", 3e-4, 0.0, 1.0, "CAE: Adam learning rate of the explorer's actor"));
+  keys.push_back(config_real("cae.q_lr", 1e-3, 0.0, 1.0, "CAE: Adam learning rate of the explorer's critics and temperature"));
   keys.push_back(config_enum("cae.mixing", "step", {"step", "episode"},
                              "CAE: draw the acting policy for every step (the paper) or once per episode and env"));
-  keys.push_back(config_enum("cae.kl", "closed", {"closed", "sample"},
-                             "CAE: the leash's KL in closed form (Gaussians) or as the one-sample log-ratio at the explorer's pre-tanh sample"));
+  if (with_kl)
+    keys.push_back(config_enum("cae.kl", "closed", {"closed", "sample"},
+                               "CAE: the leash's KL in closed form (Gaussians) or as the one-sample log-ratio at the explorer's pre-tanh sample"));
   keys.push_back(config_enum("cae.intrinsic", "model", {"model", "none"},
                              "CAE: the explorer's reward: model = z~ of the intrinsic.* model, none = 0 (the mixture and the leash alone)"));
   keys.push_back(config_real("cae.eta_end", 0.0, 0.0, 1.0, "CAE: eta at the end of the anneal (cae.eta_anneal > 0)"));
@@ -69,149 +84,279 @@ std::vector<ConfigKey> cae_keys() {
   return keys;
 }
 
-class CaeSacAgent final : public SacAgent {
+// the explorer's kernel parameters: the shared network shapes, its own rates and temperature
+nn::SacParams explorer_params(const AgentConfig& c, const TaskInfo& task) {
+  nn::SacParams p;
+  set_common_params(p, c, task);
+  p.policy_lr = c.settings.get_real("cae.policy_lr");
+  p.q_lr = c.settings.get_real("cae.q_lr");
+  p.alpha = c.settings.get_real("cae.alpha");
+  p.autotune = c.settings.get_bool("cae.autotune");
+  p.policy_frequency = 1;
+  return p;
+}
+
+// the explorer, its intrinsic model, the mixture and the leash: everything CAE adds to a base agent
+class CaeExplorer {
  public:
-  CaeSacAgent(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed)
-      : SacAgent("cae-sac", c, task, seed),
-        eta_(c.settings.get_real("cae.eta")),
+  static constexpr int kMetrics = 9;
+
+  CaeExplorer(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed, Leash leash)
+      : eta_(c.settings.get_real("cae.eta")),
         eta_end_(c.settings.get_real("cae.eta_end")),
         eta_anneal_(c.settings.get_int("cae.eta_anneal")),
         inv_beta_(1.0 / c.settings.get_real("cae.beta")),
         per_episode_(c.settings.get_string("cae.mixing") == "episode"),
-        sample_kl_(c.settings.get_string("cae.kl") == "sample"),
         intrinsic_(c.settings.get_string("cae.intrinsic") == "model"),
+        leash_(leash),
         seed_(seed),
+        p_(explorer_params(c, task)),
         model_(c.settings, task, c.batch_size, resolved_shards(c), seed),
-        explorer_rng_(seed, StreamPurpose::kLearner, 7) {
-    ep_ = p_;
-    ep_.alpha = c.settings.get_real("cae.alpha");
-    ep_.autotune = c.settings.get_bool("cae.autotune");
-    explorer_ = nn::sac_init<float>(ep_, seed ^ 0x6361655f65787031ULL);  // its own critics
-    explorer_.actor = state_.actor;                                       // phi = theta: KL starts at 0
-    ews_ = nn::SacWorkspace<float>(ep_);
-    const int B = c.batch_size;
+        rng_(seed, StreamPurpose::kLearner, 7),
+        leash_rng_(seed, StreamPurpose::kLearner, 8) {
+    state_ = nn::sac_init<float>(p_, seed ^ 0x6361655f65787031ULL);  // its own critics (and actor)
+    ws_ = nn::SacWorkspace<float>(p_);
+    squash_ = ws_.squash;
+    const int B = c.batch_size, A = p_.act_dim;
     z_.assign(static_cast<size_t>(B), 0.f);
     reward_.assign(static_cast<size_t>(B), 0.f);
-    theta_next_ = nn::TanhGaussianCache<float>(p_.act_dim, B);
-    phi_next_ = nn::TanhGaussianCache<float>(p_.act_dim, B);
+    for (auto& t : target_) t = nn::TanhGaussianCache<float>(A, B);
+    phi_next_ = nn::TanhGaussianCache<float>(A, B);
     mlp_next_ = nn::MlpCache<float>(state_.actor.layout(), B);
     kl_next_ = nn::Matrix<float>::Zero(1, B);
-    noise_next_ = nn::Matrix<float>::Zero(p_.act_dim, B);
-    for (const auto& sh : ews_.shards) {
-      theta_pi_.emplace_back(p_.act_dim, sh.cols);
+    noise_next_ = nn::Matrix<float>::Zero(A, B);
+    for (const auto& sh : ws_.shards) {
+      theta_pi_.emplace_back(A, sh.cols);
       kl_pi_.push_back(nn::Matrix<float>::Zero(1, sh.cols));
     }
-    mlp_pi_ = nn::MlpCache<float>(state_.actor.layout(), B);
-    theta_all_ = nn::TanhGaussianCache<float>(p_.act_dim, B);
-    actor_extra_ = [this](int s, int col0, int cols, nn::TanhGaussianCache<float>& head) {
-      // (1/beta) KL(N_phi || N_theta) at s, its gradient into the explorer's head
-      const float coef = static_cast<float>(inv_beta_) / static_cast<float>(ep_.batch_size);
+    actor_extra_ = [this](int s, int, int, nn::TanhGaussianCache<float>& head) {
+      // (1/beta) KL at s, its gradient into the explorer's head
+      const float coef = static_cast<float>(inv_beta_) / static_cast<float>(p_.batch_size);
       auto& theta = theta_pi_[static_cast<size_t>(s)];
       auto kl = nn::view(kl_pi_[static_cast<size_t>(s)]);
-      if (sample_kl_)
-        nn::gaussian_log_ratio(head, theta, coef, kl);
-      else
-        nn::gaussian_kl(head, theta, coef, false, kl);
-      (void)col0;
-      (void)cols;
-      return static_cast<double>(kl_pi_[static_cast<size_t>(s)].sum()) * inv_beta_ / ep_.batch_size;
+      leash_term(head, theta, coef, kl);
+      return static_cast<double>(kl_pi_[static_cast<size_t>(s)].sum()) * inv_beta_ / p_.batch_size;
     };
-    first_ = metrics_.size();
+  }
+
+  nn::SacState<float>& state() { return state_; }
+  bool intrinsic() const { return intrinsic_; }
+  void observe(std::span<const float> obs, int n) {
+    if (intrinsic_) model_.observe(obs, n);
+  }
+
+  // eta after u updates (module comment 8)
+  double eta(std::int64_t u) const {
+    if (eta_anneal_ <= 0) return eta_;
+    const double t = std::min(1.0, static_cast<double>(u) / static_cast<double>(eta_anneal_));
+    return eta_ + (eta_end_ - eta_) * t;
+  }
+
+  // ---- acting ----
+  // the explorer's Gaussians on n observations
+  void prepare(std::span<const float> obs, int n) {
+    cache_ = &caches_.get(n, [&](int cols) {
+      return Cache{nn::MlpCache<float>(state_.actor.layout(), cols), nn::TanhGaussianCache<float>(p_.act_dim, cols)};
+    });
+    nn::mlp_forward(state_.actor, col_view(obs.data(), p_.obs_dim, n), cache_->mlp);
+    nn::tanh_gaussian_stats(squash_, nn::cview(cache_->mlp.output()), cache_->head);
+  }
+  // does the explorer act in column j (module comment 7)? Counts the choice for the logged fraction
+  bool choose(int j, std::span<const std::int64_t> episode, Rng& rng, double eta) {
+    bool phi;
+    if (per_episode_) {
+      const std::int64_t k = episode.empty() ? 0 : episode[static_cast<size_t>(j)];
+      const std::uint64_t index = (static_cast<std::uint64_t>(j) << 40) + static_cast<std::uint64_t>(k);
+      phi = eta >= 1 || Rng(seed_, StreamPurpose::kEpisode, index).uniform() < eta;
+    } else {
+      phi = eta >= 1 || rng.uniform() < eta;
+    }
+    explorer_actions_ += phi;
+    ++actions_;
+    return phi;
+  }
+  // a sample of the prepared explorer's policy for column j
+  void sample(int j, Rng& rng, nn::MatView<float> action) const {
+    const nn::TanhGaussianCache<float>& h = cache_->head;
+    for (int i = 0; i < p_.act_dim; ++i) {
+      const float u = h.mean(i, j) + h.std(i, j) * static_cast<float>(rng.normal());
+      action(i, j) = std::tanh(u) * squash_.scale(i) + squash_.bias(i);
+    }
+  }
+
+  // ---- the update ----
+  // z~ of the mini-batch from the current model, before anything trains on it
+  void intrinsic_rewards(const MiniBatch& b) {
+    if (intrinsic_) model_.rewards(b, z_.data());
+  }
+  // the target policy's distribution at s (k = 0) and s' (k = 1) of the mini-batch, for the
+  // leash: pre-tanh mean / log-std / std (cae-sac) or action-space mu_theta and log sigma_e (cae-td3);
+  // the agent fills them after its own step
+  nn::TanhGaussianCache<float>& target(int k) { return target_[k]; }
+
+  void update(const MiniBatch& b) {
+    const int B = b.batch_size;
+    // KL(s') for the critic target: the explorer at s' against the target there
+    const auto obs_next = col_view(b.next_obs.data(), p_.obs_dim, B);
+    nn::mlp_forward(state_.actor, obs_next, mlp_next_);
+    if (leash_ == Leash::kClosed) {
+      nn::tanh_gaussian_stats(squash_, nn::cview(mlp_next_.output()), phi_next_);
+    } else {
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < p_.act_dim; ++i) noise_next_(i, j) = static_cast<float>(leash_rng_.normal());
+      nn::tanh_gaussian_forward(squash_, nn::cview(mlp_next_.output()), nn::cview(noise_next_), phi_next_);
+    }
+    phi_next_.zero_grads();
+    leash_term(phi_next_, target_[1], 0.f, nn::view(kl_next_));
+    const float g = static_cast<float>(p_.gamma), ib = static_cast<float>(inv_beta_);
+    for (int j = 0; j < B; ++j) reward_[j] = z_[j] - g * (1.f - b.done[j]) * ib * kl_next_(0, j);
+    // the target at s, per shard of the explorer's actor step
+    for (size_t s = 0; s < ws_.shards.size(); ++s) {
+      const auto& sh = ws_.shards[s];
+      theta_pi_[s].mean = target_[0].mean.middleCols(sh.col0, sh.cols);
+      theta_pi_[s].log_std = target_[0].log_std.middleCols(sh.col0, sh.cols);
+      theta_pi_[s].std = target_[0].std.middleCols(sh.col0, sh.cols);
+    }
+    // the explorer: SAC on r_eff with the leash in its actor loss
+    nn::SacBatch<float> eb{col_view(b.obs.data(), p_.obs_dim, B), col_view(b.action.data(), p_.act_dim, B),
+                           col_view(static_cast<const float*>(reward_.data()), 1, B), obs_next, col_view(b.done.data(), 1, B),
+                           nn::cview(ws_.noise_next), nn::cview(ws_.noise_pi)};
+    eb.noise_rng = &rng_;
+    eb.actor_extra = &actor_extra_;
+    nn::sac_update(p_, state_, ws_, eb, m_);
+    if (intrinsic_) model_.train();
+  }
+
+  // the explore/ metrics of the last update into out[first .. first + kMetrics)
+  static void add_metric_names(std::vector<Metric>& out) {
     for (const char* name : {"explore/kl", "explore/explorer_entropy", "explore/explorer_fraction",
                              "explore/intrinsic_reward", "explore/intrinsic_reward_scaled", "explore/explorer_qf1_values",
                              "explore/explorer_qf_loss", "explore/explorer_actor_loss", "explore/explorer_alpha"})
-      metrics_.push_back({name, 0});
+      out.push_back({name, 0});
+  }
+  void write_metrics(std::vector<Metric>& out, size_t first) {
+    const int B = p_.batch_size;
+    double kl = 0;
+    for (int j = 0; j < B; ++j) kl += kl_next_(0, j);
+    const double v[kMetrics] = {kl / B,
+                                -m_.log_pi,
+                                actions_ > 0 ? static_cast<double>(explorer_actions_) / static_cast<double>(actions_) : fraction_,
+                                intrinsic_ ? model_.raw_mean() : 0.0,
+                                intrinsic_ ? model_.scaled_mean() : 0.0,
+                                m_.qf1_values,
+                                m_.qf_loss,
+                                m_.actor_loss + m_.actor_extra,
+                                m_.alpha};
+    for (int i = 0; i < kMetrics; ++i) out[first + static_cast<size_t>(i)].value = v[i];
+    fraction_ = v[2];
+    explorer_actions_ = actions_ = 0;
+  }
+
+  void visit(const StateVisitor& v) {
+    visit_kernel_state(state_, v, "explorer/");
+    model_.visit(v);
+    if (v.rng) v.rng("explorer/noise_rng", rng_.mutable_state());
+    if (v.rng) v.rng("explorer/leash_rng", leash_rng_.mutable_state());
+  }
+
+  // FLOPs of one explorer update beyond the base algorithm's: its SAC step, the model, its
+  // actor at s' and the target's at s and s'
+  static double flops(const AgentConfig& c, const TaskInfo& t) {
+    const nn::SacParams p = explorer_params(c, t);
+    const double actor_fwd = nn::mlp_forward_flops(nn::sac_actor_spec(p), c.batch_size);
+    return nn::sac_update_flops(p, true) + IntrinsicModel(c.settings, t, c.batch_size, 1, 0).flops() + 3 * actor_fwd;
+  }
+
+ private:
+  // the leash's per-sample KL of the explorer head p against the target q (module comment), coef
+  // times its gradient into p
+  void leash_term(nn::TanhGaussianCache<float>& p, nn::TanhGaussianCache<float>& q, float coef, nn::MatView<float> out) {
+    switch (leash_) {
+      case Leash::kClosed: nn::gaussian_kl(p, q, coef, false, out); break;
+      case Leash::kSample: nn::gaussian_log_ratio(p, q, coef, out); break;
+      case Leash::kActionGaussian: nn::action_gaussian_log_ratio(p, nn::cview(q.mean), nn::cview(q.log_std), coef, out); break;
+    }
+  }
+
+  struct Cache {
+    nn::MlpCache<float> mlp;
+    nn::TanhGaussianCache<float> head;
+  };
+
+  double eta_, eta_end_;
+  std::int64_t eta_anneal_;
+  double inv_beta_;
+  bool per_episode_, intrinsic_;
+  Leash leash_;
+  std::uint64_t seed_;
+  nn::SacParams p_;
+  IntrinsicModel model_;
+  Rng rng_;        // the explorer kernel's update noise (drawn ahead in the background by the kernel)
+  Rng leash_rng_;  // the sample forms' draw at s' (its own stream: rng_ may be busy in the background)
+  nn::SacState<float> state_;
+  nn::SacWorkspace<float> ws_;
+  nn::SquashSpec<float> squash_;
+  nn::SacMetrics m_;
+  ActCaches<Cache> caches_;
+  Cache* cache_ = nullptr;                              // the last prepare()'s
+  std::vector<float> z_, reward_;                       // (batch_size)
+  nn::MlpCache<float> mlp_next_;
+  nn::TanhGaussianCache<float> target_[2];              // the target at s and s' (act_dim x batch_size)
+  nn::TanhGaussianCache<float> phi_next_;               // the explorer at s'
+  std::vector<nn::TanhGaussianCache<float>> theta_pi_;  // per shard: the target at s
+  std::vector<nn::Matrix<float>> kl_pi_;                // per shard: KL(s)
+  nn::Matrix<float> kl_next_;                           // (1 x batch_size) KL(s')
+  nn::Matrix<float> noise_next_;                        // (act_dim x batch_size) the sample forms' draw at s'
+  std::function<double(int, int, int, nn::TanhGaussianCache<float>&)> actor_extra_;
+  // explorer actions among the exploring actions since the previous update (module comment 6)
+  std::int64_t explorer_actions_ = 0, actions_ = 0;
+  double fraction_ = 0;
+};
+
+// ---- cae-sac ------------------------------------------------------------------------------------
+
+class CaeSacAgent final : public SacAgent {
+ public:
+  CaeSacAgent(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed)
+      : SacAgent("cae-sac", c, task, seed),
+        x_(c, task, seed, c.settings.get_string("cae.kl") == "sample" ? Leash::kSample : Leash::kClosed) {
+    x_.state().actor = state_.actor;  // phi = theta: KL starts at 0
+    mlp_ = nn::MlpCache<float>(state_.actor.layout(), c.batch_size);
+    first_ = metrics_.size();
+    CaeExplorer::add_metric_names(metrics_);
   }
 
   void act(std::span<const float> obs, int n, bool explore, Rng& rng, std::span<float> out) override {
     if (!explore) return SacAgent::act(obs, n, explore, rng, out);
     mixed_act(obs, n, rng, out, {}, {});
   }
-
   void act_training(std::span<const float> obs, int n, Rng& rng, std::span<float> out, const ActStep& step) override {
     mixed_act(obs, n, rng, out, step.episode_id, step.source);
   }
-
-  // eta after u updates
-  double eta_at(std::int64_t u) const {
-    if (eta_anneal_ <= 0) return eta_;
-    const double t = std::min(1.0, static_cast<double>(u) / static_cast<double>(eta_anneal_));
-    return eta_ + (eta_end_ - eta_) * t;
-  }
-
-  void observe(std::span<const float> obs, int n) override {
-    if (intrinsic_) model_.observe(obs, n);
-  }
+  void observe(std::span<const float> obs, int n) override { x_.observe(obs, n); }
 
   void update(const MiniBatch& b, Rng& rng) override {
     const int B = b.batch_size;
-    // the target: SAC on the extrinsic reward
-    if (intrinsic_) model_.rewards(b, z_.data());
-    sac_step(b, b.reward.data(), rng);
-    // the target's and the explorer's Gaussians at s' (no gradient): KL(s') for the critic target
-    const auto obs_next = col_view(b.next_obs.data(), p_.obs_dim, B);
-    nn::mlp_forward(state_.actor, obs_next, mlp_next_);
-    nn::tanh_gaussian_stats(squash_, nn::cview(mlp_next_.output()), theta_next_);
-    nn::mlp_forward(explorer_.actor, obs_next, mlp_next_);
-    if (sample_kl_) {
-      for (int j = 0; j < B; ++j)
-        for (int i = 0; i < p_.act_dim; ++i) noise_next_(i, j) = static_cast<float>(explorer_rng_.normal());
-      nn::tanh_gaussian_forward(squash_, nn::cview(mlp_next_.output()), nn::cview(noise_next_), phi_next_);
-      phi_next_.zero_grads();
-      nn::gaussian_log_ratio(phi_next_, theta_next_, 0.f, nn::view(kl_next_));
-    } else {
-      nn::tanh_gaussian_stats(squash_, nn::cview(mlp_next_.output()), phi_next_);
-      phi_next_.zero_grads();
-      nn::gaussian_kl(phi_next_, theta_next_, 0.f, false, nn::view(kl_next_));
-    }
-    const float g = static_cast<float>(p_.gamma), ib = static_cast<float>(inv_beta_);
-    for (int j = 0; j < B; ++j) reward_[j] = z_[j] - g * (1.f - b.done[j]) * ib * kl_next_(0, j);
-    // the target's Gaussian at s, per shard of the explorer's actor step
-    nn::mlp_forward(state_.actor, col_view(b.obs.data(), p_.obs_dim, B), mlp_pi_);
-    nn::tanh_gaussian_stats(squash_, nn::cview(mlp_pi_.output()), theta_all_);
-    for (size_t s = 0; s < ews_.shards.size(); ++s) {
-      const auto& sh = ews_.shards[s];
-      theta_pi_[s].mean = theta_all_.mean.middleCols(sh.col0, sh.cols);
-      theta_pi_[s].log_std = theta_all_.log_std.middleCols(sh.col0, sh.cols);
-      theta_pi_[s].std = theta_all_.std.middleCols(sh.col0, sh.cols);
-    }
-    // the explorer: SAC on r_eff with the KL term in its actor loss
-    nn::SacBatch<float> eb{col_view(b.obs.data(), p_.obs_dim, B), col_view(b.action.data(), p_.act_dim, B),
-                           col_view(static_cast<const float*>(reward_.data()), 1, B), obs_next, col_view(b.done.data(), 1, B),
-                           nn::cview(ews_.noise_next), nn::cview(ews_.noise_pi)};
-    eb.noise_rng = &explorer_rng_;
-    eb.actor_extra = &actor_extra_;
-    nn::sac_update(ep_, explorer_, ews_, eb, em_);
-    if (intrinsic_) model_.train();
-    double kl = 0;
-    for (int j = 0; j < B; ++j) kl += kl_next_(0, j);
-    const double v[] = {kl / B,
-                        -em_.log_pi,
-                        actions_ > 0 ? static_cast<double>(explorer_actions_) / static_cast<double>(actions_) : fraction_,
-                        intrinsic_ ? model_.raw_mean() : 0.0,
-                        intrinsic_ ? model_.scaled_mean() : 0.0,
-                        em_.qf1_values,
-                        em_.qf_loss,
-                        em_.actor_loss + em_.actor_extra,
-                        em_.alpha};
-    for (size_t i = 0; i < 9; ++i) metrics_[first_ + i].value = v[i];
-    fraction_ = v[2];
-    explorer_actions_ = actions_ = 0;
+    x_.intrinsic_rewards(b);
+    sac_step(b, b.reward.data(), rng);  // the target: SAC on the extrinsic reward
+    // the target's Gaussians at s and s' (no gradient)
+    nn::mlp_forward(state_.actor, col_view(b.obs.data(), p_.obs_dim, B), mlp_);
+    nn::tanh_gaussian_stats(squash_, nn::cview(mlp_.output()), x_.target(0));
+    nn::mlp_forward(state_.actor, col_view(b.next_obs.data(), p_.obs_dim, B), mlp_);
+    nn::tanh_gaussian_stats(squash_, nn::cview(mlp_.output()), x_.target(1));
+    x_.update(b);
+    x_.write_metrics(metrics_, first_);
   }
 
   void visit(const StateVisitor& v) override {
     SacAgent::visit(v);
-    visit_kernel_state(explorer_, v, "explorer/");
-    model_.visit(v);
-    if (v.rng) v.rng("explorer/noise_rng", explorer_rng_.mutable_state());
+    x_.visit(v);
   }
 
  private:
-  // the exploring actions: per env pi_phi or pi_theta (module comment 1 and 7); sources, when
-  // given, gets each env's ReplaySource
   void mixed_act(std::span<const float> obs, int n, Rng& rng, std::span<float> out, std::span<const std::int64_t> episode,
                  std::span<std::uint8_t> source) {
-    const double eta = eta_at(updates());
+    const double eta = x_.eta(updates());
     if (eta <= 0) {
       // every draw as SAC's (module comment 4)
       SacAgent::act(obs, n, true, rng, out);
@@ -219,66 +364,104 @@ class CaeSacAgent final : public SacAgent {
       return;
     }
     ActCache& t = act_forward(obs, n);
-    ActCache& e = explorer_cache(obs, n);
     const nn::ConstMatView<float> rt(t.mlp.output().data(), 2 * p_.act_dim, n, Eigen::OuterStride<>(2 * p_.act_dim));
-    const nn::ConstMatView<float> re(e.mlp.output().data(), 2 * p_.act_dim, n, Eigen::OuterStride<>(2 * p_.act_dim));
     nn::tanh_gaussian_stats(squash_, rt, t.head);
-    nn::tanh_gaussian_stats(squash_, re, e.head);
+    x_.prepare(obs, n);
     nn::MatView<float> action = col_view(out.data(), p_.act_dim, n);
     for (int j = 0; j < n; ++j) {
-      bool phi;
-      if (per_episode_) {
-        const std::int64_t k = episode.empty() ? 0 : episode[static_cast<size_t>(j)];
-        const std::uint64_t index = (static_cast<std::uint64_t>(j) << 40) + static_cast<std::uint64_t>(k);
-        phi = eta >= 1 || Rng(seed_, StreamPurpose::kEpisode, index).uniform() < eta;
-      } else {
-        phi = eta >= 1 || rng.uniform() < eta;
-      }
-      const nn::TanhGaussianCache<float>& h = phi ? e.head : t.head;
-      explorer_actions_ += phi;
-      ++actions_;
+      const bool phi = x_.choose(j, episode, rng, eta);
       if (!source.empty())
         source[static_cast<size_t>(j)] = static_cast<std::uint8_t>(phi ? ReplaySource::kExplorer : ReplaySource::kPolicy);
-      for (int i = 0; i < p_.act_dim; ++i) {
-        const float u = h.mean(i, j) + h.std(i, j) * static_cast<float>(rng.normal());
-        action(i, j) = std::tanh(u) * squash_.scale(i) + squash_.bias(i);
+      if (phi) {
+        x_.sample(j, rng, action);
+      } else {
+        for (int i = 0; i < p_.act_dim; ++i) {
+          const float u = t.head.mean(i, j) + t.head.std(i, j) * static_cast<float>(rng.normal());
+          action(i, j) = std::tanh(u) * squash_.scale(i) + squash_.bias(i);
+        }
       }
     }
   }
 
-  ActCache& explorer_cache(std::span<const float> obs, int n) {
-    ActCache& c = explorer_caches_.get(n, [&](int cols) {
-      return ActCache{nn::MlpCache<float>(explorer_.actor.layout(), cols), nn::TanhGaussianCache<float>(p_.act_dim, cols),
-                      nn::Matrix<float>::Zero(p_.act_dim, cols)};
-    });
-    nn::mlp_forward(explorer_.actor, col_view(obs.data(), p_.obs_dim, n), c.mlp);
-    return c;
+  CaeExplorer x_;
+  nn::MlpCache<float> mlp_;  // the target's actor on the mini-batch
+  size_t first_ = 0;
+};
+
+// ---- cae-td3 ------------------------------------------------------------------------------------
+
+class CaeTd3Agent final : public Td3Agent {
+ public:
+  CaeTd3Agent(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed)
+      : Td3Agent("cae-td3", c, task, seed), x_(c, task, seed, Leash::kActionGaussian) {
+    // pi_theta = N(mu_theta(s), sigma_e^2 I): the log-std is the same everywhere
+    for (auto k : {0, 1}) {
+      nn::TanhGaussianCache<float>& t = x_.target(k);
+      for (int i = 0; i < p_.act_dim; ++i) {
+        t.std.row(i).setConstant(exploration_sigma(i));
+        t.log_std.row(i).setConstant(std::log(exploration_sigma(i)));
+      }
+    }
+    mlp_ = nn::MlpCache<float>(state_.actor.layout(), c.batch_size);
+    first_ = metrics_.size();
+    CaeExplorer::add_metric_names(metrics_);
   }
 
-  double eta_, eta_end_;
-  std::int64_t eta_anneal_;
-  double inv_beta_;
-  bool per_episode_, sample_kl_, intrinsic_;
-  std::uint64_t seed_;
-  IntrinsicModel model_;
-  Rng explorer_rng_;
-  nn::SacParams ep_;
-  nn::SacState<float> explorer_;
-  nn::SacWorkspace<float> ews_;
-  nn::SacMetrics em_;
-  ActCaches<ActCache> explorer_caches_;
-  std::vector<float> z_, reward_;                       // (batch_size)
-  nn::MlpCache<float> mlp_next_, mlp_pi_;
-  nn::TanhGaussianCache<float> theta_next_, phi_next_, theta_all_;
-  std::vector<nn::TanhGaussianCache<float>> theta_pi_;  // per shard: the target's Gaussian at s
-  std::vector<nn::Matrix<float>> kl_pi_;                // per shard: KL(s)
-  nn::Matrix<float> kl_next_;                           // (1 x batch_size) KL(s')
-  nn::Matrix<float> noise_next_;                        // (act_dim x batch_size) cae.kl = sample: the draw at s'
-  std::function<double(int, int, int, nn::TanhGaussianCache<float>&)> actor_extra_;
-  // explorer actions among the exploring actions since the previous update (a logging statistic,
-  // not state: a checkpoint's probe acts too, and must not change what the run does or logs)
-  std::int64_t explorer_actions_ = 0, actions_ = 0;
-  double fraction_ = 0;
+  void act(std::span<const float> obs, int n, bool explore, Rng& rng, std::span<float> out) override {
+    if (!explore) return Td3Agent::act(obs, n, explore, rng, out);
+    mixed_act(obs, n, rng, out, {}, {});
+  }
+  void act_training(std::span<const float> obs, int n, Rng& rng, std::span<float> out, const ActStep& step) override {
+    mixed_act(obs, n, rng, out, step.episode_id, step.source);
+  }
+  void observe(std::span<const float> obs, int n) override { x_.observe(obs, n); }
+
+  void update(const MiniBatch& b, Rng& rng) override {
+    const int B = b.batch_size;
+    x_.intrinsic_rewards(b);
+    td3_step(b, rng);  // the target: TD3 on the extrinsic reward
+    // mu_theta at s and s' (no gradient)
+    for (int k : {0, 1}) {
+      nn::mlp_forward(state_.actor, col_view((k == 0 ? b.obs : b.next_obs).data(), p_.obs_dim, B), mlp_);
+      nn::Matrix<float>& mean = x_.target(k).mean;
+      const auto& raw = mlp_.output();
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < p_.act_dim; ++i) mean(i, j) = std::tanh(raw(i, j)) * squash_.scale(i) + squash_.bias(i);
+    }
+    x_.update(b);
+    x_.write_metrics(metrics_, first_);
+  }
+
+  void visit(const StateVisitor& v) override {
+    Td3Agent::visit(v);
+    x_.visit(v);
+  }
+
+ private:
+  void mixed_act(std::span<const float> obs, int n, Rng& rng, std::span<float> out, std::span<const std::int64_t> episode,
+                 std::span<std::uint8_t> source) {
+    const double eta = x_.eta(updates());
+    if (eta <= 0) {
+      Td3Agent::act(obs, n, true, rng, out);  // every draw as TD3's (module comment 4)
+      if (!source.empty()) std::fill_n(source.begin(), n, static_cast<std::uint8_t>(ReplaySource::kPolicy));
+      return;
+    }
+    const nn::Matrix<float>& mu = mu_forward(obs, n);
+    x_.prepare(obs, n);
+    nn::MatView<float> action = col_view(out.data(), p_.act_dim, n);
+    for (int j = 0; j < n; ++j) {
+      const bool phi = x_.choose(j, episode, rng, eta);
+      if (!source.empty())
+        source[static_cast<size_t>(j)] = static_cast<std::uint8_t>(phi ? ReplaySource::kExplorer : ReplaySource::kPolicy);
+      if (phi)
+        x_.sample(j, rng, action);
+      else
+        explore_column(mu, j, rng, action);
+    }
+  }
+
+  CaeExplorer x_;
+  nn::MlpCache<float> mlp_;  // the target's actor on the mini-batch
   size_t first_ = 0;
 };
 
@@ -288,15 +471,23 @@ const AlgorithmEntry& cae_sac_algorithm() {
   static const AlgorithmEntry entry{
       "cae-sac",
       "Curiosity Augmented Exploration on SAC: an explorer trained on intrinsic reward with a KL leash to the target policy, mixed with it for acting",
-      cae_keys(),
+      cae_keys(sac_keys(), true),
       [](const AgentConfig& c, const TaskInfo& t, std::uint64_t seed) -> std::unique_ptr<Agent> {
         return std::make_unique<CaeSacAgent>(c, t, seed);
       },
-      [](const AgentConfig& c, const TaskInfo& t) {
-        const nn::SacParams p = sac_params(c, t);
-        const double actor_fwd = nn::mlp_forward_flops(nn::sac_actor_spec(p), c.batch_size);
-        return 2 * sac_flops(c, t) + IntrinsicModel(c.settings, t, c.batch_size, 1, 0).flops() + 3 * actor_fwd;
-      }};
+      [](const AgentConfig& c, const TaskInfo& t) { return sac_flops(c, t) + CaeExplorer::flops(c, t); }};
+  return entry;
+}
+
+const AlgorithmEntry& cae_td3_algorithm() {
+  static const AlgorithmEntry entry{
+      "cae-td3",
+      "Curiosity Augmented Exploration on TD3: the explorer leashed to TD3's Gaussian behaviour distribution, mixed with it for acting",
+      cae_keys(td3_keys(), false),
+      [](const AgentConfig& c, const TaskInfo& t, std::uint64_t seed) -> std::unique_ptr<Agent> {
+        return std::make_unique<CaeTd3Agent>(c, t, seed);
+      },
+      [](const AgentConfig& c, const TaskInfo& t) { return td3_flops(c, t) + CaeExplorer::flops(c, t); }};
   return entry;
 }
 

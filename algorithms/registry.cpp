@@ -10,6 +10,7 @@ const AlgorithmEntry& td3_algorithm();
 const AlgorithmEntry& sac_bonus_algorithm();
 const AlgorithmEntry& oac_algorithm();
 const AlgorithmEntry& cae_sac_algorithm();
+const AlgorithmEntry& cae_td3_algorithm();
 
 const std::vector<const AlgorithmEntry*>& algorithms() {
   static const std::vector<const AlgorithmEntry*> list{
@@ -18,6 +19,7 @@ const std::vector<const AlgorithmEntry*>& algorithms() {
       &sac_bonus_algorithm(),
       &oac_algorithm(),
       &cae_sac_algorithm(),
+      &cae_td3_algorithm(),
   };
   return list;
 }

@@ -17,17 +17,14 @@
 //  4. Evaluation uses mu(s) without noise.
 //  5. All noise comes from the caller's stream; update() allocates nothing. The next update's
 //     target noise is drawn in the background (NoiseAhead), with the same values.
+#include "algorithms/td3.hpp"
+
 #include <algorithm>
 #include <cmath>
 
-#include "algorithms/agent.hpp"
-#include "algorithms/nn_views.hpp"
 #include "algorithms/registry.hpp"
-#include "engine/nn/noise_ahead.hpp"
-#include "engine/nn/td3_update.hpp"
 
 namespace curio {
-namespace {
 
 std::vector<ConfigKey> td3_keys() {
   return {
@@ -56,88 +53,76 @@ double td3_flops(const AgentConfig& c, const TaskInfo& task) {
   return (nn::td3_update_flops(p, true) + (pf - 1) * nn::td3_update_flops(p, false)) / pf;
 }
 
-class Td3Agent final : public Agent {
- public:
-  Td3Agent(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed)
-      : p_(td3_params(c, task)),
-        exploration_noise_(c.settings.get_real("td3.exploration_noise")),
-        noise_ahead_(1, task.act_dim, c.batch_size) {
-    low_ = task.act_low;
-    high_ = task.act_high;
-    state_ = nn::td3_init<float>(p_, seed);
-    ws_ = nn::Td3Workspace<float>(p_);
-    squash_ = ws_.squash;
-    noise_next_ = nn::Matrix<float>::Zero(p_.act_dim, p_.batch_size);
-    refresh_metrics();
+Td3Agent::Td3Agent(std::string name, const AgentConfig& c, const TaskInfo& task, std::uint64_t seed)
+    : name_(std::move(name)),
+      p_(td3_params(c, task)),
+      exploration_noise_(c.settings.get_real("td3.exploration_noise")),
+      noise_ahead_(1, task.act_dim, c.batch_size) {
+  low_ = task.act_low;
+  high_ = task.act_high;
+  state_ = nn::td3_init<float>(p_, seed);
+  ws_ = nn::Td3Workspace<float>(p_);
+  squash_ = ws_.squash;
+  noise_next_ = nn::Matrix<float>::Zero(p_.act_dim, p_.batch_size);
+  metrics_ = {{"qf1_values", 0}, {"qf2_values", 0}, {"qf1_loss", 0}, {"qf2_loss", 0}, {"qf_loss", 0}, {"actor_loss", 0}};
+  refresh_metrics();
+}
+
+const nn::Matrix<float>& Td3Agent::mu_forward(std::span<const float> obs, int n) {
+  MuCache& c = act_caches_.get(n, [&](int cols) {
+    return MuCache{nn::MlpCache<float>(state_.actor.layout(), cols), nn::Matrix<float>::Zero(p_.act_dim, cols)};
+  });
+  nn::mlp_forward(state_.actor, col_view(obs.data(), p_.obs_dim, n), c.mlp);
+  const auto& raw = c.mlp.output();  // (act_dim x n)
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < p_.act_dim; ++i) c.mu(i, j) = std::tanh(raw(i, j)) * squash_.scale(i) + squash_.bias(i);
+  return c.mu;
+}
+
+void Td3Agent::explore_column(const nn::Matrix<float>& mu, int j, Rng& rng, nn::MatView<float> action) const {
+  // Gaussian exploration in units of the action scale, clipped to the bounds
+  for (int i = 0; i < p_.act_dim; ++i)
+    action(i, j) = std::clamp(mu(i, j) + static_cast<float>(exploration_noise_ * squash_.scale(i) * rng.normal()), low_[i],
+                              high_[i]);
+}
+
+void Td3Agent::act(std::span<const float> obs, int n, bool explore, Rng& rng, std::span<float> out) {
+  const nn::Matrix<float>& mu = mu_forward(obs, n);
+  nn::MatView<float> action = col_view(out.data(), p_.act_dim, n);
+  for (int j = 0; j < n; ++j) {
+    if (explore)
+      explore_column(mu, j, rng, action);
+    else
+      action.col(j) = mu.col(j);
   }
+}
 
-  const char* algo() const override { return "td3"; }
-  std::int64_t updates() const override { return state_.n_updates; }
+void Td3Agent::td3_step(const MiniBatch& b, Rng& rng) {
+  nn::Matrix<float>* const noise[] = {&noise_next_};
+  noise_ahead_.take(rng, noise);
+  const nn::Td3Batch<float> batch{col_view(b.obs.data(), p_.obs_dim, b.batch_size),
+                                  col_view(b.action.data(), p_.act_dim, b.batch_size),
+                                  col_view(b.reward.data(), 1, b.batch_size),
+                                  col_view(b.next_obs.data(), p_.obs_dim, b.batch_size),
+                                  col_view(b.done.data(), 1, b.batch_size),
+                                  nn::cview(noise_next_)};
+  nn::td3_update(p_, state_, ws_, batch, m_);
+  refresh_metrics();
+  noise_ahead_.start(rng);  // the next update's noise, drawn while the trainer steps the env
+}
 
-  void act(std::span<const float> obs, int n, bool explore, Rng& rng, std::span<float> out) override {
-    nn::MlpCache<float>& c = act_caches_.get(n, [&](int cols) { return nn::MlpCache<float>(state_.actor.layout(), cols); });
-    nn::mlp_forward(state_.actor, col_view(obs.data(), p_.obs_dim, n), c);
-    nn::MatView<float> action = col_view(out.data(), p_.act_dim, n);
-    const auto& raw = c.output();  // (act_dim x n)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < p_.act_dim; ++i) {
-        float a = std::tanh(raw(i, j)) * squash_.scale(i) + squash_.bias(i);
-        // Gaussian exploration in units of the action scale, clipped to the bounds
-        if (explore) a = std::clamp(a + static_cast<float>(exploration_noise_ * squash_.scale(i) * rng.normal()), low_[i], high_[i]);
-        action(i, j) = a;
-      }
-  }
-
-  void update(const MiniBatch& b, Rng& rng) override {
-    nn::Matrix<float>* const noise[] = {&noise_next_};
-    noise_ahead_.take(rng, noise);
-    const nn::Td3Batch<float> batch{col_view(b.obs.data(), p_.obs_dim, b.batch_size),
-                                    col_view(b.action.data(), p_.act_dim, b.batch_size),
-                                    col_view(b.reward.data(), 1, b.batch_size),
-                                    col_view(b.next_obs.data(), p_.obs_dim, b.batch_size),
-                                    col_view(b.done.data(), 1, b.batch_size),
-                                    nn::cview(noise_next_)};
-    nn::td3_update(p_, state_, ws_, batch, m_);
-    refresh_metrics();
-    noise_ahead_.start(rng);  // the next update's noise, drawn while the trainer steps the env
-  }
-
-  std::span<const Metric> metrics() const override { return metrics_; }
-  void visit(const StateVisitor& v) override { visit_kernel_state(state_, v); }
-
- private:
-  void refresh_metrics() {
-    // the actor loss is the last one computed (the actor steps every policy_frequency updates)
-    if (m_.actor_updated || state_.n_updates == 0) actor_loss_ = m_.actor_loss;
-    metrics_ = {{{"qf1_values", m_.qf1_values},
-                 {"qf2_values", m_.qf2_values},
-                 {"qf1_loss", m_.qf1_loss},
-                 {"qf2_loss", m_.qf2_loss},
-                 {"qf_loss", m_.qf_loss},
-                 {"actor_loss", actor_loss_}}};
-  }
-
-  nn::Td3Params p_;
-  nn::Td3State<float> state_;
-  nn::Td3Workspace<float> ws_;
-  nn::SquashSpec<float> squash_;
-  nn::Td3Metrics m_;
-  double exploration_noise_;
-  double actor_loss_ = 0;
-  std::vector<float> low_, high_;
-  nn::Matrix<float> noise_next_;  // (act_dim x batch_size)
-  ActCaches<nn::MlpCache<float>> act_caches_;
-  std::array<Metric, 6> metrics_{};
-  nn::NoiseAhead<float> noise_ahead_;  // last: destroyed first, waiting for its background draw
-};
-
-}  // namespace
+void Td3Agent::refresh_metrics() {
+  // the actor loss is the last one computed (the actor steps every policy_frequency updates)
+  if (m_.actor_updated || state_.n_updates == 0) actor_loss_ = m_.actor_loss;
+  const double v[] = {m_.qf1_values, m_.qf2_values, m_.qf1_loss, m_.qf2_loss, m_.qf_loss, actor_loss_};
+  for (size_t i = 0; i < 6; ++i) metrics_[i].value = v[i];
+}
 
 const AlgorithmEntry& td3_algorithm() {
   static const AlgorithmEntry entry{
       "td3", "Twin Delayed DDPG (CleanRL's settings: Gaussian exploration 0.1, delayed actor)", td3_keys(),
       [](const AgentConfig& c, const TaskInfo& t, std::uint64_t seed) -> std::unique_ptr<Agent> {
-        return std::make_unique<Td3Agent>(c, t, seed);
+        return std::make_unique<Td3Agent>("td3", c, t, seed);
       },
       td3_flops};
   return entry;

@@ -166,6 +166,22 @@ void gaussian_log_ratio(TanhGaussianCache<S>& p, const TanhGaussianCache<S>& q, 
 }
 
 template <class S>
+void action_gaussian_log_ratio(TanhGaussianCache<S>& p, ConstMatView<S> mean_q, ConstMatView<S> log_std_q, S coef,
+                               MatView<S> out) {
+  for (Index j = 0; j < p.action.cols(); ++j) {
+    S r = p.log_prob(0, j);
+    for (Index i = 0; i < p.action.rows(); ++i) {
+      const S inv_std_q = std::exp(-log_std_q(i, j));
+      const S z = (p.action(i, j) - mean_q(i, j)) * inv_std_q;
+      r += S(0.5) * z * z + log_std_q(i, j) + S(kHalfLog2Pi);
+      p.g_action(i, j) += coef * z * inv_std_q;
+    }
+    p.g_log_prob(0, j) += coef;
+    out(0, j) = r;
+  }
+}
+
+template <class S>
 TanhCache<S>::TanhCache(int act_dim, int cols)
     : tanh_raw(Matrix<S>::Zero(act_dim, cols)),
       action(Matrix<S>::Zero(act_dim, cols)),
@@ -195,6 +211,7 @@ void tanh_backward(const SquashSpec<S>& sq, TanhCache<S>& c) {
                                        MatView<S>);                                                              \
   template void gaussian_kl(TanhGaussianCache<S>&, TanhGaussianCache<S>&, S, bool, MatView<S>);                  \
   template void gaussian_log_ratio(TanhGaussianCache<S>&, const TanhGaussianCache<S>&, S, MatView<S>);           \
+  template void action_gaussian_log_ratio(TanhGaussianCache<S>&, ConstMatView<S>, ConstMatView<S>, S, MatView<S>); \
   template void tanh_forward(const SquashSpec<S>&, ConstMatView<S>, TanhCache<S>&);                              \
   template void tanh_backward(const SquashSpec<S>&, TanhCache<S>&);
 CURIO_NN_HEADS(float)

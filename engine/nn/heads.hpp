@@ -86,6 +86,16 @@ void gaussian_kl(TanhGaussianCache<S>& p, TanhGaussianCache<S>& q, S coef, bool 
 template <class S>
 void gaussian_log_ratio(TanhGaussianCache<S>& p, const TanhGaussianCache<S>& q, S coef, MatView<S> out);
 
+// sample log-ratio of the squashed policy p against a Gaussian q in action space (TD3's
+// behaviour distribution N(mu(s), sigma^2 I), which shares no bijection with p), at p's sampled
+// action a:  log pi_p(a) - log N(a; mean_q, diag(exp(log_std_q))^2)
+//   = log_prob_p + sum_j [ ((a - mean_q)/std_q)^2 / 2 + log_std_q + log(2 pi)/2 ]
+// Writes it to out (1 x cols); adds coef * its gradient to p.g_log_prob and p.g_action (the
+// head's backward carries both through the reparameterised sample); q is constant.
+template <class S>
+void action_gaussian_log_ratio(TanhGaussianCache<S>& p, ConstMatView<S> mean_q, ConstMatView<S> log_std_q, S coef,
+                               MatView<S> out);
+
 template <class S>
 struct TanhCache {
   TanhCache() = default;

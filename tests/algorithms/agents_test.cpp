@@ -8,6 +8,7 @@
 #include <map>
 #include <set>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "algorithms/intrinsic.hpp"
@@ -49,6 +50,12 @@ MiniBatch random_batch(const TaskInfo& t, int batch, std::uint64_t seed) {
   for (float& x : b.next_obs) x = static_cast<float>(rng.normal());
   for (float& x : b.done) x = rng.uniform() < 0.1 ? 1.f : 0.f;
   return b;
+}
+
+double metric_value(const Agent& a, const std::string& name) {
+  for (const Metric& m : a.metrics())
+    if (name == m.name) return m.value;
+  return std::nan("");
 }
 
 // every value of the agent's state, in visit order, as bytes
@@ -239,11 +246,13 @@ TEST_CASE("intrinsic model: a trained transition's reward falls; a novel state's
   }
 }
 
-TEST_CASE("cae-sac: the mixture draws the explorer with probability eta (binomial bound)") {
+TEST_CASE("cae-sac and cae-td3: the mixture draws the explorer with probability eta (binomial bound)") {
   const TaskInfo task = small_task();
+  for (const std::string algo : {"cae-sac", "cae-td3"})
   for (double eta : {0.1, 0.25, 0.5, 0.9}) {
+    CAPTURE(algo);
     CAPTURE(eta);
-    AgentConfig c = small_config("cae-sac");
+    AgentConfig c = small_config(algo);
     c.settings.set("cae.eta", eta);
     auto agent = make_agent(c, task, 3);
     const int n = 4000;
@@ -263,43 +272,42 @@ TEST_CASE("cae-sac: the mixture draws the explorer with probability eta (binomia
   }
 }
 
-TEST_CASE("cae-sac with eta = 0: the target policy and its training are SAC's, bit for bit") {
+TEST_CASE("cae-sac and cae-td3 with eta = 0: the target policy and its training are SAC's / TD3's, bit for bit") {
   const TaskInfo task = small_task();
-  AgentConfig c = small_config("cae-sac");
-  c.settings.set("cae.eta", 0.0);
-  auto cae = make_agent(c, task, 7);
-  auto sac = make_agent(small_config("sac"), task, 7);
-  const MiniBatch batch = random_batch(task, 24, 9);
-  Rng r1(8, StreamPurpose::kLearner, 0), r2 = r1;
-  for (int u = 0; u < 5; ++u) {
-    cae->observe(batch.obs, 24);
-    cae->update(batch, r1);
-    sac->update(batch, r2);
+  for (const auto& [algo, base, n_base] : {std::tuple{"cae-sac", "sac", 8}, std::tuple{"cae-td3", "td3", 6}}) {
+    CAPTURE(algo);
+    AgentConfig c = small_config(algo);
+    c.settings.set("cae.eta", 0.0);
+    auto cae = make_agent(c, task, 7);
+    auto plain = make_agent(small_config(base), task, 7);
+    const MiniBatch batch = random_batch(task, 24, 9);
+    Rng r1(8, StreamPurpose::kLearner, 0), r2 = r1;
+    for (int u = 0; u < 5; ++u) {
+      cae->observe(batch.obs, 24);
+      cae->update(batch, r1);
+      plain->update(batch, r2);
+    }
+    for (bool explore : {false, true})
+      CHECK(same_bits(actions(*plain, batch.obs, 5, task.act_dim, explore), actions(*cae, batch.obs, 5, task.act_dim, explore)));
+    // the same train/ metrics, and the learner stream moved alike
+    for (int i = 0; i < n_base; ++i) CHECK(plain->metrics()[i].value == cae->metrics()[i].value);
+    CHECK(r1.state() == r2.state());
+    // the explorer learnt: it acts differently from the target now
+    AgentConfig all = c;
+    all.settings.set("cae.eta", 1.0);
+    auto explorer_only = make_agent(all, task, 7);
+    copy_state(*cae, *explorer_only);
+    CHECK(!same_bits(actions(*plain, batch.obs, 5, task.act_dim, true), actions(*explorer_only, batch.obs, 5, task.act_dim, true)));
+    bool kl_logged = false;
+    for (const Metric& m : cae->metrics())
+      if (std::string(m.name) == "explore/kl") kl_logged = std::isfinite(m.value);
+    CHECK(kl_logged);
+    // closed form (cae-sac) is >= 0; cae-td3's one-sample estimate need not be
+    if (std::string(algo) == "cae-sac") CHECK(metric_value(*cae, "explore/kl") >= 0);
   }
-  for (bool explore : {false, true})
-    CHECK(same_bits(actions(*sac, batch.obs, 5, task.act_dim, explore), actions(*cae, batch.obs, 5, task.act_dim, explore)));
-  // the same eight train/ metrics, and the learner stream moved alike
-  for (size_t i = 0; i < 8; ++i) CHECK(sac->metrics()[i].value == cae->metrics()[i].value);
-  CHECK(r1.state() == r2.state());
-  // the explorer learnt: it acts differently from the target now
-  AgentConfig all = c;
-  all.settings.set("cae.eta", 1.0);
-  auto explorer_only = make_agent(all, task, 7);
-  copy_state(*cae, *explorer_only);
-  CHECK(!same_bits(actions(*sac, batch.obs, 5, task.act_dim, true), actions(*explorer_only, batch.obs, 5, task.act_dim, true)));
-  bool kl_logged = false;
-  for (const Metric& m : cae->metrics())
-    if (std::string(m.name) == "explore/kl") kl_logged = std::isfinite(m.value) && m.value >= 0;
-  CHECK(kl_logged);
 }
 
 namespace {
-
-double metric_value(const Agent& a, const std::string& name) {
-  for (const Metric& m : a.metrics())
-    if (name == m.name) return m.value;
-  return std::nan("");
-}
 
 // the explorer's parameters (tensors named explorer/actor/...), as doubles
 std::vector<double> explorer_actor(Agent& a) {

@@ -77,7 +77,7 @@ TEST_CASE("smoke training on every task gives finite metrics and the expected co
 }
 
 TEST_CASE("a run is a function of its seed, not of the learner's thread count (every algorithm)") {
-  for (const std::string algo : {"sac", "td3", "sac-bonus", "oac", "cae-sac"}) {
+  for (const std::string algo : {"sac", "td3", "sac-bonus", "oac", "cae-sac", "cae-td3"}) {
   CAPTURE(algo);
   auto run = [&](int learner_threads, std::uint64_t seed) {
     TrainerConfig c = small("Pendulum-v1", algo);
@@ -98,7 +98,7 @@ TEST_CASE("a run is a function of its seed, not of the learner's thread count (e
 
 TEST_CASE("the exploration algorithms train on MountainCar and Hopper with finite metrics and a visitation histogram") {
   for (const std::string env : {"MountainCarContinuous-v0", "Hopper-v4"}) {
-    for (const std::string algo : {"sac-bonus", "oac", "cae-sac"}) {
+    for (const std::string algo : {"sac-bonus", "oac", "cae-sac", "cae-td3"}) {
       CAPTURE(env);
       CAPTURE(algo);
       Trainer t(small(env, algo), short_task(env));

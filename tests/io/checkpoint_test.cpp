@@ -101,7 +101,7 @@ std::string load_error(const std::string& path, const std::string& env = "Hopper
 }  // namespace
 
 TEST_CASE("save, load into a fresh trainer, continue: the same state as the run left alone (every algorithm)") {
-  for (const char* algo : {"sac", "td3", "sac-bonus", "oac", "cae-sac"}) {
+  for (const char* algo : {"sac", "td3", "sac-bonus", "oac", "cae-sac", "cae-td3"}) {
     for (const char* env : {"Hopper-v4", "Pendulum-v1", "MountainCarContinuous-v0"}) {
       const std::string algo_name = algo, env_name = env;
       CAPTURE(algo_name);

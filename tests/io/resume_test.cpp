@@ -284,13 +284,15 @@ TEST_CASE("wall-clock checkpoints (checkpoint.minutes) resume to the same state 
 
 // the exploration algorithms carry more state (intrinsic models, their Adam moments, double
 // normaliser statistics, the visitation histogram); MountainCar keeps a visitation histogram
-TEST_CASE("sac-bonus, oac and cae-sac: killed and resumed on 2 threads, and run on 2 threads, end in the 1-thread run's state") {
+TEST_CASE("sac-bonus, oac, cae-sac and cae-td3: killed and resumed on 2 threads, and run on 2 threads, end in the 1-thread run's state") {
   const std::vector<std::vector<std::string>> variants = {
       {"--algo", "sac-bonus"},
       {"--algo", "sac-bonus", "--set", "intrinsic.model=rnd", "--set", "intrinsic.hidden=[16]"},
       {"--algo", "sac-bonus", "--set", "intrinsic.features=random", "--set", "intrinsic.feature_dim=8"},
       {"--algo", "oac"},
       {"--algo", "cae-sac", "--set", "cae.eta=0.5"},
+      {"--algo", "cae-sac", "--set", "cae.mixing=episode", "--set", "cae.kl=sample"},
+      {"--algo", "cae-td3", "--set", "cae.intrinsic=model", "--set", "cae.mixing=episode"},
   };
   for (const auto& variant : variants) {
     std::vector<std::string> base = {"train", "--env", "MountainCarContinuous-v0", "--envs", "2", "--steps", "3000",

@@ -56,7 +56,7 @@ TEST_CASE("bad configuration values are rejected with the key, the value and the
   CHECK(r.out.find("did you mean algo.batch_size") != std::string::npos);
   r = run("train --env Pendulum-v1 --out /tmp/x --set algo.name=ppo");
   CHECK(r.code != 0);
-  CHECK(r.out.find("sac, td3, sac-bonus, oac, cae-sac") != std::string::npos);
+  CHECK(r.out.find("sac, td3, sac-bonus, oac, cae-sac, cae-td3") != std::string::npos);
   // each algorithm's keys live in its own section; the pre-registry spelling is pointed to them
   r = run("train --env Pendulum-v1 --out /tmp/x --set algo.alpha=0.2");
   CHECK(r.code != 0);

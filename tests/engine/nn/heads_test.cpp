@@ -147,6 +147,62 @@ TEST_CASE("closed-form KL and sample log-ratio: values and gradients (double)") 
   }
 }
 
+TEST_CASE("action-space log-ratio against TD3's Gaussian: value and gradient (double)") {
+  const int act_dim = 3, n_cols = 4;
+  SquashSpec<double> sq = SquashSpec<double>::unit(act_dim);
+  sq.scale << 2.0, 0.5, 1.0;
+  sq.bias << 0.0, 0.5, -1.0;
+  Matrix<double> raw_p = random_matrix<double>(2 * act_dim, n_cols, 41, -1, 1);
+  const Matrix<double> noise = normal_matrix<double>(act_dim, n_cols, 43);
+  const Matrix<double> mean_q = random_matrix<double>(act_dim, n_cols, 44, -1, 1);
+  const Matrix<double> log_std_q = random_matrix<double>(act_dim, n_cols, 45, -2, 0);
+  TanhGaussianCache<double> p(act_dim, n_cols);
+  Matrix<double> out(1, n_cols);
+  const auto loss = [&] {
+    tanh_gaussian_forward(sq, cview(raw_p), view(noise), p);
+    p.zero_grads();
+    action_gaussian_log_ratio(p, cview(mean_q), cview(log_std_q), 1.0, view(out));
+    return out.sum();
+  };
+  loss();
+  for (int j = 0; j < n_cols; ++j) {
+    // log pi_p(a) minus the textbook Gaussian log-density at the same action
+    double lq = 0;
+    for (int i = 0; i < act_dim; ++i) {
+      const double sd = std::exp(log_std_q(i, j)), d = p.action(i, j) - mean_q(i, j);
+      lq += -0.5 * d * d / (sd * sd) - std::log(sd) - 0.5 * std::log(2 * M_PI);
+    }
+    CHECK(out(0, j) == doctest::Approx(p.log_prob(0, j) - lq).epsilon(1e-12));
+  }
+  tanh_gaussian_backward(sq, p);
+  const Matrix<double> gp = p.grad_raw;
+  check_gradient("action log-ratio d raw_p", raw_p.data(), raw_p.size(), gp.data(), loss);
+}
+
+TEST_CASE("the sample log-ratio is an unbiased estimate of the closed-form KL (Monte Carlo, 5 standard errors)") {
+  const int act_dim = 3, n = 200000;
+  const SquashSpec<double> sq = SquashSpec<double>::unit(act_dim);
+  const Matrix<double> rp = random_matrix<double>(2 * act_dim, 1, 51, -1, 1);
+  const Matrix<double> rq = rp + random_matrix<double>(2 * act_dim, 1, 52, -0.3, 0.3);  // KL of order 1
+  Matrix<double> raw_p(2 * act_dim, n), raw_q(2 * act_dim, n);
+  for (int j = 0; j < n; ++j) {
+    raw_p.col(j) = rp.col(0);
+    raw_q.col(j) = rq.col(0);
+  }
+  const Matrix<double> noise = normal_matrix<double>(act_dim, n, 53);
+  TanhGaussianCache<double> p(act_dim, n), q(act_dim, n);
+  tanh_gaussian_forward(sq, cview(raw_p), view(noise), p);
+  tanh_gaussian_stats(sq, cview(raw_q), q);
+  Matrix<double> sample(1, n), closed(1, n);
+  gaussian_log_ratio(p, q, 0.0, view(sample));
+  gaussian_kl(p, q, 0.0, false, view(closed));
+  const double mean = sample.mean();
+  const double var = (sample.array() - mean).square().sum() / (n - 1);
+  MESSAGE("KL closed " << closed(0, 0) << ", sample mean " << mean << " +- " << std::sqrt(var / n));
+  CHECK(closed(0, 0) > 0.05);
+  CHECK(std::abs(mean - closed(0, 0)) < 5 * std::sqrt(var / n));
+}
+
 TEST_CASE("tanh head (TD3): gradient (double)") {
   const int act_dim = 3, n_cols = 4;
   const SquashSpec<double> sq = scaled_spec(act_dim);
