@@ -51,6 +51,7 @@
 #include <cmath>
 #include <functional>
 #include <memory>
+#include <type_traits>
 
 #include "algorithms/intrinsic.hpp"
 #include "algorithms/registry.hpp"
@@ -313,21 +314,37 @@ class CaeExplorer {
   double fraction_ = 0;
 };
 
-// ---- cae-sac ------------------------------------------------------------------------------------
+// ---- the agents: cae-sac and cae-td3 ----------------------------------------------------------
 
-class CaeSacAgent final : public SacAgent {
+// CAE on a base agent (SacAgent or Td3Agent): the base trains and evaluates the target policy,
+// CaeExplorer adds the rest; the two differ only in the target's distribution and its exploring
+// action (module comment)
+template <class Base>
+class CaeAgent final : public Base {
+  static constexpr bool kSac = std::is_same_v<Base, SacAgent>;
+
  public:
-  CaeSacAgent(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed)
-      : SacAgent("cae-sac", c, task, seed),
-        x_(c, task, seed, c.settings.get_string("cae.kl") == "sample" ? Leash::kSample : Leash::kClosed) {
-    x_.state().actor = state_.actor;  // phi = theta: KL starts at 0
-    mlp_ = nn::MlpCache<float>(state_.actor.layout(), c.batch_size);
-    first_ = metrics_.size();
-    CaeExplorer::add_metric_names(metrics_);
+  CaeAgent(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed)
+      : Base(kSac ? "cae-sac" : "cae-td3", c, task, seed), x_(c, task, seed, leash_of(c)) {
+    if constexpr (kSac) {
+      x_.state().actor = this->state_.actor;  // phi = theta: KL starts at 0
+    } else {
+      // pi_theta = N(mu_theta(s), sigma_e^2 I): the log-std is the same everywhere
+      for (auto k : {0, 1}) {
+        nn::TanhGaussianCache<float>& t = x_.target(k);
+        for (int i = 0; i < this->p_.act_dim; ++i) {
+          t.std.row(i).setConstant(this->exploration_sigma(i));
+          t.log_std.row(i).setConstant(std::log(this->exploration_sigma(i)));
+        }
+      }
+    }
+    mlp_ = nn::MlpCache<float>(this->state_.actor.layout(), c.batch_size);
+    first_ = this->metrics_.size();
+    CaeExplorer::add_metric_names(this->metrics_);
   }
 
   void act(std::span<const float> obs, int n, bool explore, Rng& rng, std::span<float> out) override {
-    if (!explore) return SacAgent::act(obs, n, explore, rng, out);
+    if (!explore) return Base::act(obs, n, explore, rng, out);
     mixed_act(obs, n, rng, out, {}, {});
   }
   void act_training(std::span<const float> obs, int n, Rng& rng, std::span<float> out, const ActStep& step) override {
@@ -337,126 +354,76 @@ class CaeSacAgent final : public SacAgent {
 
   void update(const MiniBatch& b, Rng& rng) override {
     const int B = b.batch_size;
+    const int obs_dim = this->p_.obs_dim, act_dim = this->p_.act_dim;
     x_.intrinsic_rewards(b);
-    sac_step(b, b.reward.data(), rng);  // the target: SAC on the extrinsic reward
-    // the target's Gaussians at s and s' (no gradient)
-    nn::mlp_forward(state_.actor, col_view(b.obs.data(), p_.obs_dim, B), mlp_);
-    nn::tanh_gaussian_stats(squash_, nn::cview(mlp_.output()), x_.target(0));
-    nn::mlp_forward(state_.actor, col_view(b.next_obs.data(), p_.obs_dim, B), mlp_);
-    nn::tanh_gaussian_stats(squash_, nn::cview(mlp_.output()), x_.target(1));
+    // the target: the base algorithm on the extrinsic reward
+    if constexpr (kSac)
+      this->sac_step(b, b.reward.data(), rng);
+    else
+      this->td3_step(b, rng);
+    // the target's distribution at s and s' after its step (no gradient)
+    for (int k : {0, 1}) {
+      nn::mlp_forward(this->state_.actor, col_view((k == 0 ? b.obs : b.next_obs).data(), obs_dim, B), mlp_);
+      if constexpr (kSac) {
+        nn::tanh_gaussian_stats(this->squash_, nn::cview(mlp_.output()), x_.target(k));
+      } else {
+        nn::Matrix<float>& mean = x_.target(k).mean;
+        const auto& raw = mlp_.output();
+        for (int j = 0; j < B; ++j)
+          for (int i = 0; i < act_dim; ++i) mean(i, j) = std::tanh(raw(i, j)) * this->squash_.scale(i) + this->squash_.bias(i);
+      }
+    }
     x_.update(b);
-    x_.write_metrics(metrics_, first_);
+    x_.write_metrics(this->metrics_, first_);
   }
 
   void visit(const StateVisitor& v) override {
-    SacAgent::visit(v);
+    Base::visit(v);
     x_.visit(v);
   }
 
  private:
+  static Leash leash_of(const AgentConfig& c) {
+    if (!kSac) return Leash::kActionGaussian;
+    return c.settings.get_string("cae.kl") == "sample" ? Leash::kSample : Leash::kClosed;
+  }
+
   void mixed_act(std::span<const float> obs, int n, Rng& rng, std::span<float> out, std::span<const std::int64_t> episode,
                  std::span<std::uint8_t> source) {
-    const double eta = x_.eta(updates());
+    const double eta = x_.eta(this->updates());
     if (eta <= 0) {
-      // every draw as SAC's (module comment 4)
-      SacAgent::act(obs, n, true, rng, out);
+      Base::act(obs, n, true, rng, out);  // every draw as the base algorithm's (module comment 4)
       if (!source.empty()) std::fill_n(source.begin(), n, static_cast<std::uint8_t>(ReplaySource::kPolicy));
       return;
     }
-    ActCache& t = act_forward(obs, n);
-    const nn::ConstMatView<float> rt(t.mlp.output().data(), 2 * p_.act_dim, n, Eigen::OuterStride<>(2 * p_.act_dim));
-    nn::tanh_gaussian_stats(squash_, rt, t.head);
+    const int act_dim = this->p_.act_dim;
+    // the target's exploring distribution on the n observations, then the explorer's
+    const nn::TanhGaussianCache<float>* theta = nullptr;
+    const nn::Matrix<float>* mu = nullptr;
+    if constexpr (kSac) {
+      typename Base::ActCache& t = this->act_forward(obs, n);
+      const nn::ConstMatView<float> raw(t.mlp.output().data(), 2 * act_dim, n, Eigen::OuterStride<>(2 * act_dim));
+      nn::tanh_gaussian_stats(this->squash_, raw, t.head);
+      theta = &t.head;
+    } else {
+      mu = &this->mu_forward(obs, n);
+    }
     x_.prepare(obs, n);
-    nn::MatView<float> action = col_view(out.data(), p_.act_dim, n);
+    nn::MatView<float> action = col_view(out.data(), act_dim, n);
     for (int j = 0; j < n; ++j) {
       const bool phi = x_.choose(j, episode, rng, eta);
       if (!source.empty())
         source[static_cast<size_t>(j)] = static_cast<std::uint8_t>(phi ? ReplaySource::kExplorer : ReplaySource::kPolicy);
       if (phi) {
         x_.sample(j, rng, action);
-      } else {
-        for (int i = 0; i < p_.act_dim; ++i) {
-          const float u = t.head.mean(i, j) + t.head.std(i, j) * static_cast<float>(rng.normal());
-          action(i, j) = std::tanh(u) * squash_.scale(i) + squash_.bias(i);
+      } else if constexpr (kSac) {
+        for (int i = 0; i < act_dim; ++i) {
+          const float u = theta->mean(i, j) + theta->std(i, j) * static_cast<float>(rng.normal());
+          action(i, j) = std::tanh(u) * this->squash_.scale(i) + this->squash_.bias(i);
         }
+      } else {
+        this->explore_column(*mu, j, rng, action);
       }
-    }
-  }
-
-  CaeExplorer x_;
-  nn::MlpCache<float> mlp_;  // the target's actor on the mini-batch
-  size_t first_ = 0;
-};
-
-// ---- cae-td3 ------------------------------------------------------------------------------------
-
-class CaeTd3Agent final : public Td3Agent {
- public:
-  CaeTd3Agent(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed)
-      : Td3Agent("cae-td3", c, task, seed), x_(c, task, seed, Leash::kActionGaussian) {
-    // pi_theta = N(mu_theta(s), sigma_e^2 I): the log-std is the same everywhere
-    for (auto k : {0, 1}) {
-      nn::TanhGaussianCache<float>& t = x_.target(k);
-      for (int i = 0; i < p_.act_dim; ++i) {
-        t.std.row(i).setConstant(exploration_sigma(i));
-        t.log_std.row(i).setConstant(std::log(exploration_sigma(i)));
-      }
-    }
-    mlp_ = nn::MlpCache<float>(state_.actor.layout(), c.batch_size);
-    first_ = metrics_.size();
-    CaeExplorer::add_metric_names(metrics_);
-  }
-
-  void act(std::span<const float> obs, int n, bool explore, Rng& rng, std::span<float> out) override {
-    if (!explore) return Td3Agent::act(obs, n, explore, rng, out);
-    mixed_act(obs, n, rng, out, {}, {});
-  }
-  void act_training(std::span<const float> obs, int n, Rng& rng, std::span<float> out, const ActStep& step) override {
-    mixed_act(obs, n, rng, out, step.episode_id, step.source);
-  }
-  void observe(std::span<const float> obs, int n) override { x_.observe(obs, n); }
-
-  void update(const MiniBatch& b, Rng& rng) override {
-    const int B = b.batch_size;
-    x_.intrinsic_rewards(b);
-    td3_step(b, rng);  // the target: TD3 on the extrinsic reward
-    // mu_theta at s and s' (no gradient)
-    for (int k : {0, 1}) {
-      nn::mlp_forward(state_.actor, col_view((k == 0 ? b.obs : b.next_obs).data(), p_.obs_dim, B), mlp_);
-      nn::Matrix<float>& mean = x_.target(k).mean;
-      const auto& raw = mlp_.output();
-      for (int j = 0; j < B; ++j)
-        for (int i = 0; i < p_.act_dim; ++i) mean(i, j) = std::tanh(raw(i, j)) * squash_.scale(i) + squash_.bias(i);
-    }
-    x_.update(b);
-    x_.write_metrics(metrics_, first_);
-  }
-
-  void visit(const StateVisitor& v) override {
-    Td3Agent::visit(v);
-    x_.visit(v);
-  }
-
- private:
-  void mixed_act(std::span<const float> obs, int n, Rng& rng, std::span<float> out, std::span<const std::int64_t> episode,
-                 std::span<std::uint8_t> source) {
-    const double eta = x_.eta(updates());
-    if (eta <= 0) {
-      Td3Agent::act(obs, n, true, rng, out);  // every draw as TD3's (module comment 4)
-      if (!source.empty()) std::fill_n(source.begin(), n, static_cast<std::uint8_t>(ReplaySource::kPolicy));
-      return;
-    }
-    const nn::Matrix<float>& mu = mu_forward(obs, n);
-    x_.prepare(obs, n);
-    nn::MatView<float> action = col_view(out.data(), p_.act_dim, n);
-    for (int j = 0; j < n; ++j) {
-      const bool phi = x_.choose(j, episode, rng, eta);
-      if (!source.empty())
-        source[static_cast<size_t>(j)] = static_cast<std::uint8_t>(phi ? ReplaySource::kExplorer : ReplaySource::kPolicy);
-      if (phi)
-        x_.sample(j, rng, action);
-      else
-        explore_column(mu, j, rng, action);
     }
   }
 
@@ -473,7 +440,7 @@ const AlgorithmEntry& cae_sac_algorithm() {
       "Curiosity Augmented Exploration on SAC: an explorer trained on intrinsic reward with a KL leash to the target policy, mixed with it for acting",
       cae_keys(sac_keys(), true),
       [](const AgentConfig& c, const TaskInfo& t, std::uint64_t seed) -> std::unique_ptr<Agent> {
-        return std::make_unique<CaeSacAgent>(c, t, seed);
+        return std::make_unique<CaeAgent<SacAgent>>(c, t, seed);
       },
       [](const AgentConfig& c, const TaskInfo& t) { return sac_flops(c, t) + CaeExplorer::flops(c, t); }};
   return entry;
@@ -485,7 +452,7 @@ const AlgorithmEntry& cae_td3_algorithm() {
       "Curiosity Augmented Exploration on TD3: the explorer leashed to TD3's Gaussian behaviour distribution, mixed with it for acting",
       cae_keys(td3_keys(), false),
       [](const AgentConfig& c, const TaskInfo& t, std::uint64_t seed) -> std::unique_ptr<Agent> {
-        return std::make_unique<CaeTd3Agent>(c, t, seed);
+        return std::make_unique<CaeAgent<Td3Agent>>(c, t, seed);
       },
       [](const AgentConfig& c, const TaskInfo& t) { return td3_flops(c, t) + CaeExplorer::flops(c, t); }};
   return entry;
