@@ -18,7 +18,7 @@
 //   cae-sac, sample   the one-sample log-ratio log N_phi(u) - log N_theta(u) at the explorer's
 //                     pre-tanh sample u (never atanh of an action)
 //   cae-td3           pi_theta is TD3's behaviour distribution N(mu_theta(s), sigma_e^2 I) in
-//                     action space, sigma_e = td3.exploration_noise * scale (method.md §2.6): no
+//                     action space, sigma_e = td3.exploration_noise * scale (docs/method.md §7): no
 //                     shared bijection, so the sample form log pi_phi(a|s) - log N(a; mu_theta, sigma_e^2)
 //                     with pi_phi's tanh correction, at the explorer's sampled action a
 //
@@ -68,6 +68,9 @@ std::vector<ConfigKey> cae_keys(std::vector<ConfigKey> keys, bool with_kl) {
   for (ConfigKey& k : intrinsic_keys()) keys.push_back(std::move(k));
   keys.push_back(config_real("cae.eta", 0.5, 0.0, 1.0, "CAE: probability that an action comes from the explorer pi_phi (else the target pi_theta)"));
   keys.push_back(config_real("cae.beta", 1.0, 1e-6, 1e6, "CAE: the leash (1/beta) KL(pi_phi || pi_theta); larger beta = weaker leash"));
+  keys.push_back(config_real("cae.reward_decay", 0.99, 0.0, 1.0,
+                             "CAE: weight of z's statistics so far at each mini-batch: 0.99 = about the last 100 batches, so z~ "
+                             "stays at the unit scale the leash's beta is meant against; 1 = every batch alike (z~ fades)"));
   keys.push_back(config_real("cae.alpha", 0.2, 0.0, 1e6, "CAE: the explorer's initial (or, without autotune, fixed) temperature"));
   keys.push_back(config_bool("cae.autotune", true, "CAE: learn the explorer's temperature towards the target entropy -|A|"));
   keys.push_back(config_real("cae.policy_lr", 3e-4, 0.0, 1.0, "CAE: Adam learning rate of the explorer's actor"));
@@ -112,7 +115,7 @@ class CaeExplorer {
         leash_(leash),
         seed_(seed),
         p_(explorer_params(c, task)),
-        model_(c.settings, task, c.batch_size, resolved_shards(c), seed),
+        model_(c.settings, task, c.batch_size, resolved_shards(c), seed, c.settings.get_real("cae.reward_decay")),
         rng_(seed, StreamPurpose::kLearner, 7),
         leash_rng_(seed, StreamPurpose::kLearner, 8) {
     state_ = nn::sac_init<float>(p_, seed ^ 0x6361655f65787031ULL);  // its own critics (and actor)
@@ -265,7 +268,7 @@ class CaeExplorer {
   static double flops(const AgentConfig& c, const TaskInfo& t) {
     const nn::SacParams p = explorer_params(c, t);
     const double actor_fwd = nn::mlp_forward_flops(nn::sac_actor_spec(p), c.batch_size);
-    return nn::sac_update_flops(p, true) + IntrinsicModel(c.settings, t, c.batch_size, 1, 0).flops() + 3 * actor_fwd;
+    return nn::sac_update_flops(p, true) + IntrinsicModel(c.settings, t, c.batch_size, 1, 0, 1.0).flops() + 3 * actor_fwd;
   }
 
  private:

@@ -24,8 +24,6 @@ std::vector<ConfigKey> intrinsic_keys() {
       config_bool("intrinsic.obs_norm", true, "whiten the model's inputs with running mean / variance of the behaviour states"),
       config_real("intrinsic.obs_clip", 5.0, 0.0, 1e6, "clip of the whitened inputs to [-c, c]"),
       config_bool("intrinsic.reward_norm", true, "divide the reward by the running std of the per-transition reward"),
-      config_real("intrinsic.reward_decay", 0.99, 0.0, 1.0,
-                  "weight of the reward statistics so far at each mini-batch (1 = all batches alike; 0.99 = about the last 100)"),
       config_real("intrinsic.reward_clip", 5.0, 0.0, 1e6, "clip of the normalised reward to [0, c]; 0 = no clip"),
   };
 }
@@ -49,14 +47,15 @@ nn::IntrinsicSpec spec_of(const Settings& s, const TaskInfo& task) {
 
 }  // namespace
 
-IntrinsicModel::IntrinsicModel(const Settings& s, const TaskInfo& task, int batch_size, int n_shards, std::uint64_t seed)
+IntrinsicModel::IntrinsicModel(const Settings& s, const TaskInfo& task, int batch_size, int n_shards, std::uint64_t seed,
+                               double reward_decay)
     : spec_(spec_of(s, task)),
       batch_size_(batch_size),
       obs_norm_(s.get_bool("intrinsic.obs_norm")),
       obs_clip_(s.get_real("intrinsic.obs_clip")),
       reward_norm_(s.get_bool("intrinsic.reward_norm")),
       reward_clip_(s.get_real("intrinsic.reward_clip")),
-      reward_decay_(s.get_real("intrinsic.reward_decay")),
+      reward_decay_(reward_decay),
       nets_(spec_, seed),
       adam_(nets_.model.params().size()),
       obs_rms_(task.obs_dim),

@@ -12,12 +12,15 @@
 //     the warm-up's random actions included (Burda et al. estimate theirs from random-agent steps).
 //  2. Rewards are recomputed from the current model on each mini-batch at update time, never
 //     stored (a stale early novelty would be replayed for ever; docs/method.md §2).
-//  3. The reward's running std is over the per-transition z of recent mini-batches, older ones
-//     down-weighted by intrinsic.reward_decay per batch (docs/method.md §2; RND divides by the std of
-//     intrinsic returns). Measured on MountainCarContinuous: with all batches weighted alike the
-//     std stays at the scale of the first, untrained batches (0.06) while z falls to 1e-5 within
-//     2000 updates, and the bonus vanishes (mean z~ 1.4e-4); with 0.999, 0.035 and 2.5e-4 still.
-//     The default 0.99 weighs about the last 100 batches. The mean is not subtracted: z~ >= 0.
+//  3. The reward's running std is over the per-transition z of the mini-batches so far, older ones
+//     down-weighted by a decay per batch (docs/method.md §2; RND divides by the std of intrinsic
+//     returns). With all batches weighted alike (decay 1, Burda's and RND's cumulative filters)
+//     the std stays at the scale of the first, untrained batches while z falls on familiar
+//     transitions (MountainCarContinuous: 0.06 against 1e-5 within 2000 updates), so z~ fades
+//     except where the model is still wrong; with 0.99 the std follows the recent batches and z~
+//     stays at unit scale. sac-bonus adds z~ to the evaluated policy's own reward and wants it to
+//     fade (bonus.reward_decay = 1); CAE's explorer is a policy of its own whose leash 1/beta is
+//     meant against a z~ of unit scale (cae.reward_decay = 0.99). The mean is not subtracted: z~ >= 0.
 //  4. One Adam step per agent update (one per env step at the default update-to-data ratio), on
 //     the same mini-batch and the forward pass that produced its rewards.
 //  5. Everything, the normalisers' double statistics included, is in the agent's state: a
@@ -40,7 +43,11 @@ std::vector<ConfigKey> intrinsic_keys();
 
 class IntrinsicModel {
  public:
-  IntrinsicModel(const Settings& s, const TaskInfo& task, int batch_size, int n_shards, std::uint64_t seed);
+  // reward_decay: the weight of the reward statistics so far at each mini-batch (1 = every batch
+  // alike, the z~ of familiar transitions fades as the model learns; 0.99 = about the last 100
+  // batches, z~ stays at unit scale); each algorithm declares its own key (comment 3)
+  IntrinsicModel(const Settings& s, const TaskInfo& task, int batch_size, int n_shards, std::uint64_t seed,
+                 double reward_decay);
 
   // behaviour states (n x obs_dim, row-major) into the observation statistics
   void observe(std::span<const float> obs, int n);

@@ -25,6 +25,9 @@ std::vector<ConfigKey> sac_bonus_keys() {
   std::vector<ConfigKey> keys = sac_keys();
   for (ConfigKey& k : intrinsic_keys()) keys.push_back(std::move(k));
   keys.push_back(config_real("bonus.coef", 1.0, 0.0, 1e6, "sac-bonus: weight lambda of the normalised intrinsic reward in r + lambda z~"));
+  keys.push_back(config_real("bonus.reward_decay", 1.0, 0.0, 1.0,
+                             "sac-bonus: weight of z's statistics so far at each mini-batch: 1 = every batch alike, so the bonus "
+                             "fades on familiar transitions (Burda et al.); 0.99 = about the last 100 batches (unit scale for ever)"));
   return keys;
 }
 
@@ -33,7 +36,7 @@ class SacBonusAgent final : public SacAgent {
   SacBonusAgent(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed)
       : SacAgent("sac-bonus", c, task, seed),
         coef_(c.settings.get_real("bonus.coef")),
-        model_(c.settings, task, c.batch_size, resolved_shards(c), seed),
+        model_(c.settings, task, c.batch_size, resolved_shards(c), seed, c.settings.get_real("bonus.reward_decay")),
         z_(static_cast<size_t>(c.batch_size)),
         reward_(static_cast<size_t>(c.batch_size)) {
     first_ = metrics_.size();
@@ -75,7 +78,7 @@ const AlgorithmEntry& sac_bonus_algorithm() {
         return std::make_unique<SacBonusAgent>(c, t, seed);
       },
       [](const AgentConfig& c, const TaskInfo& t) {
-        return sac_flops(c, t) + IntrinsicModel(c.settings, t, c.batch_size, 1, 0).flops();
+        return sac_flops(c, t) + IntrinsicModel(c.settings, t, c.batch_size, 1, 0, 1.0).flops();
       }};
   return entry;
 }

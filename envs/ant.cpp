@@ -1,11 +1,11 @@
-// Ant-v4 (Gymnasium mujoco/ant_v4.py semantics; facts in envs.md §1.1, §1.6).
+// Ant-v4 (Gymnasium mujoco/ant_v4.py semantics; facts in docs/tasks.md §1, §5).
 //   obs    = qpos[2:15] (13: torso z, quaternion, 8 hinge angles; qpos[0:2] too if
 //            exclude_current_positions_from_observation = 0) + qvel (14)
 //            [+ clip(cfrc_ext, lo, hi) of all 14 bodies incl. world (84) if use_contact_forces = 1]
 //            -> 27 (29), or 111 (113) with contact forces
 //   reward = (x_after - x_before)/dt + healthy_reward * float(healthy or terminate_when_unhealthy)
 //            - (ctrl_cost_weight sum(a^2) [+ contact_cost_weight sum(clip(cfrc_ext, lo, hi)^2)]),
-//            x = data.xpos of body "torso" read after mj_step (the lagging quantity of §1.1; the
+//            x = data.xpos of body "torso" read after mj_step (the lagging quantity of docs/tasks.md §1.4; the
 //            "before" value is the carry recorded after the previous step / reset), a = raw action
 //   healthy = qpos and qvel all finite and healthy_z_range_low <= qpos[2] <= healthy_z_range_high
 //            (inclusive); terminated = not healthy if terminate_when_unhealthy, else never

@@ -1,4 +1,4 @@
-// HalfCheetah-v4 (Gymnasium mujoco/half_cheetah_v4.py semantics; facts in envs.md §1.3).
+// HalfCheetah-v4 (Gymnasium mujoco/half_cheetah_v4.py semantics; facts in docs/tasks.md §2).
 //   obs    = qpos[1:] (8; qpos[0] too if exclude_current_positions_from_observation = 0) + qvel (9)
 //   reward = forward_reward_weight (x_after - x_before)/dt - ctrl_cost_weight sum(a^2),  x = qpos[0]
 //   never terminates; reset qpos += U[-s, s], qvel += s N(0, 1), s = reset_noise_scale

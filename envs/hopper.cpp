@@ -1,4 +1,4 @@
-// Hopper-v4 (Gymnasium mujoco/hopper_v4.py semantics; facts in envs.md §1.1, §1.4).
+// Hopper-v4 (Gymnasium mujoco/hopper_v4.py semantics; facts in docs/tasks.md §1, §3).
 //   obs    = qpos[1:] (5; qpos[0] too if exclude_current_positions_from_observation = 0)
 //            + clip(qvel, -10, 10) (6)
 //   reward = forward_reward_weight (x_after - x_before)/dt

@@ -1,11 +1,11 @@
-// Humanoid-v4 (Gymnasium mujoco/humanoid_v4.py semantics; facts in envs.md §1.1, §1.7).
+// Humanoid-v4 (Gymnasium mujoco/humanoid_v4.py semantics; facts in docs/tasks.md §1, §6).
 //   obs    = qpos[2:24] (22; qpos[0:2] too if exclude_current_positions_from_observation = 0)
 //            + qvel (23) + cinert (14 x 10) + cvel (14 x 6) + qfrc_actuator (23) + cfrc_ext (14 x 6)
 //            -> 376 (378); world-body rows and free-joint actuator forces included (always 0);
 //            all arrays as left by the last mj_step and the mj_rnePostConstraint call after it
 //   reward = forward_reward_weight (com_after - com_before)/dt
 //            + healthy_reward * float(healthy or terminate_when_unhealthy) - ctrl_cost_weight sum(a^2),
-//            com = x of the mass-weighted mean of data.xipos over all bodies (lagging, §1.1; "before"
+//            com = x of the mass-weighted mean of data.xipos over all bodies (lagging, docs/tasks.md §1.4; "before"
 //            = the carry recorded after the previous step / reset); a = the raw action (Gymnasium
 //            squares data.ctrl, which holds the raw action: MuJoCo 2.2.2 clamps a local copy only).
 //            v4 has no contact cost (v3 had one; v5 restored it)

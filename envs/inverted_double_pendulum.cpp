@@ -1,5 +1,5 @@
 // InvertedDoublePendulum-v4 (Gymnasium mujoco/inverted_double_pendulum_v4.py semantics; facts in
-// envs.md §1.1, §1.9).
+// docs/tasks.md §1, §8).
 //   obs        = qpos[0] + sin(qpos[1:3]) + cos(qpos[1:3]) + clip(qvel, -10, 10) (3)
 //                + clip(qfrc_constraint, -10, 10) (3)   (11)
 //   reward     = healthy_reward - (0.01 x_tip^2 + (z_tip - 2)^2) - (1e-3 qvel[1]^2 + 5e-3 qvel[2]^2),

@@ -1,4 +1,4 @@
-// InvertedPendulum-v4 (Gymnasium mujoco/inverted_pendulum_v4.py semantics; facts in envs.md §1.8).
+// InvertedPendulum-v4 (Gymnasium mujoco/inverted_pendulum_v4.py semantics; facts in docs/tasks.md §7).
 //   obs        = qpos (cart x, pole angle) + qvel (4)
 //   reward     = 1 every step, the terminal step included (the v4 quirk)
 //   terminated = any obs non-finite or |qpos[1]| > 0.2

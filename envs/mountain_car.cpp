@@ -1,4 +1,5 @@
-// MountainCarContinuous-v0 (Gymnasium classic_control/continuous_mountain_car.py), native task.
+// MountainCarContinuous-v0 (Gymnasium classic_control/continuous_mountain_car.py), native task;
+// facts in docs/tasks.md §12.
 // State (position p, velocity v) in the slot's carry, stored back as float32 after each step as
 // Gymnasium does (np.float32 state array).
 //   f = clip(a, -1, 1);  v += power f - 0.0025 cos(3p), clip to +-0.07;  p += v, clip to [-1.2, 0.6];

@@ -1,4 +1,5 @@
-// Pendulum-v1 (Gymnasium classic_control/pendulum.py), a native batched task without MuJoCo.
+// Pendulum-v1 (Gymnasium classic_control/pendulum.py), a native batched task without MuJoCo;
+// facts in docs/tasks.md §13.
 // State (theta, thetadot) is kept in the slot's carry; theta = 0 is upright.
 //   cost   = normalize(theta)^2 + 0.1 thetadot^2 + 0.001 u^2   (pre-step state, clipped u)
 //   thetadot' = clip(thetadot + (3g/(2l) sin(theta) + 3/(m l^2) u) dt, -8, 8)

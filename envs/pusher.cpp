@@ -1,4 +1,4 @@
-// Pusher-v4 (Gymnasium mujoco/pusher_v4.py semantics; facts in envs.md §1.1, §1.12).
+// Pusher-v4 (Gymnasium mujoco/pusher_v4.py semantics; facts in docs/tasks.md §1, §11).
 //   obs        = qpos[0:7] (arm) + qvel[0:7] + xpos of tips_arm, object, goal (3 each)   (23)
 //   reward     = -reward_dist_weight |object - goal| - reward_control_weight sum(a^2)
 //                - reward_near_weight |object - tips_arm|, the two distances taken BEFORE the physics

@@ -1,4 +1,4 @@
-// Reacher-v4 (Gymnasium mujoco/reacher_v4.py semantics; facts in envs.md §1.1, §1.10).
+// Reacher-v4 (Gymnasium mujoco/reacher_v4.py semantics; facts in docs/tasks.md §1, §9).
 //   obs        = cos(qpos[0:2]), sin(qpos[0:2]), qpos[2:4] (target x, y), qvel[0:2],
 //                xpos(fingertip) - xpos(target) (3, z always 0)   (11)
 //   reward     = -reward_dist_weight |fingertip - target| - reward_control_weight sum(a^2),

@@ -1,4 +1,4 @@
-// Swimmer-v4 (Gymnasium mujoco/swimmer_v4.py semantics; facts in envs.md §1.1, §1.11).
+// Swimmer-v4 (Gymnasium mujoco/swimmer_v4.py semantics; facts in docs/tasks.md §1, §10).
 //   obs    = qpos[2:] (3; qpos[0:2] too if exclude_current_positions_from_observation = 0) + qvel (5)
 //   reward = forward_reward_weight (x_after - x_before)/dt - ctrl_cost_weight sum(a^2) on the raw
 //            action,  x = qpos[0]

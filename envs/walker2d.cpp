@@ -1,4 +1,4 @@
-// Walker2d-v4 (Gymnasium mujoco/walker2d_v4.py semantics; facts in envs.md §1.1, §1.5).
+// Walker2d-v4 (Gymnasium mujoco/walker2d_v4.py semantics; facts in docs/tasks.md §1, §4).
 //   obs    = qpos[1:] (8; qpos[0] too if exclude_current_positions_from_observation = 0)
 //            + clip(qvel, -10, 10) (9)
 //   reward = forward_reward_weight (x_after - x_before)/dt

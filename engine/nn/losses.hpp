@@ -24,7 +24,7 @@ template <class S>
 void td3_target(ConstMatView<S> reward, ConstMatView<S> done, ConstMatView<S> q1_next, ConstMatView<S> q2_next,
                 S gamma, MatView<S> y);
 
-// CAE explorer critic target (method.md 2.3 (a), no gradient):
+// CAE explorer critic target (docs/method.md §7, "Losses"; no gradient):
 //   y = z + gamma (1 - d) [ min(q1', q2') - alpha log pi_phi(a'|s') - (1/beta) kl' ]
 // with kl' either the sample log-ratio log N_phi(u') - log N_theta(u') or the closed-form KL
 template <class S>
@@ -49,7 +49,7 @@ S temperature_loss(ConstMatView<S> log_prob, S log_alpha, S target_entropy, S in
 template <class S>
 S td3_actor_loss(ConstMatView<S> q1, S inv_batch, MatView<S> g_q1);
 
-// CAE explorer actor loss (method.md 2.3 (b)), a = u squashed, u from pi_phi:
+// CAE explorer actor loss (docs/method.md §7, "Losses"), a = u squashed, u from pi_phi:
 //   J(phi) = (1/B) sum_b [ alpha log pi_phi(a|s) - min(q1, q2)(s,a) + (1/beta) kl(s) ]
 //   kl = log N_phi(u) - log N_theta(u) (analytic_kl false) or KL(N_phi || N_theta) (true);
 //   theta's head is constant. Adds to phi's head accumulators, writes g_q1, g_q2; kl_out (1 x cols)

@@ -1,4 +1,4 @@
-<!-- Ant (Gymnasium v4 semantics), written for curio from the facts in envs.md §1.6.
+<!-- Ant (Gymnasium v4 semantics), written for curio from the facts in docs/tasks.md §5.
      Quadruped: free-floating torso sphere; each leg = welded hip link, hip hinge (about z), ankle
      hinge; eight motors listed hip_4, ankle_4 first (actuator order differs from qpos order).
      Angles in degrees; masses from geom volume x density 5. -->

@@ -1,4 +1,4 @@
-<!-- HalfCheetah (Gymnasium v4 semantics), written for curio from the facts in envs.md §1.3.
+<!-- HalfCheetah (Gymnasium v4 semantics), written for curio from the facts in docs/tasks.md §2.
      Planar 9-dof runner: root slides x/z and hinge y, six leg hinges, six motors. -->
 <mujoco model="half_cheetah">
   <compiler angle="radian" coordinate="local" inertiafromgeom="true" settotalmass="14"/>

@@ -1,4 +1,4 @@
-<!-- Hopper (Gymnasium v4 semantics), written for curio from the facts in envs.md §1.4.
+<!-- Hopper (Gymnasium v4 semantics), written for curio from the facts in docs/tasks.md §3.
      Planar one-legged hopper: root slides x/z and hinge y, thigh/leg/foot hinges, three motors.
      Local coordinates: the torso body sits at z 1.25 (rootz ref 1.25, so qpos[1] is the torso height);
      every child body sits at its hinge point. -->

@@ -1,4 +1,4 @@
-<!-- Humanoid (Gymnasium v4 semantics), written for curio from the facts in envs.md §1.7.
+<!-- Humanoid (Gymnasium v4 semantics), written for curio from the facts in docs/tasks.md §6.
      Free-floating torso (with head and upper waist), lower waist and pelvis on three abdomen hinges,
      two 3-dof hips, knees, feet, two 2-dof shoulders and elbows; 17 motors; two passive fixed
      "hipknee" tendons. Angles in degrees; masses from geom volume x density 1000 (42.116 kg). -->

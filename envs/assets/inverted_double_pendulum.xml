@@ -1,4 +1,4 @@
-<!-- InvertedDoublePendulum (Gymnasium v4 semantics), written for curio from the facts in envs.md §1.9.
+<!-- InvertedDoublePendulum (Gymnasium v4 semantics), written for curio from the facts in docs/tasks.md §8.
      A cart (slide x, limited) carrying two stacked poles (unlimited hinges about y), a site "tip" at
      the top of the second pole, one motor on the slider; no contacts (decorative floor at z = -3). -->
 <mujoco model="inverted_double_pendulum">

@@ -1,4 +1,4 @@
-<!-- InvertedPendulum (Gymnasium v4 semantics), written for curio from the facts in envs.md §1.8.
+<!-- InvertedPendulum (Gymnasium v4 semantics), written for curio from the facts in docs/tasks.md §7.
      A cart on a rail (slide x) carrying one pole (hinge y); one motor on the slider; no contacts. -->
 <mujoco model="inverted_pendulum">
   <compiler angle="degree" inertiafromgeom="true"/>

@@ -1,4 +1,4 @@
-<!-- Pusher (Gymnasium v4 semantics), written for curio from the facts in envs.md §1.12.
+<!-- Pusher (Gymnasium v4 semantics), written for curio from the facts in docs/tasks.md §11.
      A 7-dof PR2-like arm pushing a (nearly massless) cylinder towards a goal on a table plane.
      Contacts only between the table, the three gripper capsules and the object cylinder. -->
 <mujoco model="pusher">

@@ -1,4 +1,4 @@
-<!-- Reacher (Gymnasium v4 semantics), written for curio from the facts in envs.md §1.10.
+<!-- Reacher (Gymnasium v4 semantics), written for curio from the facts in docs/tasks.md §9.
      A planar two-link arm (hinges about z) reaching for a target moved by two slide joints;
      the arena walls are visual only (every geom has contype 0: no contacts). -->
 <mujoco model="reacher">

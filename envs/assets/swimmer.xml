@@ -1,4 +1,4 @@
-<!-- Swimmer (Gymnasium v4 semantics), written for curio from the facts in envs.md §1.11.
+<!-- Swimmer (Gymnasium v4 semantics), written for curio from the facts in docs/tasks.md §10.
      Three-link swimmer in a viscous medium (inertia-box fluid model: density 4000, viscosity 0.1),
      root slides x/y and hinge z, two motorised hinges. No contacts: every geom has contype =
      conaffinity = 0. -->

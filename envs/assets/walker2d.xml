@@ -1,4 +1,4 @@
-<!-- Walker2d (Gymnasium v4 semantics), written for curio from the facts in envs.md §1.5.
+<!-- Walker2d (Gymnasium v4 semantics), written for curio from the facts in docs/tasks.md §4.
      Planar biped: root slides x/z and hinge y, two thigh/leg/foot chains (right, left), six motors.
      Local coordinates: the torso body sits at z 1.25 (rootz ref 1.25, so qpos[1] is the torso height);
      every child body sits at its hinge point. v4 frictions: right foot 0.9, left foot 1.9. -->

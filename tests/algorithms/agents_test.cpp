@@ -215,7 +215,7 @@ TEST_CASE("intrinsic model: a trained transition's reward falls; a novel state's
     s.set("intrinsic.reward_norm", false);
     s.set("intrinsic.reward_clip", 0.0);
     const int batch = 32;
-    IntrinsicModel m(s, task, batch, 2, 3);
+    IntrinsicModel m(s, task, batch, 2, 3, 1.0);
     // visited: transitions near one state; statistics from a broad sample so that both fit
     MiniBatch visited = random_batch(task, batch, 1), novel = random_batch(task, batch, 2);
     Rng rng(5, StreamPurpose::kLearner, 1);
@@ -244,6 +244,35 @@ TEST_CASE("intrinsic model: a trained transition's reward falls; a novel state's
     CHECK(trained < 0.1 * first);
     CHECK(fresh > 10 * trained);
   }
+}
+
+TEST_CASE("intrinsic model's reward scale: decay 1 keeps the first batches' std (z~ fades as the model learns), 0.99 follows the recent ones") {
+  const TaskInfo task = small_task(4, 1);
+  const int batch = 32;
+  double scaled[2], std_end[2], raw_end = 0;
+  for (int k = 0; k < 2; ++k) {
+    const double decay = k == 0 ? 1.0 : 0.99;
+    Settings s(intrinsic_keys());
+    s.set("intrinsic.hidden", std::vector<std::int64_t>{32, 32});
+    IntrinsicModel m(s, task, batch, 1, 3, decay);
+    // a learnable transition: s' = s + 0.05
+    MiniBatch b = random_batch(task, batch, 1);
+    for (size_t i = 0; i < b.obs.size(); ++i) b.next_obs[i] = b.obs[i] + 0.05f;
+    m.observe(b.obs, batch);
+    std::vector<float> z(batch);
+    for (int step = 0; step < 1000; ++step) {
+      m.rewards(b, z.data());
+      m.train();
+    }
+    m.rewards(b, z.data());
+    scaled[k] = m.scaled_mean();
+    std_end[k] = m.reward_std();
+    if (k == 0) raw_end = m.raw_mean();
+    CHECK(m.raw_mean() == raw_end);  // the decay changes the scale only, not the model
+    MESSAGE("decay " << decay << ": after 1000 steps raw z " << m.raw_mean() << ", std " << std_end[k] << ", z~ " << scaled[k]);
+  }
+  CHECK(std_end[1] < 0.2 * std_end[0]);
+  CHECK(scaled[1] > 5 * scaled[0]);
 }
 
 TEST_CASE("cae-sac and cae-td3: the mixture draws the explorer with probability eta (binomial bound)") {

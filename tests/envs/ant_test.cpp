@@ -1,4 +1,4 @@
-// Ant-v4: dimensions, compiled model facts (envs.md §1.6), reward / termination / observation against
+// Ant-v4: dimensions, compiled model facts (docs/tasks.md §5), reward / termination / observation against
 // a replica stepped by the test, reset noise, state completeness, time limit, random-action stability.
 #include <doctest/doctest.h>
 
@@ -20,7 +20,7 @@ struct AntRun {
 };
 
 // step a pool and a replica with the same actions and compare every output with the formulas of
-// envs.md §1.6, parameters read from the task; stops at the first termination
+// docs/tasks.md §5, parameters read from the task; stops at the first termination
 AntRun compare_with_replica(const std::vector<std::string>& overrides, int n_steps, std::uint64_t seed) {
   auto task = make_task("Ant-v4", overrides);
   const TaskInfo& ti = task->info();

@@ -1,4 +1,4 @@
-// Hopper-v4: dimensions, compiled model facts (envs.md §1.4), reward / termination / observation
+// Hopper-v4: dimensions, compiled model facts (docs/tasks.md §3), reward / termination / observation
 // against a hand computation on a replica mjData, the v4 healthy-reward quirk, reset noise, state
 // completeness, time limit and stability.
 #include <doctest/doctest.h>
@@ -84,7 +84,7 @@ TEST_CASE("Hopper-v4: compiled model facts equal envs.md") {
   const double qpos0[] = {0, 1.25, 0, 0, 0, 0};
   for (int i = 0; i < 6; ++i) CHECK(m->qpos0[i] == qpos0[i]);
 
-  // masses: envs.md values to 1e-3, and density x exact capsule volume
+  // masses: the values of docs/tasks.md §3 to 1e-3, and density x exact capsule volume
   const char* bodies[] = {"torso", "thigh", "leg", "foot"};
   const double masses[] = {3.665, 4.058, 2.781, 5.316};
   const double radius[] = {0.05, 0.05, 0.04, 0.06};

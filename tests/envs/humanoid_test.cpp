@@ -1,4 +1,4 @@
-// Humanoid-v4: dimensions, compiled model facts (envs.md §1.7), reward / termination / observation
+// Humanoid-v4: dimensions, compiled model facts (docs/tasks.md §6), reward / termination / observation
 // against a replica stepped by the test, reset noise, state completeness, time limit, random-action
 // stability.
 #include <doctest/doctest.h>
@@ -28,7 +28,7 @@ double com_x(const mjModel* m, const mjData* d) {
 }
 
 // step a pool and a replica with the same actions and compare every output with the formulas of
-// envs.md §1.7, parameters read from the task; stops at the first termination
+// docs/tasks.md §6, parameters read from the task; stops at the first termination
 HumanoidRun compare_with_replica(const std::vector<std::string>& overrides, int n_steps, std::uint64_t seed,
                                  double widen = 1.5) {
   auto task = make_task("Humanoid-v4", overrides);

@@ -201,7 +201,7 @@ TEST_CASE("Pusher-v4: reset distribution") {
     CHECK(qpos[9] == 0.0);
     CHECK(qpos[10] == 0.0);
     for (int i = 7; i < 11; ++i) CHECK(qvel[i] == 0.0);
-    // world positions as in envs.md: object (0.45 + c2, -0.05 + c1, -0.275)
+    // world positions as in docs/tasks.md §11: object (0.45 + c2, -0.05 + c1, -0.275)
     const float* obs = pool.batch().obs_row(e).data();
     CHECK(obs[17] == doctest::Approx(0.45 + c2).epsilon(1e-6));
     CHECK(obs[18] == doctest::Approx(-0.05 + c1).epsilon(1e-6));

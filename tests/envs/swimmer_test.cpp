@@ -1,4 +1,4 @@
-// Swimmer-v4: dimensions, compiled model facts (envs.md §1.11, incl. the fluid and no contacts),
+// Swimmer-v4: dimensions, compiled model facts (docs/tasks.md §10, incl. the fluid and no contacts),
 // reward / observation against a hand computation on a replica mjData, reset noise, state
 // completeness, time limit and stability.
 #include <doctest/doctest.h>

@@ -1,4 +1,4 @@
-// Walker2d-v4: dimensions, compiled model facts (envs.md §1.5, incl. the v4 foot frictions 0.9/1.9),
+// Walker2d-v4: dimensions, compiled model facts (docs/tasks.md §4, incl. the v4 foot frictions 0.9/1.9),
 // reward / termination / observation against a hand computation on a replica mjData, the v4
 // healthy-reward quirk, reset noise, state completeness, time limit and stability.
 #include <doctest/doctest.h>
