@@ -1,23 +1,58 @@
 #include "envs/registry.hpp"
 
 #include <sstream>
+#include <utility>
 
 #include "engine/error.hpp"
 
 namespace curio {
 
+namespace {
+
+using MeanStd = std::pair<double, double>;
+
+// Tianshou's benchmark curves (thu-ml/tianshou examples/mujoco/benchmark, 10 seeds, gym 0.17 v3
+// locomotion and v2 pendulum / reacher tasks, deterministic test of 10 episodes every 5k steps):
+// SAC and TD3 at 100k, 300k and 1M steps (docs/tasks.md §1.7)
+std::vector<ReferenceReturn> tianshou(MeanStd sac100k, MeanStd sac300k, MeanStd sac1m, MeanStd td3100k, MeanStd td3300k,
+                                      MeanStd td31m) {
+  const auto r = [](const char* algo, std::int64_t steps, MeanStd v) {
+    return ReferenceReturn{"Tianshou", algo, steps, v.first, v.second};
+  };
+  return {r("sac", 100000, sac100k), r("sac", 300000, sac300k), r("sac", 1000000, sac1m),
+          r("td3", 100000, td3100k), r("td3", 300000, td3300k), r("td3", 1000000, td31m)};
+}
+
+}  // namespace
+
+const ReferenceReturn* find_reference(const TaskEntry& task, std::string_view source, std::string_view algo,
+                                      std::int64_t steps) {
+  for (const ReferenceReturn& r : task.references)
+    if (r.source == source && r.algo == algo && r.steps == steps) return &r;
+  return nullptr;
+}
+
 const std::vector<TaskEntry>& task_registry() {
   // reward thresholds: Gymnasium's registrations (none for Walker2d, Humanoid, Pendulum)
   static const std::vector<TaskEntry> entries = {
-      {"HalfCheetah-v4", half_cheetah_params, make_half_cheetah, 4800.0},
-      {"Hopper-v4", hopper_params, make_hopper, 3800.0},
-      {"Walker2d-v4", walker2d_params, make_walker2d},
-      {"Ant-v4", ant_params, make_ant, 6000.0},
-      {"Humanoid-v4", humanoid_params, make_humanoid},
-      {"InvertedPendulum-v4", inverted_pendulum_params, make_inverted_pendulum, 950.0},
-      {"InvertedDoublePendulum-v4", inverted_double_pendulum_params, make_inverted_double_pendulum, 9100.0},
-      {"Reacher-v4", reacher_params, make_reacher, -3.75},
-      {"Swimmer-v4", swimmer_params, make_swimmer, 360.0},
+      {"HalfCheetah-v4", half_cheetah_params, make_half_cheetah, 4800.0,
+       tianshou({6515, 514}, {9059, 1051}, {12122, 1006}, {5336, 376}, {7546, 717}, {10127, 692})},
+      {"Hopper-v4", hopper_params, make_hopper, 3800.0,
+       tianshou({2613, 991}, {3388, 115}, {3532, 43}, {597, 288}, {1583, 639}, {3133, 772})},
+      {"Walker2d-v4", walker2d_params, make_walker2d, std::numeric_limits<double>::quiet_NaN(),
+       tianshou({1305, 795}, {3387, 1182}, {4961, 327}, {483, 174}, {1663, 445}, {3842, 543})},
+      {"Ant-v4", ant_params, make_ant, 6000.0,
+       tianshou({1020, 450}, {3561, 780}, {5714, 369}, {828, 224}, {2836, 523}, {4911, 918})},
+      {"Humanoid-v4", humanoid_params, make_humanoid, std::numeric_limits<double>::quiet_NaN(),
+       tianshou({629, 106}, {2045, 1311}, {5416, 214}, {503, 43}, {2311, 776}, {5043, 286})},
+      {"InvertedPendulum-v4", inverted_pendulum_params, make_inverted_pendulum, 950.0,
+       tianshou({1000, 0}, {1000, 0}, {1000, 0}, {1000, 0}, {1000, 0}, {1000, 0})},
+      {"InvertedDoublePendulum-v4", inverted_double_pendulum_params, make_inverted_double_pendulum, 9100.0,
+       tianshou({9354, 4}, {8737, 1866}, {9269, 266}, {9316, 15}, {9051, 776}, {9333, 19})},
+      {"Reacher-v4", reacher_params, make_reacher, -3.75,
+       tianshou({-4.22, 0.20}, {-3.64, 0.41}, {-3.82, 0.24}, {-4.60, 0.30}, {-3.78, 0.37}, {-3.89, 0.27})},
+      {"Swimmer-v4", swimmer_params, make_swimmer, 360.0,
+       tianshou({39.9, 1.5}, {41.4, 2.0}, {43.6, 1.0}, {44.8, 6.8}, {59.3, 17.2}, {96.2, 33.5})},
       {"Pusher-v4", pusher_params, make_pusher, 0.0},
       {"MountainCarContinuous-v0", mountain_car_params, make_mountain_car, 90.0},
       {"Pendulum-v1", pendulum_params, make_pendulum},

@@ -1,6 +1,7 @@
 #pragma once
 // The explicit list of tasks (no self-registering statics: static libraries drop them).
 // Adding a task = one file + one line in registry.cpp.
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <string>
@@ -12,13 +13,27 @@
 
 namespace curio {
 
+// a published return to compare with (docs/tasks.md §1.7): the mean and std over the source's seeds
+// of its deterministic evaluations at `steps` env steps
+struct ReferenceReturn {
+  std::string_view source;  // e.g. "Tianshou"
+  std::string_view algo;    // "sac", "td3"
+  std::int64_t steps = 0;
+  double mean = 0, std = 0;
+};
+
 struct TaskEntry {
   std::string_view id;                                   // Gymnasium's spelling
   ParamSet (*defaults)();                                // the task's documented parameters
   std::shared_ptr<const Task> (*make)(const ParamSet&);  // build with resolved parameters
   // Gymnasium's registered reward_threshold (an episode return that counts as solved); NaN: none
   double reward_threshold = std::numeric_limits<double>::quiet_NaN();
+  std::vector<ReferenceReturn> references{};
 };
+
+// the reference of `source` for `algo` at exactly `steps`, or null
+const ReferenceReturn* find_reference(const TaskEntry& task, std::string_view source, std::string_view algo,
+                                      std::int64_t steps);
 
 // every task, in the order `curio envs` lists them
 const std::vector<TaskEntry>& task_registry();

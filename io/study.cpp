@@ -15,6 +15,7 @@
 #include "algorithms/registry.hpp"
 #include "algorithms/statistics.hpp"
 #include "engine/error.hpp"
+#include "engine/env_pool.hpp"
 #include "envs/registry.hpp"
 #include "io/curves.hpp"
 #include "io/hdf5.hpp"
@@ -157,7 +158,7 @@ StudySpec load_study(const std::string& path) {
     if (!names.insert(v.name).second) throw Error("study file " + path + ": variant '" + v.name + "' is listed twice");
   if (const toml::table* rep = root["report"].as_table()) {
     const Reader rr{path, *rep, "report"};
-    rr.only({"steps", "last_k", "bootstrap", "seed", "baseline", "threshold"});
+    rr.only({"steps", "last_k", "bootstrap", "seed", "baseline", "threshold", "reference_steps"});
     s.report_steps = rr.integers("steps");
     s.last_k = static_cast<int>(rr.integer("last_k").value_or(3));
     if (s.last_k < 1) rr.fail("last_k", "must be >= 1");
@@ -165,6 +166,8 @@ StudySpec load_study(const std::string& path) {
     if (s.bootstrap < 100) rr.fail("bootstrap", "must be >= 100 resamples");
     s.bootstrap_seed = static_cast<std::uint64_t>(rr.integer("seed").value_or(0));
     s.baseline = rr.string("baseline").value_or("");
+    s.reference_steps = rr.integer("reference_steps").value_or(0);
+    if (s.reference_steps < 0) rr.fail("reference_steps", "must be >= 0");
     if (!s.baseline.empty() && !names.count(s.baseline)) rr.fail("baseline", "names no variant of the study");
     if (const toml::table* th = (*rep)["threshold"].as_table())
       for (const auto& [k, v] : *th) {
@@ -314,6 +317,29 @@ std::string interval_text(const Interval& i, int digits = 1) {
 
 std::string steps_text(std::int64_t s) {
   return s % 1000 == 0 ? std::to_string(s / 1000) + "k" : std::to_string(s);
+}
+
+// the mean return of uniformly random actions over `episodes` episodes (one per env of a pool
+// seeded with 0): the lower anchor of normalised scores
+double random_return(const std::string& env, int episodes) {
+  EnvPool pool(make_task(env), EnvPoolOptions{episodes, 1, 0});
+  pool.reset();
+  const TaskInfo& ti = pool.info();
+  Rng rng(0, StreamPurpose::kEnvSample, 0);
+  std::vector<float> a(static_cast<size_t>(episodes) * ti.act_dim);
+  std::vector<double> ret(static_cast<size_t>(episodes), kNaN);
+  for (int left = episodes; left > 0;) {
+    for (int i = 0; i < episodes; ++i)
+      for (int j = 0; j < ti.act_dim; ++j)
+        a[static_cast<size_t>(i) * ti.act_dim + j] = static_cast<float>(rng.uniform(ti.act_low[j], ti.act_high[j]));
+    const Batch& b = pool.step(a);
+    for (int i = 0; i < episodes; ++i)
+      if (b.done(i) && std::isnan(ret[static_cast<size_t>(i)])) {
+        ret[static_cast<size_t>(i)] = b.episode_return[i];
+        --left;
+      }
+  }
+  return mean_of(ret);
 }
 
 void ensure_group(h5::File& f, const std::string& path) {
@@ -496,6 +522,38 @@ std::string write_study_report(const StudySpec& s) {
       }
       line.replace(at, 5, poi_text);
       md << line << "\n";
+    }
+    // normalised final scores, where a published reference exists at the study's budget:
+    // 100 (x - random) / (reference - random), the reference Tianshou's SAC
+    const std::int64_t ref_steps = s.reference_steps > 0 ? s.reference_steps : s.steps;
+    if (const ReferenceReturn* ref = find_reference(task, "Tianshou", "sac", ref_steps)) {
+      const double rnd = random_return(env, 10);
+      const ReferenceReturn* td3 = find_reference(task, "Tianshou", "td3", ref_steps);
+      md << "\nNormalised final score, 100 (x − random) / (reference − random): reference = Tianshou's SAC at "
+         << steps_text(ref_steps) << " (" << num(ref->mean) << " ± " << num(ref->std) << ", 10 seeds"
+         << (td3 ? "; its TD3: " + num(td3->mean) + " ± " + num(td3->std) : std::string()) << "), random = "
+         << num(rnd) << " (uniform actions, 10 episodes). Tianshou ran gym 0.17's v3 / v2 tasks, not v4.\n\n"
+         << "| variant | normalised final IQM [95% CI] | normalised final mean | runs ≥ reference mean |\n|---|---|---|---|\n";
+      ensure_group(f, "aggregate/" + env);
+      h5::Group eg = f.open_group("aggregate/" + env);
+      eg.write_real_attr("random_return", rnd);
+      eg.write_real_attr("reference_return", ref->mean);
+      eg.write_string_attr("reference", "Tianshou sac " + steps_text(ref_steps));
+      for (const auto& v : s.variants) {
+        if (!finals.count(v.name) || finals.at(v.name)[0].empty()) continue;
+        std::vector<double> x;
+        int above = 0;
+        for (double y : finals.at(v.name)[0]) {
+          x.push_back(100.0 * (y - rnd) / (ref->mean - rnd));
+          above += y >= ref->mean;
+        }
+        const Interval ni = bootstrap_interval({x}, iqm_of, s.bootstrap, s.bootstrap_seed);
+        const std::string g = "aggregate/" + env + "/" + v.name;
+        f.write<double>(g + "/final_normalised", x, {x.size()});
+        f.write<double>(g + "/final_normalised_iqm", std::vector<double>{ni.point, ni.lo, ni.hi}, {3});
+        md << "| " << v.name << " | " << interval_text(ni) << " | " << num(mean_of(x)) << " | " << above << " of " << x.size()
+           << " |\n";
+      }
     }
     md << "\n" << curve_md.str();
     if (any_coverage) {

@@ -20,6 +20,8 @@
 //   bootstrap = 2000                         # stratified-bootstrap resamples (>= 2000)
 //   seed = 0                                 # of the bootstrap
 //   baseline = "sac"                         # P(X > baseline) for every other variant
+//   reference_steps = 100000                 # normalise final scores by the published reference at
+//                                            # this many steps (default: the budget); tasks without one: none
 //   [report.threshold]                       # solved thresholds overriding Gymnasium's
 //   "MountainCarContinuous-v0" = 90.0
 // A run's directory is <out>/<env>/<variant>/s<seed>, its log <out>/logs/<env>__<variant>__s<seed>.log.
@@ -53,6 +55,10 @@ struct StudySpec {
   std::uint64_t bootstrap_seed = 0;
   std::string baseline;                    // empty: the first variant
   std::map<std::string, double> thresholds;
+  // normalised scores: 100 (x - random) / (reference - random), the reference Tianshou's SAC at
+  // this many steps (0: the budget) where the task has one (envs/registry.hpp), random the mean
+  // return of uniform actions over 10 episodes
+  std::int64_t reference_steps = 0;
 };
 
 // parse and check a study file: unknown keys, envs and algorithms, duplicate variants, bad

@@ -139,6 +139,38 @@ TEST_CASE("a killed study resumes without re-running finished runs; 1 job and 2 
   fs::remove_all(b);
 }
 
+TEST_CASE("normalised scores: 100 (x - random) / (reference - random) against the registry's Tianshou SAC reference") {
+  const fs::path dir = fresh_dir("normalised");
+  const fs::path file = dir / "n.toml";
+  {
+    std::ofstream out(file);
+    out << "[study]\nname = \"n\"\nenvs = [\"Hopper-v4\", \"Pendulum-v1\"]\nalgos = [\"sac\"]\nseeds = 2\nsteps = 300\n"
+        << "set = [\"algo.hidden=[16,16]\", \"algo.batch_size=16\", \"train.learning_starts=100\", \"eval.interval=300\","
+           " \"eval.episodes=2\", \"env.params=max_episode_steps=100\", \"checkpoint.interval=300\"]\n"
+        << "[report]\nbootstrap = 500\nreference_steps = 100000\n";
+  }
+  const auto r = run_command(cmd("study " + file.string() + " --no-plots"));
+  REQUIRE_MESSAGE(r.code == 0, r.out);
+  const curio::h5::File f = curio::h5::File::open_read((dir / "n" / "study.h5").string());
+  const curio::h5::Group g = f.open_group("aggregate/Hopper-v4");
+  const double rnd = g.read_real_attr("random_return"), ref = g.read_real_attr("reference_return");
+  CHECK(ref == 2613.0);
+  // uniform actions topple the hopper within a few dozen steps: a small positive return
+  CHECK(rnd > 0);
+  CHECK(rnd < 200);
+  const auto fin = f.read<double>("aggregate/Hopper-v4/sac/final");
+  const auto norm = f.read<double>("aggregate/Hopper-v4/sac/final_normalised");
+  REQUIRE(fin.size() == 2);
+  REQUIRE(norm.size() == 2);
+  for (size_t i = 0; i < 2; ++i) CHECK(norm[i] == doctest::Approx(100 * (fin[i] - rnd) / (ref - rnd)).epsilon(1e-12));
+  // Pendulum has no published reference: no normalisation
+  CHECK_FALSE(f.open_group("aggregate/Pendulum-v1").has_attr("random_return"));
+  CHECK_FALSE(f.exists("aggregate/Pendulum-v1/sac/final_normalised"));
+  const std::string md = read_text(dir / "n" / "results.md");
+  CHECK(curio::test::contains(md, "reference = Tianshou's SAC at 100k (2613.0 ± 991.0"));
+  fs::remove_all(dir);
+}
+
 TEST_CASE("study files are checked: unknown keys, tasks, algorithms and duplicate variants are named") {
   const fs::path d = fresh_dir("bad");
   const auto error_of_study = [&](const std::string& text) {
