@@ -39,8 +39,10 @@
 //     (`--algo td3`) with the same seed.
 //  5. z~ is the intrinsic model's (algorithms/intrinsic.hpp), recomputed on each mini-batch;
 //     cae.intrinsic = none sets z = 0 (the mixture and the leash alone; the model is not trained).
-//  6. explore/explorer_fraction: the explorer's share of the exploring actions taken since the
-//     previous update (those of a checkpoint's probe included: a logging statistic, not state).
+//  6. explore/explorer_fraction: the explorer's share of the training loop's exploring actions
+//     (act_training; not act(), which the checkpoint probe and benchmarks call) over the last
+//     completed block of 1000 of them: a windowed rate that follows an anneal and does not jump
+//     between 0 and 1 with a single env. Its counters are state (the checkpoint holds them).
 //  7. Per-episode mixing draws env i's component of episode k from the stream (seed, kEpisode,
 //     (i << 40) + k): a pure function of the seed and the episode, so the choice needs no state of
 //     its own, resumes exactly and does not depend on threads. act() without episode ids (the
@@ -165,8 +167,9 @@ class CaeExplorer {
     nn::mlp_forward(state_.actor, col_view(obs.data(), p_.obs_dim, n), cache_->mlp);
     nn::tanh_gaussian_stats(squash_, nn::cview(cache_->mlp.output()), cache_->head);
   }
-  // does the explorer act in column j (module comment 7)? Counts the choice for the logged fraction
-  bool choose(int j, std::span<const std::int64_t> episode, Rng& rng, double eta) {
+  // does the explorer act in column j (module comment 7)? count: the training loop's action,
+  // counted into the logged fraction (module comment 6)
+  bool choose(int j, std::span<const std::int64_t> episode, Rng& rng, double eta, bool count) {
     bool phi;
     if (per_episode_) {
       const std::int64_t k = episode.empty() ? 0 : episode[static_cast<size_t>(j)];
@@ -175,8 +178,13 @@ class CaeExplorer {
     } else {
       phi = eta >= 1 || rng.uniform() < eta;
     }
-    explorer_actions_ += phi;
-    ++actions_;
+    if (count) {
+      block_explorer_ += phi;
+      if (++block_actions_ == kBlock) {
+        fraction_ = static_cast<double>(block_explorer_) / static_cast<double>(kBlock);
+        block_explorer_ = block_actions_ = 0;
+      }
+    }
     return phi;
   }
   // a sample of the prepared explorer's policy for column j
@@ -244,7 +252,7 @@ class CaeExplorer {
     for (int j = 0; j < B; ++j) kl += kl_next_(0, j);
     const double v[kMetrics] = {kl / B,
                                 -m_.log_pi,
-                                actions_ > 0 ? static_cast<double>(explorer_actions_) / static_cast<double>(actions_) : fraction_,
+                                fraction_,
                                 intrinsic_ ? model_.raw_mean() : 0.0,
                                 intrinsic_ ? model_.scaled_mean() : 0.0,
                                 m_.qf1_values,
@@ -252,8 +260,6 @@ class CaeExplorer {
                                 m_.actor_loss + m_.actor_extra,
                                 m_.alpha};
     for (int i = 0; i < kMetrics; ++i) out[first + static_cast<size_t>(i)].value = v[i];
-    fraction_ = v[2];
-    explorer_actions_ = actions_ = 0;
   }
 
   void visit(const StateVisitor& v) {
@@ -261,6 +267,11 @@ class CaeExplorer {
     model_.visit(v);
     if (v.rng) v.rng("explorer/noise_rng", rng_.mutable_state());
     if (v.rng) v.rng("explorer/leash_rng", leash_rng_.mutable_state());
+    if (v.counter) {
+      v.counter("explorer/block_explorer_actions", block_explorer_);
+      v.counter("explorer/block_actions", block_actions_);
+    }
+    if (v.stats) v.stats("explorer/fraction", &fraction_, 1);
   }
 
   // FLOPs of one explorer update beyond the base algorithm's: its SAC step, the model, its
@@ -312,9 +323,11 @@ class CaeExplorer {
   nn::Matrix<float> kl_next_;                           // (1 x batch_size) KL(s')
   nn::Matrix<float> noise_next_;                        // (act_dim x batch_size) the sample forms' draw at s'
   std::function<double(int, int, int, nn::TanhGaussianCache<float>&)> actor_extra_;
-  // explorer actions among the exploring actions since the previous update (module comment 6)
-  std::int64_t explorer_actions_ = 0, actions_ = 0;
-  double fraction_ = 0;
+  // the training loop's explorer actions and all its exploring actions in the current block, and
+  // the last completed block's fraction (module comment 6; NaN before the first block)
+  static constexpr std::int64_t kBlock = 1000;
+  std::int64_t block_explorer_ = 0, block_actions_ = 0;
+  double fraction_ = std::nan("");
 };
 
 // ---- the agents: cae-sac and cae-td3 ----------------------------------------------------------
@@ -414,7 +427,7 @@ class CaeAgent final : public Base {
     x_.prepare(obs, n);
     nn::MatView<float> action = col_view(out.data(), act_dim, n);
     for (int j = 0; j < n; ++j) {
-      const bool phi = x_.choose(j, episode, rng, eta);
+      const bool phi = x_.choose(j, episode, rng, eta, !source.empty());
       if (!source.empty())
         source[static_cast<size_t>(j)] = static_cast<std::uint8_t>(phi ? ReplaySource::kExplorer : ReplaySource::kPolicy);
       if (phi) {

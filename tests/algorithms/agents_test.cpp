@@ -288,15 +288,18 @@ TEST_CASE("cae-sac and cae-td3: the mixture draws the explorer with probability 
     const MiniBatch big = random_batch(task, n, 8);
     std::vector<float> out(static_cast<size_t>(n) * task.act_dim);
     Rng rng(12, StreamPurpose::kEnvSample, 0);
-    agent->act(big.obs, n, true, rng, out);
-    // the next update logs the explorer's share of the actions since the previous one
+    std::vector<std::int64_t> episode(n, 0);
+    std::vector<std::uint8_t> source(n);
+    agent->act(big.obs, n, true, rng, out);  // not counted: act() is the probe's and the benches'
+    agent->act_training(big.obs, n, rng, out, ActStep{episode, source});
+    double all = 0;
+    for (auto x : source) all += x;
+    CHECK(std::abs(all / n - eta) < 4 * std::sqrt(eta * (1 - eta) / n));
+    // the next update logs the explorer's share over the last block of 1000 training actions
     Rng learner(1, StreamPurpose::kLearner, 0);
     agent->update(random_batch(task, c.batch_size, 4), learner);
-    double frac = -1;
-    for (const Metric& m : agent->metrics())
-      if (std::string(m.name) == "explore/explorer_fraction") frac = m.value;
-    const double sd = std::sqrt(eta * (1 - eta) / n);
-    CHECK(std::abs(frac - eta) < 4 * sd);
+    const double frac = metric_value(*agent, "explore/explorer_fraction");
+    CHECK(std::abs(frac - eta) < 4 * std::sqrt(eta * (1 - eta) / 1000));
     for (float x : out) CHECK((x >= -2.f && x <= 1.f));
   }
 }
@@ -383,7 +386,7 @@ TEST_CASE("cae-sac per-episode mixing: one component per episode and env, drawn 
   }
 }
 
-TEST_CASE("cae-sac step mixing: the recorded sources are the logged explorer fraction") {
+TEST_CASE("cae-sac step mixing: the logged explorer fraction is the recorded sources' over the last block of 1000") {
   const TaskInfo task = small_task();
   AgentConfig c = small_config("cae-sac");
   c.settings.set("cae.eta", 0.3);
@@ -402,7 +405,15 @@ TEST_CASE("cae-sac step mixing: the recorded sources are the logged explorer fra
   }
   Rng learner(1, StreamPurpose::kLearner, 0);
   agent->update(random_batch(task, c.batch_size, 4), learner);
-  CHECK(metric_value(*agent, "explore/explorer_fraction") == static_cast<double>(explorer) / n);
+  // blocks [0, 1000), [1000, 2000), [2000, 3000): the last one is logged
+  std::int64_t last_block = 0;
+  for (int j = 2000; j < 3000; ++j) last_block += source[j];
+  CHECK(metric_value(*agent, "explore/explorer_fraction") == static_cast<double>(last_block) / 1000);
+  // a fresh agent logs NaN until its first block is complete
+  auto fresh = make_agent(c, task, 5);
+  fresh->act_training(obs.obs, 999, rng, out, ActStep{episode, source});
+  fresh->update(random_batch(task, c.batch_size, 4), learner);
+  CHECK(std::isnan(metric_value(*fresh, "explore/explorer_fraction")));
   CHECK(std::abs(static_cast<double>(explorer) / n - 0.3) < 4 * std::sqrt(0.3 * 0.7 / n));
 }
 
