@@ -9,9 +9,13 @@
 //                        Humanoid lying in contact with the floor costs far more per step than the
 //                        pool's standing ones, and the ratio exceeds 1)
 //   ratio                = physics_steps_per_s / (threads x raw_physics_steps_per_s)
+// With --batch-size B (< envs) each round also runs the asynchronous pool (recv B envs, send
+// them their next actions) between the synchronous pool and the baseline, and the line adds its
+// rate, its ratio and the percentiles of its per-env step latency (send to end of step).
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <memory>
 #include <chrono>
 #include <thread>
 #include <cstdio>
@@ -34,6 +38,7 @@ struct EnvBenchOptions {
   std::uint64_t seed = 0;
   int repeats = 1;
   int rounds = 4;
+  int batch_size = 0;  // > 0: the asynchronous pool too, recv() batches of this many
 };
 
 // a fixed table of uniform random actions (n_rows x act_dim), cycled by both loops
@@ -123,6 +128,38 @@ void run_one(const EnvBenchOptions& o, int threads) {
     // warm up (first touches, TBB workers)
     for (int i = 0; i < 10; ++i)
       pool.step({batch_actions.data() + static_cast<size_t>(i % kRows) * ti.act_dim, static_cast<size_t>(n_env) * ti.act_dim});
+    // the asynchronous pool, when asked for: same envs, same seed, same action table
+    std::unique_ptr<EnvPool> apool;
+    std::vector<float> async_actions;
+    std::vector<std::int32_t> async_ids;
+    std::vector<double> async_rates, latencies;
+    long async_steps = 0;
+    if (o.batch_size > 0) {
+      if (o.batch_size >= n_env)
+        throw Error("bench env: --batch-size " + std::to_string(o.batch_size) + " must be below --envs (" +
+                    std::to_string(n_env) + ")");
+      apool = std::make_unique<EnvPool>(task, EnvPoolOptions{n_env, threads, o.seed, o.batch_size});
+      apool->async_reset();
+      async_actions.resize(static_cast<size_t>(o.batch_size) * ti.act_dim);
+      async_ids.resize(static_cast<size_t>(o.batch_size));
+      latencies.reserve(1 << 24);
+    }
+    // one recv and the send of the returned envs' next actions
+    const auto async_round = [&] {
+      const Batch& b = apool->recv();
+      const auto lat = apool->recv_latency();
+      for (int r = 0; r < o.batch_size; ++r) {
+        async_ids[r] = b.env_id[r];
+        const int row = static_cast<int>((async_steps + r) % kRows);
+        std::copy_n(table.data() + static_cast<size_t>(row) * ti.act_dim, ti.act_dim,
+                    async_actions.data() + static_cast<size_t>(r) * ti.act_dim);
+        if (lat[r] > 0 && latencies.size() < latencies.capacity()) latencies.push_back(lat[r]);
+      }
+      apool->send(async_actions, async_ids);
+      async_steps += o.batch_size;
+    };
+    if (apool)
+      for (int i = 0; i < 10 * n_env / o.batch_size; ++i) async_round();  // warm up
     // pool and baseline alternate in rounds (each a slice of --seconds) and each is reported as
     // its median over the rounds, so slow drifts of a shared machine hit both alike
     std::vector<double> pool_rates, raw_rates;
@@ -142,6 +179,17 @@ void run_one(const EnvBenchOptions& o, int threads) {
       }
       pool_time += t - t0;
       pool_rates.push_back(static_cast<double>(steps) * n_env / (t - t0));
+      if (apool) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the sync pool's TBB workers stop spinning
+        const long before = async_steps;
+        const double a0 = now_seconds();
+        double a = a0;
+        while (a - a0 < o.seconds / o.rounds) {
+          async_round();
+          a = now_seconds();
+        }
+        async_rates.push_back(static_cast<double>(async_steps - before) / (a - a0));
+      }
       // the baseline runs episodes of the pool's mean length so far
       const long env_steps = pool_steps * n_env;
       const int episode_length = episodes > 0 ? static_cast<int>(std::max<long>(1, env_steps / episodes)) : ti.max_episode_steps;
@@ -155,12 +203,28 @@ void run_one(const EnvBenchOptions& o, int threads) {
     const double env_rate = median(pool_rates);
     const double raw = median(raw_rates);
     const double physics_rate = env_rate * ti.frame_skip;
+    std::string async_json;
+    if (apool) {
+      std::sort(latencies.begin(), latencies.end());
+      const auto pct = [&](double q) {
+        return latencies.empty() ? 0.0 : 1e6 * latencies[static_cast<size_t>(q * static_cast<double>(latencies.size() - 1))];
+      };
+      const double async_rate = median(async_rates);
+      char buf[512];
+      std::snprintf(buf, sizeof buf,
+                    "\"batch_size\":%d,\"async_env_steps_per_s\":%.1f,\"async_ratio\":%.4f,\"async_vs_sync\":%.4f,"
+                    "\"latency_us_p50\":%.1f,\"latency_us_p90\":%.1f,\"latency_us_p99\":%.1f,\"latency_us_max\":%.1f,",
+                    o.batch_size, async_rate, async_rate * ti.frame_skip / (threads * raw), async_rate / env_rate, pct(0.5),
+                    pct(0.9), pct(0.99), pct(1.0));
+      async_json = buf;
+    }
     std::printf(
         "{\"bench\":\"env\",\"env\":\"%s\",\"envs\":%d,\"threads\":%d,\"seconds\":%.3f,\"rounds\":%d,\"env_steps_per_s\":%.1f,"
         "\"physics_steps_per_s\":%.1f,\"raw_physics_steps_per_s\":%.1f,\"ratio\":%.4f,\"frame_skip\":%d,"
-        "\"unstable_steps\":%lld,\"mean_episode_length\":%d,%s}\n",
+        "\"unstable_steps\":%lld,\"mean_episode_length\":%d,%s%s}\n",
         ti.id.c_str(), n_env, threads, pool_time, o.rounds, env_rate, physics_rate, raw, physics_rate / (threads * raw),
-        ti.frame_skip, static_cast<long long>(pool.unstable_count()), episode_length, bench_context_json().c_str());
+        ti.frame_skip, static_cast<long long>(pool.unstable_count()), episode_length, async_json.c_str(),
+        bench_context_json().c_str());
     std::fflush(stdout);
   }
 }
@@ -182,6 +246,9 @@ void add_env_bench_command(CLI::App& bench) {
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--seed", o->seed, "seed")->capture_default_str();
+  cmd->add_option("--batch-size", o->batch_size,
+                  "also measure the asynchronous pool, recv() batches of this many envs (< --envs), in the same rounds")
+      ->check(CLI::Range(1, 1 << 20));
   cmd->callback([o] {
     find_task(o->env);  // reject unknown ids before measuring anything
     if (o->threads > 0) {

@@ -21,6 +21,8 @@ struct Batch {
   std::vector<float> episode_return;   // (n_env) return of the finished episode, valid where done
   std::vector<std::int32_t> episode_length;  // (n_env) length of the finished episode, valid where done
   std::vector<std::int64_t> episode_id;      // (n_env) id (per env) of the episode the step belonged to
+  std::vector<std::int32_t> env_id;          // (n_env) the env of each row: i for a synchronous step,
+                                             // the envs that finished first for an asynchronous recv()
 
   void resize(int n_env_, int obs_dim_) {
     n_env = n_env_;
@@ -35,6 +37,8 @@ struct Batch {
     episode_return.assign(n, 0.f);
     episode_length.assign(n, 0);
     episode_id.assign(n, 0);
+    env_id.resize(n);
+    for (size_t i = 0; i < n; ++i) env_id[i] = static_cast<std::int32_t>(i);
   }
   bool done(int i) const { return terminated[i] || truncated[i]; }
   std::span<const float> obs_row(int i) const { return {obs.data() + static_cast<size_t>(i) * obs_dim, static_cast<size_t>(obs_dim)}; }

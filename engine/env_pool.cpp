@@ -15,7 +15,9 @@ namespace curio {
 EnvPool::EnvPool(std::shared_ptr<const Task> task, const EnvPoolOptions& options)
     // never more threads than envs: a single env runs inline, with no TBB worker spinning beside
     // the learner's threads (Pendulum, or a single MuJoCo env)
-    : task_(std::move(task)), arena_(std::max(1, std::min(options.n_threads, options.n_env))) {
+    : task_(std::move(task)),
+      arena_(std::max(1, std::min(options.n_threads, options.n_env))),
+      batch_size_(options.batch_size == 0 ? options.n_env : options.batch_size) {
   if (!task_) throw Error("EnvPool: no task given");
   if (options.n_env < 1) throw Error("EnvPool: n_env = " + std::to_string(options.n_env) + " must be >= 1");
   if (options.n_threads < 1)
@@ -31,6 +33,149 @@ EnvPool::EnvPool(std::shared_ptr<const Task> task, const EnvPoolOptions& options
   }
   batch_.resize(options.n_env, ti.obs_dim);
   slot_unstable_.assign(slots_.size(), 0);
+  if (batch_size_ < 1 || batch_size_ > options.n_env)
+    throw Error("EnvPool: batch_size = " + std::to_string(options.batch_size) + " must be in [1, n_env = " +
+                std::to_string(options.n_env) + "] (0 = n_env, synchronous)");
+  if (asynchronous()) {
+    const auto n = static_cast<size_t>(options.n_env);
+    out_.resize(batch_size_, ti.obs_dim);
+    actions_.assign(n * ti.act_dim, 0.f);
+    state_.assign(n, EnvState::kIdle);
+    pending_.assign(n, 0);
+    ready_.assign(n, 0);
+    sent_at_.assign(n, Clock::time_point{});
+    latency_.assign(n, 0.0);
+    latency_out_.assign(static_cast<size_t>(batch_size_), 0.0);
+    for (int t = 0; t < arena_.threads(); ++t) workers_.emplace_back([this] { worker(); });
+  }
+}
+
+EnvPool::~EnvPool() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  work_cv_.notify_all();
+  for (auto& w : workers_) w.join();
+}
+
+void EnvPool::require_sync(const char* what) const {
+  if (!asynchronous()) return;
+  // no env in flight (the workers touch only pending envs' slots)
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (EnvState e : state_)
+    if (e == EnvState::kPending)
+      throw Error(std::string("EnvPool::") + what + ": an env is still being stepped asynchronously; recv() it first");
+}
+
+void EnvPool::worker() {
+  const int act_dim = task_->info().act_dim;
+  for (;;) {
+    int env;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      work_cv_.wait(lock, [&] { return stop_ || pending_size_ > 0; });
+      if (stop_) return;
+      env = pending_[static_cast<size_t>(pending_head_)];
+      pending_head_ = (pending_head_ + 1) % n_env();
+      --pending_size_;
+    }
+    // this env's slot and batch_ row are this thread's alone until it is ready again
+    step_slot(env, actions_.data() + static_cast<size_t>(env) * act_dim);
+    const auto end = Clock::now();
+    latency_[static_cast<size_t>(env)] = std::chrono::duration<double>(end - sent_at_[static_cast<size_t>(env)]).count();
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ready_[static_cast<size_t>((ready_head_ + ready_size_) % n_env())] = env;
+      ++ready_size_;
+      state_[static_cast<size_t>(env)] = EnvState::kReady;
+    }
+    ready_cv_.notify_one();
+  }
+}
+
+void EnvPool::async_reset() {
+  if (!asynchronous()) throw Error("EnvPool::async_reset: this pool is synchronous (batch_size = n_env); use reset()");
+  require_sync("async_reset");
+  reset();
+  std::lock_guard<std::mutex> lock(mutex_);
+  ready_head_ = 0;
+  ready_size_ = n_env();
+  for (int i = 0; i < n_env(); ++i) {
+    ready_[static_cast<size_t>(i)] = i;
+    state_[static_cast<size_t>(i)] = EnvState::kReady;
+    latency_[static_cast<size_t>(i)] = 0.0;
+  }
+}
+
+void EnvPool::send(std::span<const float> actions, std::span<const std::int32_t> env_ids) {
+  if (!asynchronous()) throw Error("EnvPool::send: this pool is synchronous (batch_size = n_env); use step()");
+  const int act_dim = task_->info().act_dim;
+  if (actions.size() != env_ids.size() * static_cast<size_t>(act_dim))
+    throw Error("EnvPool::send: got " + std::to_string(actions.size()) + " action values for " +
+                std::to_string(env_ids.size()) + " envs of act_dim " + std::to_string(act_dim));
+  const auto now = Clock::now();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    // check every id first (range, idle, no repeats), so a refused send changes nothing
+    for (size_t k = 0; k < env_ids.size(); ++k) {
+      const int env = env_ids[k];
+      std::string problem;
+      if (env < 0 || env >= n_env())
+        problem = "env id " + std::to_string(env) + " out of range [0, " + std::to_string(n_env()) + ")";
+      else if (state_[static_cast<size_t>(env)] != EnvState::kIdle)
+        problem = "env " + std::to_string(env) + " is not idle (send only envs a recv() returned, once each)";
+      if (!problem.empty()) {
+        for (size_t u = 0; u < k; ++u) state_[static_cast<size_t>(env_ids[u])] = EnvState::kIdle;
+        throw Error("EnvPool::send: " + problem);
+      }
+      state_[static_cast<size_t>(env)] = EnvState::kPending;
+    }
+    for (size_t k = 0; k < env_ids.size(); ++k) {
+      const int env = env_ids[k];
+      std::copy_n(actions.data() + k * act_dim, act_dim, actions_.data() + static_cast<size_t>(env) * act_dim);
+      sent_at_[static_cast<size_t>(env)] = now;
+      pending_[static_cast<size_t>((pending_head_ + pending_size_) % n_env())] = env;
+      ++pending_size_;
+    }
+  }
+  if (env_ids.size() == 1)
+    work_cv_.notify_one();
+  else
+    work_cv_.notify_all();
+}
+
+const Batch& EnvPool::recv() {
+  if (!asynchronous()) throw Error("EnvPool::recv: this pool is synchronous (batch_size = n_env); use step()");
+  std::unique_lock<std::mutex> lock(mutex_);
+  int in_flight = ready_size_;
+  for (EnvState e : state_) in_flight += e == EnvState::kPending;
+  if (in_flight < batch_size_)
+    throw Error("EnvPool::recv: only " + std::to_string(in_flight) + " envs are sent or ready, fewer than batch_size " +
+                std::to_string(batch_size_) + ": it would wait for ever");
+  ready_cv_.wait(lock, [&] { return ready_size_ >= batch_size_; });
+  const int obs_dim = batch_.obs_dim;
+  for (int r = 0; r < batch_size_; ++r) {
+    const int env = ready_[static_cast<size_t>(ready_head_)];
+    ready_head_ = (ready_head_ + 1) % n_env();
+    --ready_size_;
+    state_[static_cast<size_t>(env)] = EnvState::kIdle;
+    const auto e = static_cast<size_t>(env), o = static_cast<size_t>(r);
+    std::copy_n(batch_.obs.data() + e * obs_dim, obs_dim, out_.obs.data() + o * obs_dim);
+    std::copy_n(batch_.final_obs.data() + e * obs_dim, obs_dim, out_.final_obs.data() + o * obs_dim);
+    out_.reward[o] = batch_.reward[e];
+    out_.terminated[o] = batch_.terminated[e];
+    out_.truncated[o] = batch_.truncated[e];
+    out_.unstable[o] = batch_.unstable[e];
+    out_.episode_return[o] = batch_.episode_return[e];
+    out_.episode_length[o] = batch_.episode_length[e];
+    out_.episode_id[o] = batch_.episode_id[e];
+    out_.env_id[o] = env;
+    latency_out_[o] = latency_[e];
+    unstable_count_ += slot_unstable_[e];
+    slot_unstable_[e] = 0;
+  }
+  return out_;
 }
 
 void EnvPool::reset_slot(int env) {
@@ -42,6 +187,7 @@ void EnvPool::reset_slot(int env) {
 }
 
 const Batch& EnvPool::reset() {
+  require_sync("reset");
   arena_.get().execute([&] {
     tbb::parallel_for(tbb::blocked_range<int>(0, n_env()), [&](const tbb::blocked_range<int>& r) {
       for (int i = r.begin(); i != r.end(); ++i) {
@@ -108,6 +254,7 @@ void EnvPool::step_slot(int env, const float* action) {
 
 const Batch& EnvPool::step(std::span<const float> actions) {
   const int act_dim = task_->info().act_dim;
+  if (asynchronous()) throw Error("EnvPool::step: this pool is asynchronous (batch_size < n_env); use send() and recv()");
   if (actions.size() != static_cast<size_t>(n_env()) * act_dim)
     throw Error("EnvPool::step: got " + std::to_string(actions.size()) + " action values, expected n_env x act_dim = " +
                 std::to_string(n_env()) + " x " + std::to_string(act_dim));
@@ -136,6 +283,7 @@ const Batch& EnvPool::step(std::span<const float> actions) {
 }
 
 SlotRecord EnvPool::save_slot(int env) const {
+  require_sync("save_slot");
   const Slot& s = slots_.at(static_cast<size_t>(env));
   SlotRecord r;
   if (const mjModel* m = task_->model()) {
@@ -151,6 +299,7 @@ SlotRecord EnvPool::save_slot(int env) const {
 }
 
 void EnvPool::load_slot(int env, const SlotRecord& r) {
+  require_sync("load_slot");
   Slot& s = slots_.at(static_cast<size_t>(env));
   if (const mjModel* m = task_->model()) {
     if (r.mj_state.size() != static_cast<size_t>(mj_state_size(m)))

@@ -11,9 +11,22 @@
 // - env i's reset stream is keyed by (seed, kEnvReset, i): the same seed gives bit-identical
 //   batches whatever the thread count, since each slot is only ever touched by one task;
 // - step() allocates nothing.
+//
+// Asynchronous form (EnvPool's headline mode; options.batch_size < n_env): send(actions, env_ids)
+// hands envs to the pool's worker threads and returns at once; recv() waits for the first
+// batch_size envs to finish and returns them (rows in finishing order, Batch::env_id naming each),
+// with the same same-step auto-reset and true final observation as step(). async_reset() resets
+// every env and makes all of them ready for the first recv(). Each env's own trajectory is still
+// a function of its seed and its actions, but which envs a recv() returns depends on timing: a
+// training run on it is not reproducible across runs or thread counts. Nothing allocates after
+// construction. step() and save_slot()/load_slot() need no env in flight.
+#include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <span>
+#include <thread>
 #include <vector>
 
 #include "engine/batch.hpp"
@@ -24,8 +37,9 @@ namespace curio {
 
 struct EnvPoolOptions {
   int n_env = 1;
-  int n_threads = 1;        // size of the TBB arena
+  int n_threads = 1;        // size of the TBB arena (synchronous) or worker threads (asynchronous)
   std::uint64_t seed = 0;
+  int batch_size = 0;       // 0 or n_env: synchronous; 1 .. n_env - 1: asynchronous (recv returns this many)
 };
 
 // everything that determines a slot's future (for checkpoints and state-completeness tests)
@@ -44,11 +58,26 @@ class EnvPool {
   EnvPool(std::shared_ptr<const Task> task, const EnvPoolOptions& options);
   EnvPool(const EnvPool&) = delete;
   EnvPool& operator=(const EnvPool&) = delete;
+  ~EnvPool();
 
   // reset every env (new episodes from each slot's stream) and fill batch().obs
   const Batch& reset();
   // step every env with actions (n_env x act_dim, row-major); returns the filled batch
   const Batch& step(std::span<const float> actions);
+
+  // ---- asynchronous form (options.batch_size < n_env) ----
+  bool asynchronous() const { return batch_size_ < n_env(); }
+  int batch_size() const { return batch_size_; }
+  // reset every env (no env may be in flight); all become ready for recv()
+  void async_reset();
+  // step the envs env_ids (k of them, each ready: returned by a recv() and not sent since) with
+  // actions (k x act_dim, row-major); returns without waiting
+  void send(std::span<const float> actions, std::span<const std::int32_t> env_ids);
+  // wait until batch_size envs are ready and return them (batch_size rows; Batch::env_id)
+  const Batch& recv();
+  // seconds from send() to the end of the step, per row of the last recv() (0 for rows that
+  // came from async_reset)
+  std::span<const double> recv_latency() const { return latency_out_; }
 
   const Batch& batch() const { return batch_; }
   const Task& task() const { return *task_; }
@@ -71,6 +100,8 @@ class EnvPool {
  private:
   void step_slot(int env, const float* action);
   void reset_slot(int env);
+  void worker();
+  void require_sync(const char* what) const;
 
   std::shared_ptr<const Task> task_;
   std::vector<Slot> slots_;
@@ -78,6 +109,25 @@ class EnvPool {
   Arena arena_;
   std::vector<std::uint8_t> slot_unstable_;  // (n_env) scratch, summed after each step
   std::int64_t unstable_count_ = 0;
+
+  // the asynchronous form: batch_ holds each env's latest step (row = env); the workers take env
+  // ids from `pending_`, step them and put them in `ready_` (both rings of n_env ids, guarded by
+  // mutex_); recv() copies batch_size ready rows into out_
+  using Clock = std::chrono::steady_clock;
+  enum class EnvState : std::uint8_t { kIdle, kPending, kReady };
+  int batch_size_;
+  Batch out_;
+  std::vector<float> actions_;        // (n_env x act_dim) the action each env was sent
+  std::vector<EnvState> state_;       // (n_env), guarded by mutex_
+  std::vector<std::int32_t> pending_, ready_;  // rings of capacity n_env
+  int pending_head_ = 0, pending_size_ = 0, ready_head_ = 0, ready_size_ = 0;
+  std::vector<Clock::time_point> sent_at_;  // (n_env)
+  std::vector<double> latency_;             // (n_env) of each env's last step
+  std::vector<double> latency_out_;         // (batch_size) of the last recv()
+  mutable std::mutex mutex_;
+  std::condition_variable work_cv_, ready_cv_;
+  bool stop_ = false;
+  std::vector<std::thread> workers_;  // last: started once everything above exists
 };
 
 }  // namespace curio

@@ -192,3 +192,120 @@ TEST_CASE("mj_reset_state continues exactly like mj_resetData, for every MuJoCo 
     for (int i = 0; i < 3 * m->nbody; ++i) CHECK(a->xpos[i] == b->xpos[i]);
   }
 }
+
+namespace {
+
+// env i's k-th action, whatever order the envs are stepped in
+void action_of(const TaskInfo& ti, int env, int k, float* out) {
+  Rng rng(1000 + static_cast<std::uint64_t>(env), StreamPurpose::kEnvSample, static_cast<std::uint64_t>(k));
+  for (int j = 0; j < ti.act_dim; ++j) out[j] = static_cast<float>(rng.uniform(1.2 * ti.act_low[j], 1.2 * ti.act_high[j]));
+}
+
+// per env: its reset observation, then per step obs, reward, flags and final obs, as floats
+using PerEnv = std::vector<std::vector<float>>;
+
+void record(PerEnv& t, const Batch& b, int row, int env, bool step) {
+  std::vector<float>& v = t[static_cast<size_t>(env)];
+  const auto o = b.obs_row(row);
+  v.insert(v.end(), o.begin(), o.end());
+  if (!step) return;
+  v.push_back(b.reward[row]);
+  v.push_back(static_cast<float>(b.terminated[row] | (b.truncated[row] << 1) | (b.unstable[row] << 2)));
+  v.push_back(static_cast<float>(b.episode_id[row]));
+  if (b.done(row)) {
+    const auto f = b.final_obs_row(row);
+    v.insert(v.end(), f.begin(), f.end());
+    v.push_back(b.episode_return[row]);
+    v.push_back(static_cast<float>(b.episode_length[row]));
+  }
+}
+
+PerEnv sync_trace(const std::shared_ptr<const Task>& task, int n_env, int steps) {
+  const TaskInfo& ti = task->info();
+  EnvPool pool(task, {.n_env = n_env, .n_threads = 1, .seed = 4});
+  PerEnv t(static_cast<size_t>(n_env));
+  const Batch& b0 = pool.reset();
+  for (int i = 0; i < n_env; ++i) record(t, b0, i, i, false);
+  std::vector<float> a(static_cast<size_t>(n_env) * ti.act_dim);
+  for (int k = 0; k < steps; ++k) {
+    for (int i = 0; i < n_env; ++i) action_of(ti, i, k, a.data() + static_cast<size_t>(i) * ti.act_dim);
+    const Batch& b = pool.step(a);
+    for (int i = 0; i < n_env; ++i) record(t, b, i, i, true);
+  }
+  return t;
+}
+
+PerEnv async_trace(const std::shared_ptr<const Task>& task, int n_env, int batch, int threads, int steps) {
+  const TaskInfo& ti = task->info();
+  EnvPool pool(task, {.n_env = n_env, .n_threads = threads, .seed = 4, .batch_size = batch});
+  REQUIRE(pool.asynchronous());
+  PerEnv t(static_cast<size_t>(n_env));
+  std::vector<int> sent(static_cast<size_t>(n_env), 0);
+  std::vector<float> a(static_cast<size_t>(batch) * ti.act_dim);
+  std::vector<std::int32_t> ids(static_cast<size_t>(batch));
+  pool.async_reset();
+  for (;;) {
+    const Batch& b = pool.recv();
+    REQUIRE(b.n_env == batch);
+    bool all = true;
+    for (int r = 0; r < batch; ++r) {
+      const int env = b.env_id[r];
+      // the k-th result of env is the outcome of its (k-1)-th action; results past `steps` are ignored
+      if (sent[env] <= steps) record(t, b, r, env, sent[env] > 0);
+      ids[r] = env;
+      action_of(ti, env, sent[env], a.data() + static_cast<size_t>(r) * ti.act_dim);
+      ++sent[env];
+    }
+    for (int i = 0; i < n_env; ++i) all = all && sent[i] > steps;
+    if (all) break;
+    pool.send(a, ids);
+  }
+  return t;
+}
+
+}  // namespace
+
+TEST_CASE("asynchronous pool: each env's trajectory equals the synchronous pool's, for 1, 2 and 3 threads") {
+  for (const char* id : {"Hopper-v4", "Pendulum-v1"}) {
+    CAPTURE(id);
+    auto task = make_task(id, {"max_episode_steps=23"});
+    const int n_env = 7, steps = 60;
+    const PerEnv ref = sync_trace(task, n_env, steps);
+    for (int threads : {1, 2, 3})
+      for (int batch : {1, 3, 6}) {
+        CAPTURE(threads);
+        CAPTURE(batch);
+        const PerEnv got = async_trace(task, n_env, batch, threads, steps);
+        for (int i = 0; i < n_env; ++i) CHECK(got[i] == ref[i]);
+      }
+  }
+}
+
+TEST_CASE("asynchronous pool: recv returns batch_size distinct ready envs; misuse is named") {
+  auto task = make_task("Pendulum-v1");
+  EnvPool pool(task, {.n_env = 6, .n_threads = 2, .seed = 1, .batch_size = 4});
+  pool.async_reset();
+  const Batch& b = pool.recv();
+  std::vector<std::int32_t> ids(b.env_id.begin(), b.env_id.end());
+  CHECK(ids == std::vector<std::int32_t>{0, 1, 2, 3});  // after a reset: every env ready, in id order
+  const std::vector<float> a(4, 0.5f);
+  // env 4 was never returned by a recv since the reset: ready, not idle
+  const std::vector<std::int32_t> wrong{0, 1, 2, 4};
+  CHECK_THROWS_WITH_AS(pool.send(a, wrong), doctest::Contains("env 4 is not idle"), Error);
+  CHECK_THROWS_WITH_AS(pool.send(a, std::vector<std::int32_t>{0, 0, 1, 2}), doctest::Contains("env 0 is not idle"), Error);
+  CHECK_THROWS_WITH_AS(pool.send(a, std::vector<std::int32_t>{0, 1, 2, 9}), doctest::Contains("env id 9 out of range"), Error);
+  CHECK_THROWS_WITH_AS(pool.step(std::vector<float>(6, 0.f)), doctest::Contains("asynchronous"), Error);
+  pool.send(a, ids);
+  CHECK_THROWS_WITH_AS(pool.send(std::vector<float>(1, 0.f), std::vector<std::int32_t>{0}), doctest::Contains("not idle"),
+                       Error);
+  const Batch& c = pool.recv();  // envs 4 and 5 are ready, two of 0..3 finish first
+  std::vector<int> seen(6, 0);
+  for (int r = 0; r < 4; ++r) ++seen[c.env_id[r]];
+  CHECK(c.env_id[0] == 4);  // the ready ones first, in the order they became ready
+  CHECK(c.env_id[1] == 5);
+  for (int x : seen) CHECK(x <= 1);
+  // two envs left in flight (stepping or ready), fewer than batch_size: recv would never return
+  CHECK_THROWS_WITH_AS(pool.recv(), doctest::Contains("fewer than batch_size 4"), Error);
+  CHECK_THROWS_WITH_AS(EnvPool(task, {.n_env = 3, .n_threads = 1, .seed = 1, .batch_size = 4}),
+                       doctest::Contains("batch_size = 4 must be in [1, n_env = 3]"), Error);
+}
