@@ -1,9 +1,14 @@
-// Pusher-v4 (Gymnasium mujoco/pusher_v4.py semantics; facts in docs/tasks.md §1, §11).
+// Pusher-v4 (Gymnasium mujoco/pusher_v4.py semantics; facts in docs/tasks.md §1, §11) and Pusher-v5
+// (pusher_v5.py, docs/tasks.md §11.1): v5 takes both distances after the physics step, adds the
+// frame_skip parameter and runs pusher_v5.xml, which differs from v4's model only in the object
+// (its invisible sphere removed, the cylinder's density 1e-5 -> 0.01: 600x the mass); here that
+// model is derived from curio's pusher.xml by those two edits. Observation and reset are v4's.
 //   obs        = qpos[0:7] (arm) + qvel[0:7] + xpos of tips_arm, object, goal (3 each)   (23)
 //   reward     = -reward_dist_weight |object - goal| - reward_control_weight sum(a^2)
 //                - reward_near_weight |object - tips_arm|, the two distances taken BEFORE the physics
 //                step (v4): from the body xpos the previous step's last substep (or the reset's
-//                mj_forward) left, kept in the carry as the two norms
+//                mj_forward) left, kept in the carry as the two norms; v5: the norms of the xpos
+//                the step left (lagging, docs/tasks.md §1.4), as observed
 //   never terminates; time limit 100
 //   reset      arm qpos = qpos0 (no noise); object offset c = (U[-0.3, 0], U[-0.2, 0.2]) rejected until
 //              |c| > 0.17 (c goes to obj_slidey, obj_slidex: world object = (0.45 + c2, -0.05 + c1));
@@ -13,19 +18,31 @@
 #include <cmath>
 
 #include "envs/assets.hpp"
+#include "envs/gym_version.hpp"
 #include "envs/registry.hpp"
 
 namespace curio {
 namespace {
 
+// pusher_v5.xml: the object's invisible sphere removed, its cylinder's density 1e-5 -> 0.01
+std::string pusher_xml_for(GymVersion v) {
+  if (v == GymVersion::kV4) return std::string(assets::pusher_xml());
+  return edit_xml(assets::pusher_xml(),
+                  {{R"(<geom name="object_ball" type="sphere" size=".05" density="1e-5" rgba="1 1 1 0"/>)", ""},
+                   {R"(<geom name="object" type="cylinder" size=".05 .05" density="1e-5")",
+                    R"(<geom name="object" type="cylinder" size=".05 .05" density=".01")"}},
+                  "pusher_v5.xml");
+}
+
 class Pusher final : public MjTask {
  public:
-  explicit Pusher(const ParamSet& p)
-      : MjTask("Pusher-v4", assets::pusher_xml(), /*obs_dim=*/23, /*frame_skip=*/5,
+  Pusher(const ParamSet& p, GymVersion v)
+      : MjTask(gym_id("Pusher", v), pusher_xml_for(v), /*obs_dim=*/23, frame_skip_of(p, 5),
                static_cast<int>(p.get("max_episode_steps")), /*rne_post_constraint=*/false),
         tips_(body_id("tips_arm")),
         object_(body_id("object")),
-        goal_(body_id("goal")) {
+        goal_(body_id("goal")),
+        post_step_(v == GymVersion::kV5) {
     params_ = p;
     near_weight_ = p.get("reward_near_weight");
     dist_weight_ = p.get("reward_dist_weight");
@@ -66,8 +83,12 @@ class Pusher final : public MjTask {
     carry[1] = dist(d, object_, goal_);
   }
 
-  StepOutcome reward(const mjData*, const std::array<double, kCarryDim>& before, const float* raw) const override {
-    const double r = -dist_weight_ * before[1] - ctrl_weight_ * sum_sq(raw, info_.act_dim) - near_weight_ * before[0];
+  StepOutcome reward(const mjData* d, const std::array<double, kCarryDim>& before, const float* raw) const override {
+    // v4: the norms carried from before the step; v5: those this step left (recorded the same way)
+    std::array<double, kCarryDim> after;
+    if (post_step_) record_carry(d, after);
+    const std::array<double, kCarryDim>& n = post_step_ ? after : before;
+    const double r = -dist_weight_ * n[1] - ctrl_weight_ * sum_sq(raw, info_.act_dim) - near_weight_ * n[0];
     return {r, false};
   }
 
@@ -82,21 +103,30 @@ class Pusher final : public MjTask {
   }
 
   int tips_, object_, goal_;
+  bool post_step_;  // v5: the distances after the physics step
   double near_weight_, dist_weight_, ctrl_weight_;
 };
 
 }  // namespace
 
-ParamSet pusher_params() {
-  return ParamSet("Pusher-v4", {
-      {"reward_near_weight", 0.5, -1e6, 1e6, "weight of the pre-step object-tips_arm distance penalty"},
-      {"reward_dist_weight", 1.0, -1e6, 1e6, "weight of the pre-step object-goal distance penalty"},
+static ParamSet pusher_param_set(GymVersion v) {
+  const bool v5 = v == GymVersion::kV5;
+  std::vector<ParamDef> defs = {
+      {"reward_near_weight", 0.5, -1e6, 1e6,
+       v5 ? "weight of the post-step object-tips_arm distance penalty" : "weight of the pre-step object-tips_arm distance penalty"},
+      {"reward_dist_weight", 1.0, -1e6, 1e6,
+       v5 ? "weight of the post-step object-goal distance penalty" : "weight of the pre-step object-goal distance penalty"},
       {"reward_control_weight", 0.1, 0.0, 1e6, "weight of the control cost sum(a^2) on the raw action"},
       {"reset_noise_scale", 0.005, 0.0, 10.0, "arm qvel = U[-s, s] at reset (Gymnasium's fixed 0.005); 0 starts at qpos0 / qvel0 (no object offset)"},
       {"max_episode_steps", 100, 1, 1e9, "time limit in env steps (sets truncated)", ParamKind::kInteger},
-  });
+  };
+  if (v5) add_frame_skip_param(defs, 5);
+  return ParamSet(gym_id("Pusher", v), std::move(defs));
 }
 
-std::shared_ptr<const Task> make_pusher(const ParamSet& p) { return std::make_shared<Pusher>(p); }
+ParamSet pusher_params() { return pusher_param_set(GymVersion::kV4); }
+ParamSet pusher_v5_params() { return pusher_param_set(GymVersion::kV5); }
+std::shared_ptr<const Task> make_pusher(const ParamSet& p) { return std::make_shared<Pusher>(p, GymVersion::kV4); }
+std::shared_ptr<const Task> make_pusher_v5(const ParamSet& p) { return std::make_shared<Pusher>(p, GymVersion::kV5); }
 
 }  // namespace curio

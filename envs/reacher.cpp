@@ -1,9 +1,13 @@
-// Reacher-v4 (Gymnasium mujoco/reacher_v4.py semantics; facts in docs/tasks.md §1, §9).
+// Reacher-v4 (Gymnasium mujoco/reacher_v4.py semantics; facts in docs/tasks.md §1, §9) and Reacher-v5
+// (reacher_v5.py, docs/tasks.md §9.1): v5 takes the distance after the physics step, drops the
+// always-zero z of the fingertip - target vector (10 entries) and adds the frame_skip parameter;
+// the reset is v4's.
 //   obs        = cos(qpos[0:2]), sin(qpos[0:2]), qpos[2:4] (target x, y), qvel[0:2],
-//                xpos(fingertip) - xpos(target) (3, z always 0)   (11)
+//                xpos(fingertip) - xpos(target) (3, z always 0; v5: x, y only)   (11; v5: 10)
 //   reward     = -reward_dist_weight |fingertip - target| - reward_control_weight sum(a^2),
 //                the distance taken BEFORE the physics step (v4): the body xpos the previous step's
-//                last substep (or the reset's mj_forward) left, kept in the carry
+//                last substep (or the reset's mj_forward) left, kept in the carry; v5: the 3-d
+//                distance of the xpos the step left (lagging, docs/tasks.md §1.4), as observed
 //   never terminates; time limit 50
 //   reset      qpos = qpos0 + U[-s, s] (all 4), s = reset_noise_scale (0.1); then the target is
 //              overwritten by a goal g ~ U[-0.2, 0.2]^2 rejected until |g| < 0.2 (the target's world
@@ -13,6 +17,7 @@
 #include <cmath>
 
 #include "envs/assets.hpp"
+#include "envs/gym_version.hpp"
 #include "envs/registry.hpp"
 
 namespace curio {
@@ -20,11 +25,12 @@ namespace {
 
 class Reacher final : public MjTask {
  public:
-  explicit Reacher(const ParamSet& p)
-      : MjTask("Reacher-v4", assets::reacher_xml(), /*obs_dim=*/11, /*frame_skip=*/2,
-               static_cast<int>(p.get("max_episode_steps")), /*rne_post_constraint=*/false),
+  Reacher(const ParamSet& p, GymVersion v)
+      : MjTask(gym_id("Reacher", v), assets::reacher_xml(), /*obs_dim=*/v == GymVersion::kV5 ? 10 : 11,
+               frame_skip_of(p, 2), static_cast<int>(p.get("max_episode_steps")), /*rne_post_constraint=*/false),
         fingertip_(body_id("fingertip")),
-        target_(body_id("target")) {
+        target_(body_id("target")),
+        post_step_(v == GymVersion::kV5) {
     params_ = p;
     dist_weight_ = p.get("reward_dist_weight");
     ctrl_weight_ = p.get("reward_control_weight");
@@ -41,7 +47,8 @@ class Reacher final : public MjTask {
     obs[5] = static_cast<float>(d->qpos[3]);
     obs[6] = static_cast<float>(d->qvel[0]);
     obs[7] = static_cast<float>(d->qvel[1]);
-    for (int k = 0; k < 3; ++k) obs[8 + k] = static_cast<float>(d->xpos[3 * fingertip_ + k] - d->xpos[3 * target_ + k]);
+    for (int k = 0; k < info_.obs_dim - 8; ++k)
+      obs[8 + k] = static_cast<float>(d->xpos[3 * fingertip_ + k] - d->xpos[3 * target_ + k]);
   }
 
  protected:
@@ -66,28 +73,41 @@ class Reacher final : public MjTask {
     for (int k = 0; k < 3; ++k) carry[k] = d->xpos[3 * fingertip_ + k] - d->xpos[3 * target_ + k];
   }
 
-  StepOutcome reward(const mjData*, const std::array<double, kCarryDim>& before, const float* raw) const override {
-    const double dist = std::sqrt(before[0] * before[0] + before[1] * before[1] + before[2] * before[2]);
+  StepOutcome reward(const mjData* d, const std::array<double, kCarryDim>& before, const float* raw) const override {
+    // v4: the vector carried from before the step; v5: the one this step left (recorded the same way)
+    std::array<double, kCarryDim> after;
+    if (post_step_) record_carry(d, after);
+    const std::array<double, kCarryDim>& v = post_step_ ? after : before;
+    const double dist = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
     return {-dist_weight_ * dist - ctrl_weight_ * sum_sq(raw, info_.act_dim), false};
   }
 
  private:
   int fingertip_, target_;
+  bool post_step_;  // v5: the distance after the physics step
   double dist_weight_, ctrl_weight_, qvel_noise_;
 };
 
 }  // namespace
 
-ParamSet reacher_params() {
-  return ParamSet("Reacher-v4", {
-      {"reward_dist_weight", 1.0, -1e6, 1e6, "weight of the pre-step fingertip-target distance penalty"},
+static ParamSet reacher_param_set(GymVersion v) {
+  const bool v5 = v == GymVersion::kV5;
+  std::vector<ParamDef> defs = {
+      {"reward_dist_weight", 1.0, -1e6, 1e6,
+       v5 ? "weight of the post-step fingertip-target distance penalty"
+          : "weight of the pre-step fingertip-target distance penalty"},
       {"reward_control_weight", 1.0, 0.0, 1e6, "weight of the control cost sum(a^2) on the raw action"},
       {"reset_noise_scale", 0.1, 0.0, 10.0, "qpos += U[-s, s] before the goal draw; 0 starts at qpos0 / qvel0 (no goal draw)"},
       {"reset_qvel_noise_scale", 0.005, 0.0, 10.0, "arm qvel = U[-v, v] at reset (target qvel 0); unused when reset_noise_scale = 0"},
       {"max_episode_steps", 50, 1, 1e9, "time limit in env steps (sets truncated)", ParamKind::kInteger},
-  });
+  };
+  if (v5) add_frame_skip_param(defs, 2);
+  return ParamSet(gym_id("Reacher", v), std::move(defs));
 }
 
-std::shared_ptr<const Task> make_reacher(const ParamSet& p) { return std::make_shared<Reacher>(p); }
+ParamSet reacher_params() { return reacher_param_set(GymVersion::kV4); }
+ParamSet reacher_v5_params() { return reacher_param_set(GymVersion::kV5); }
+std::shared_ptr<const Task> make_reacher(const ParamSet& p) { return std::make_shared<Reacher>(p, GymVersion::kV4); }
+std::shared_ptr<const Task> make_reacher_v5(const ParamSet& p) { return std::make_shared<Reacher>(p, GymVersion::kV5); }
 
 }  // namespace curio

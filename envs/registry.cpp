@@ -1,5 +1,6 @@
 #include "envs/registry.hpp"
 
+#include <limits>
 #include <sstream>
 #include <utility>
 
@@ -33,30 +34,49 @@ const ReferenceReturn* find_reference(const TaskEntry& task, std::string_view so
 }
 
 const std::vector<TaskEntry>& task_registry() {
-  // reward thresholds: Gymnasium's registrations (none for Walker2d, Humanoid, Pendulum)
-  static const std::vector<TaskEntry> entries = {
-      {"HalfCheetah-v4", half_cheetah_params, make_half_cheetah, 4800.0,
-       tianshou({6515, 514}, {9059, 1051}, {12122, 1006}, {5336, 376}, {7546, 717}, {10127, 692})},
-      {"Hopper-v4", hopper_params, make_hopper, 3800.0,
-       tianshou({2613, 991}, {3388, 115}, {3532, 43}, {597, 288}, {1583, 639}, {3133, 772})},
-      {"Walker2d-v4", walker2d_params, make_walker2d, std::numeric_limits<double>::quiet_NaN(),
-       tianshou({1305, 795}, {3387, 1182}, {4961, 327}, {483, 174}, {1663, 445}, {3842, 543})},
-      {"Ant-v4", ant_params, make_ant, 6000.0,
-       tianshou({1020, 450}, {3561, 780}, {5714, 369}, {828, 224}, {2836, 523}, {4911, 918})},
-      {"Humanoid-v4", humanoid_params, make_humanoid, std::numeric_limits<double>::quiet_NaN(),
-       tianshou({629, 106}, {2045, 1311}, {5416, 214}, {503, 43}, {2311, 776}, {5043, 286})},
-      {"InvertedPendulum-v4", inverted_pendulum_params, make_inverted_pendulum, 950.0,
-       tianshou({1000, 0}, {1000, 0}, {1000, 0}, {1000, 0}, {1000, 0}, {1000, 0})},
-      {"InvertedDoublePendulum-v4", inverted_double_pendulum_params, make_inverted_double_pendulum, 9100.0,
-       tianshou({9354, 4}, {8737, 1866}, {9269, 266}, {9316, 15}, {9051, 776}, {9333, 19})},
-      {"Reacher-v4", reacher_params, make_reacher, -3.75,
-       tianshou({-4.22, 0.20}, {-3.64, 0.41}, {-3.82, 0.24}, {-4.60, 0.30}, {-3.78, 0.37}, {-3.89, 0.27})},
-      {"Swimmer-v4", swimmer_params, make_swimmer, 360.0,
-       tianshou({39.9, 1.5}, {41.4, 2.0}, {43.6, 1.0}, {44.8, 6.8}, {59.3, 17.2}, {96.2, 33.5})},
-      {"Pusher-v4", pusher_params, make_pusher, 0.0},
-      {"MountainCarContinuous-v0", mountain_car_params, make_mountain_car, 90.0},
-      {"Pendulum-v1", pendulum_params, make_pendulum},
-  };
+  // reward thresholds: Gymnasium's registrations (none for Walker2d, Humanoid, Pendulum); every v5 id
+  // has its v4 id's time limit and threshold. The Tianshou references (gym v3 tasks, §1.7) anchor
+  // both versions alike: v3 is no closer to v4 than to v5.
+  static const std::vector<TaskEntry> entries = [] {
+    constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
+    const auto half_cheetah = tianshou({6515, 514}, {9059, 1051}, {12122, 1006}, {5336, 376}, {7546, 717}, {10127, 692});
+    const auto hopper = tianshou({2613, 991}, {3388, 115}, {3532, 43}, {597, 288}, {1583, 639}, {3133, 772});
+    const auto walker2d = tianshou({1305, 795}, {3387, 1182}, {4961, 327}, {483, 174}, {1663, 445}, {3842, 543});
+    const auto ant = tianshou({1020, 450}, {3561, 780}, {5714, 369}, {828, 224}, {2836, 523}, {4911, 918});
+    const auto humanoid = tianshou({629, 106}, {2045, 1311}, {5416, 214}, {503, 43}, {2311, 776}, {5043, 286});
+    const auto inverted_pendulum = tianshou({1000, 0}, {1000, 0}, {1000, 0}, {1000, 0}, {1000, 0}, {1000, 0});
+    const auto inverted_double_pendulum =
+        tianshou({9354, 4}, {8737, 1866}, {9269, 266}, {9316, 15}, {9051, 776}, {9333, 19});
+    const auto reacher =
+        tianshou({-4.22, 0.20}, {-3.64, 0.41}, {-3.82, 0.24}, {-4.60, 0.30}, {-3.78, 0.37}, {-3.89, 0.27});
+    const auto swimmer = tianshou({39.9, 1.5}, {41.4, 2.0}, {43.6, 1.0}, {44.8, 6.8}, {59.3, 17.2}, {96.2, 33.5});
+    return std::vector<TaskEntry>{
+        {"HalfCheetah-v4", half_cheetah_params, make_half_cheetah, 4800.0, half_cheetah},
+        {"Hopper-v4", hopper_params, make_hopper, 3800.0, hopper},
+        {"Walker2d-v4", walker2d_params, make_walker2d, kNone, walker2d},
+        {"Ant-v4", ant_params, make_ant, 6000.0, ant},
+        {"Humanoid-v4", humanoid_params, make_humanoid, kNone, humanoid},
+        {"InvertedPendulum-v4", inverted_pendulum_params, make_inverted_pendulum, 950.0, inverted_pendulum},
+        {"InvertedDoublePendulum-v4", inverted_double_pendulum_params, make_inverted_double_pendulum, 9100.0,
+         inverted_double_pendulum},
+        {"Reacher-v4", reacher_params, make_reacher, -3.75, reacher},
+        {"Swimmer-v4", swimmer_params, make_swimmer, 360.0, swimmer},
+        {"Pusher-v4", pusher_params, make_pusher, 0.0},
+        {"HalfCheetah-v5", half_cheetah_v5_params, make_half_cheetah_v5, 4800.0, half_cheetah},
+        {"Hopper-v5", hopper_v5_params, make_hopper_v5, 3800.0, hopper},
+        {"Walker2d-v5", walker2d_v5_params, make_walker2d_v5, kNone, walker2d},
+        {"Ant-v5", ant_v5_params, make_ant_v5, 6000.0, ant},
+        {"Humanoid-v5", humanoid_v5_params, make_humanoid_v5, kNone, humanoid},
+        {"InvertedPendulum-v5", inverted_pendulum_v5_params, make_inverted_pendulum_v5, 950.0, inverted_pendulum},
+        {"InvertedDoublePendulum-v5", inverted_double_pendulum_v5_params, make_inverted_double_pendulum_v5, 9100.0,
+         inverted_double_pendulum},
+        {"Reacher-v5", reacher_v5_params, make_reacher_v5, -3.75, reacher},
+        {"Swimmer-v5", swimmer_v5_params, make_swimmer_v5, 360.0, swimmer},
+        {"Pusher-v5", pusher_v5_params, make_pusher_v5, 0.0},
+        {"MountainCarContinuous-v0", mountain_car_params, make_mountain_car, 90.0},
+        {"Pendulum-v1", pendulum_params, make_pendulum},
+    };
+  }();
   return entries;
 }
 

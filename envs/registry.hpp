@@ -1,6 +1,6 @@
 #pragma once
 // The explicit list of tasks (no self-registering statics: static libraries drop them).
-// Adding a task = one file + one line in registry.cpp.
+// Adding a task = one file + one line in registry.cpp (a v5 task lives in its v4 task's file).
 #include <cstdint>
 #include <limits>
 #include <memory>
@@ -70,5 +70,26 @@ ParamSet swimmer_params();
 std::shared_ptr<const Task> make_swimmer(const ParamSet&);
 ParamSet pusher_params();
 std::shared_ptr<const Task> make_pusher(const ParamSet&);
+// the Gymnasium v5 versions, each in its v4 task's file (docs/tasks.md §1.8)
+ParamSet half_cheetah_v5_params();
+std::shared_ptr<const Task> make_half_cheetah_v5(const ParamSet&);
+ParamSet hopper_v5_params();
+std::shared_ptr<const Task> make_hopper_v5(const ParamSet&);
+ParamSet walker2d_v5_params();
+std::shared_ptr<const Task> make_walker2d_v5(const ParamSet&);
+ParamSet ant_v5_params();
+std::shared_ptr<const Task> make_ant_v5(const ParamSet&);
+ParamSet humanoid_v5_params();
+std::shared_ptr<const Task> make_humanoid_v5(const ParamSet&);
+ParamSet inverted_pendulum_v5_params();
+std::shared_ptr<const Task> make_inverted_pendulum_v5(const ParamSet&);
+ParamSet inverted_double_pendulum_v5_params();
+std::shared_ptr<const Task> make_inverted_double_pendulum_v5(const ParamSet&);
+ParamSet reacher_v5_params();
+std::shared_ptr<const Task> make_reacher_v5(const ParamSet&);
+ParamSet swimmer_v5_params();
+std::shared_ptr<const Task> make_swimmer_v5(const ParamSet&);
+ParamSet pusher_v5_params();
+std::shared_ptr<const Task> make_pusher_v5(const ParamSet&);
 
 }  // namespace curio

@@ -100,3 +100,65 @@ TEST_CASE("HalfCheetah-v4: reset noise, deterministic centre, state completeness
   check_state_completeness("HalfCheetah-v4");
   check_time_limit("HalfCheetah-v4", 1000);
 }
+
+// ---- HalfCheetah-v5 (docs/tasks.md §2.1): v4's observation, reward and reset; frame_skip a parameter
+
+TEST_CASE("HalfCheetah-v5: dimensions, parameters and model equal v4's") {
+  auto task = make_task("HalfCheetah-v5");
+  auto v4 = make_task("HalfCheetah-v4");
+  const TaskInfo& ti = task->info();
+  CHECK(ti.id == "HalfCheetah-v5");
+  CHECK(ti.obs_dim == 17);
+  CHECK(ti.act_dim == 6);
+  CHECK(ti.max_episode_steps == 1000);
+  CHECK(ti.frame_skip == 5);
+  CHECK(ti.dt == v4->info().dt);
+  CHECK(make_task("HalfCheetah-v5", {"exclude_current_positions_from_observation=0"})->info().obs_dim == 18);
+  CHECK(make_task("HalfCheetah-v5", {"frame_skip=2"})->info().dt == doctest::Approx(0.02));
+  // v4's parameters with their defaults, plus frame_skip (5)
+  const ParamSet& p = task->params();
+  CHECK(p.get("frame_skip") == 5);
+  for (const auto& d : v4->params().defs()) CHECK(p.get(d.name) == d.value);
+  CHECK(p.defs().size() == v4->params().defs().size() + 1);
+  CHECK_FALSE(v4->params().has("frame_skip"));
+  check_same_model(v4->model(), task->model());
+}
+
+TEST_CASE("HalfCheetah-v5: reward and observation equal a hand computation and v4's outputs") {
+  auto task = make_task("HalfCheetah-v5", {"forward_reward_weight=1.5", "ctrl_cost_weight=0.3"});
+  const TaskInfo& ti = task->info();
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 9});
+  pool.reset();
+  Replica rep(*task);
+  rep.load(pool.save_slot(0));
+  const auto acts = random_actions(ti, 50, 4, 1.5);
+  for (int t = 0; t < 50; ++t) {
+    const auto a = row(acts, t, ti.act_dim);
+    const double x_before = rep.d->qpos[0];
+    rep.step(a, false);
+    const double expected = 1.5 * ((rep.d->qpos[0] - x_before) / ti.dt) - 0.3 * sumsq(a);
+    const Batch& b = pool.step(a);
+    CHECK(b.reward[0] == static_cast<float>(expected));
+    CHECK(b.terminated[0] == 0);
+    for (int i = 0; i < 8; ++i) CHECK(b.obs[i] == static_cast<float>(rep.d->qpos[i + 1]));
+    for (int i = 0; i < 9; ++i) CHECK(b.obs[8 + i] == static_cast<float>(rep.d->qvel[i]));
+  }
+  // at the same settings v5 and v4 give identical physics, observations and rewards
+  check_same_physics("HalfCheetah-v4", "HalfCheetah-v5", 300, {}, {}, [](const Batch& b4, const Batch& b5, int e) {
+    CHECK(b4.reward[e] == b5.reward[e]);
+    CHECK(std::ranges::equal(b4.obs_row(e), b5.obs_row(e)));
+  });
+}
+
+TEST_CASE("HalfCheetah-v5: reset, deterministic centre, state completeness, time limit") {
+  check_same_reset("HalfCheetah-v4", "HalfCheetah-v5");
+  check_deterministic_centre("HalfCheetah-v5");
+  check_state_completeness("HalfCheetah-v5");
+  check_time_limit("HalfCheetah-v5", 1000);
+  // frame_skip is honoured: 3 physics steps per env step
+  auto task = make_task("HalfCheetah-v5", {"frame_skip=3", "reset_noise_scale=0"});
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 1});
+  pool.reset();
+  pool.step(std::vector<float>(6, 0.5f));
+  CHECK(pool.save_slot(0).mj_state[0] == doctest::Approx(0.03));  // time
+}

@@ -283,3 +283,84 @@ TEST_CASE("Hopper-v4: reset noise, deterministic centre, state completeness, tim
     p3.step({acts.data() + static_cast<size_t>(t) * 4 * 3, static_cast<size_t>(4 * 3)});
   CHECK(p3.unstable_count() == 0);
 }
+
+// ---- Hopper-v5 (docs/tasks.md §3.1): the healthy reward only while healthy; frame_skip a parameter
+
+TEST_CASE("Hopper-v5: dimensions, parameters and model equal v4's") {
+  auto task = make_task("Hopper-v5");
+  auto v4 = make_task("Hopper-v4");
+  const TaskInfo& ti = task->info();
+  CHECK(ti.id == "Hopper-v5");
+  CHECK(ti.obs_dim == 11);
+  CHECK(ti.act_dim == 3);
+  CHECK(ti.max_episode_steps == 1000);
+  CHECK(ti.frame_skip == 4);
+  CHECK(ti.dt == v4->info().dt);
+  CHECK(make_task("Hopper-v5", {"exclude_current_positions_from_observation=0"})->info().obs_dim == 12);
+  CHECK(make_task("Hopper-v5", {"frame_skip=5"})->info().dt == doctest::Approx(0.01));
+  const ParamSet& p = task->params();
+  CHECK(p.get("frame_skip") == 4);
+  for (const auto& d : v4->params().defs()) CHECK(p.get(d.name) == d.value);
+  CHECK(p.defs().size() == v4->params().defs().size() + 1);
+  for (const auto& d : p.defs()) CHECK(!d.doc.empty());
+  check_same_model(v4->model(), task->model());
+}
+
+TEST_CASE("Hopper-v5: reward, termination and observation equal a hand computation; no bonus on the fall") {
+  auto task = make_task("Hopper-v5");
+  const TaskInfo& ti = task->info();
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 9});
+  pool.reset();
+  Replica rep(*task);
+  rep.load(pool.save_slot(0));
+  const auto acts = random_actions(ti, 1000, 4, 1.5);
+  int terminal_step = -1;
+  for (int t = 0; t < 1000; ++t) {
+    const auto a = row(acts, t, ti.act_dim);
+    const double x_before = rep.d->qpos[0];
+    rep.step(a, false);
+    const bool healthy = hopper_healthy(rep.d.get());
+    // v5: healthy_reward x [healthy], so the terminal (unhealthy) step earns no bonus
+    const double expected = (rep.d->qpos[0] - x_before) / ti.dt + (healthy ? 1.0 : 0.0) - 1e-3 * sumsq(a);
+    const Batch& b = pool.step(a);
+    CAPTURE(t);
+    CHECK(b.reward[0] == static_cast<float>(expected));
+    CHECK(b.terminated[0] == !healthy);
+    if (!healthy) {
+      check_hopper_obs(b.final_obs_row(0), rep.d.get());
+      terminal_step = t;
+      break;
+    }
+    check_hopper_obs(b.obs_row(0), rep.d.get());
+  }
+  REQUIRE(terminal_step > 0);
+}
+
+TEST_CASE("Hopper-v5: physics, observations and rewards equal v4's but for the terminal step's bonus") {
+  int terminal_steps = 0;
+  const int terminations = check_same_physics(
+      "Hopper-v4", "Hopper-v5", 400, {}, {}, [&](const Batch& b4, const Batch& b5, int e) {
+        CHECK(std::ranges::equal(b4.obs_row(e), b5.obs_row(e)));
+        if (b4.terminated[e]) {
+          ++terminal_steps;
+          CHECK(std::ranges::equal(b4.final_obs_row(e), b5.final_obs_row(e)));
+          // v4 pays healthy_reward = 1 there, v5 nothing (float rounding of the two sums aside)
+          CHECK(b5.reward[e] == doctest::Approx(b4.reward[e] - 1.0).epsilon(1e-6));
+          CHECK(b5.episode_return[e] == doctest::Approx(b4.episode_return[e] - 1.0).epsilon(1e-6));
+        } else {
+          CHECK(b4.reward[e] == b5.reward[e]);
+        }
+      });
+  CHECK(terminations == terminal_steps);
+  CHECK(terminations >= 2);  // random flailing falls several times in 400 steps
+  // with terminate_when_unhealthy = 0 the two versions agree on every reward
+  check_same_physics("Hopper-v4", "Hopper-v5", 200, {"terminate_when_unhealthy=0"}, {"terminate_when_unhealthy=0"},
+                     [](const Batch& b4, const Batch& b5, int e) { CHECK(b4.reward[e] == b5.reward[e]); });
+}
+
+TEST_CASE("Hopper-v5: reset, deterministic centre, state completeness, time limit") {
+  check_same_reset("Hopper-v4", "Hopper-v5");
+  check_deterministic_centre("Hopper-v5");
+  check_state_completeness("Hopper-v5");
+  check_time_limit("Hopper-v5", 1000, {"terminate_when_unhealthy=0"});
+}

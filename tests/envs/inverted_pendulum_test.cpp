@@ -125,3 +125,73 @@ TEST_CASE("InvertedPendulum-v4: reset noise, deterministic centre, state complet
     CHECK(pool.unstable_count() == 0);
   }
 }
+
+// ---- InvertedPendulum-v5 (docs/tasks.md §7.1): reward 0 on the terminal step; frame_skip a parameter
+
+TEST_CASE("InvertedPendulum-v5: dimensions, parameters and model equal v4's") {
+  auto task = make_task("InvertedPendulum-v5");
+  auto v4 = make_task("InvertedPendulum-v4");
+  const TaskInfo& ti = task->info();
+  CHECK(ti.id == "InvertedPendulum-v5");
+  CHECK(ti.obs_dim == 4);
+  CHECK(ti.act_dim == 1);
+  CHECK(ti.act_low[0] == -3.f);
+  CHECK(ti.act_high[0] == 3.f);
+  CHECK(ti.max_episode_steps == 1000);
+  CHECK(ti.frame_skip == 2);
+  CHECK(ti.dt == v4->info().dt);
+  CHECK(make_task("InvertedPendulum-v5", {"frame_skip=1"})->info().dt == doctest::Approx(0.02));
+  const ParamSet& p = task->params();
+  CHECK(p.get("frame_skip") == 2);
+  CHECK(p.get("reset_noise_scale") == 0.01);
+  CHECK(p.defs().size() == v4->params().defs().size() + 1);
+  check_same_model(v4->model(), task->model());
+}
+
+TEST_CASE("InvertedPendulum-v5: reward, termination and observation equal a hand computation; 0 on the fall") {
+  auto task = make_task("InvertedPendulum-v5");
+  const TaskInfo& ti = task->info();
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 5});
+  pool.reset();
+  Replica rep(*task);
+  rep.load(pool.save_slot(0));
+  const auto acts = random_actions(ti, 400, 6, 1.5);
+  bool terminated_seen = false;
+  for (int t = 0; t < 400 && !terminated_seen; ++t) {
+    CAPTURE(t);
+    const auto a = row(acts, t, ti.act_dim);
+    rep.step(a, false);
+    const mjData* d = rep.d.get();
+    const bool expected_term = std::abs(d->qpos[1]) > 0.2;
+    const Batch& b = pool.step(a);
+    REQUIRE(b.unstable[0] == 0);
+    CHECK(b.reward[0] == (expected_term ? 0.f : 1.f));
+    CHECK(static_cast<bool>(b.terminated[0]) == expected_term);
+    const float* obs = expected_term ? b.final_obs.data() : b.obs.data();
+    CHECK(obs[0] == static_cast<float>(d->qpos[0]));
+    CHECK(obs[1] == static_cast<float>(d->qpos[1]));
+    CHECK(obs[2] == static_cast<float>(d->qvel[0]));
+    CHECK(obs[3] == static_cast<float>(d->qvel[1]));
+    terminated_seen = expected_term;
+    if (terminated_seen) {
+      CHECK(b.episode_length[0] == t + 1);
+      CHECK(b.episode_return[0] == static_cast<float>(t));  // 1 per step but the last
+    }
+  }
+  CHECK(terminated_seen);
+  // v4's physics and observations on the same actions; the rewards differ on terminal steps only
+  const int terminations =
+      check_same_physics("InvertedPendulum-v4", "InvertedPendulum-v5", 300, {}, {}, [](const Batch& b4, const Batch& b5, int e) {
+        CHECK(std::ranges::equal(b4.obs_row(e), b5.obs_row(e)));
+        CHECK(b4.reward[e] == 1.f);
+        CHECK(b5.reward[e] == (b4.terminated[e] ? 0.f : 1.f));
+      });
+  CHECK(terminations >= 2);
+}
+
+TEST_CASE("InvertedPendulum-v5: reset, deterministic centre, state completeness, time limit") {
+  check_same_reset("InvertedPendulum-v4", "InvertedPendulum-v5");
+  check_deterministic_centre("InvertedPendulum-v5");
+  check_state_completeness("InvertedPendulum-v5");
+  check_time_limit("InvertedPendulum-v5", 10, {"max_episode_steps=10"});
+}

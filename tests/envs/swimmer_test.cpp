@@ -174,3 +174,57 @@ TEST_CASE("Swimmer-v4: reset noise, deterministic centre, state completeness, ti
     p3.step({acts.data() + static_cast<size_t>(t) * 4 * 2, static_cast<size_t>(4 * 2)});
   CHECK(p3.unstable_count() == 0);
 }
+
+// ---- Swimmer-v5 (docs/tasks.md §10.1): v4's observation, reward and reset; frame_skip a parameter
+
+TEST_CASE("Swimmer-v5: dimensions, parameters and model equal v4's") {
+  auto task = make_task("Swimmer-v5");
+  auto v4 = make_task("Swimmer-v4");
+  const TaskInfo& ti = task->info();
+  CHECK(ti.id == "Swimmer-v5");
+  CHECK(ti.obs_dim == 8);
+  CHECK(ti.act_dim == 2);
+  CHECK(ti.max_episode_steps == 1000);
+  CHECK(ti.frame_skip == 4);
+  CHECK(ti.dt == v4->info().dt);
+  CHECK(make_task("Swimmer-v5", {"exclude_current_positions_from_observation=0"})->info().obs_dim == 10);
+  CHECK(make_task("Swimmer-v5", {"frame_skip=1"})->info().dt == doctest::Approx(0.01));
+  const ParamSet& p = task->params();
+  CHECK(p.get("frame_skip") == 4);
+  for (const auto& d : v4->params().defs()) CHECK(p.get(d.name) == d.value);
+  CHECK(p.defs().size() == v4->params().defs().size() + 1);
+  check_same_model(v4->model(), task->model());
+}
+
+TEST_CASE("Swimmer-v5: reward and observation equal a hand computation and v4's outputs") {
+  auto task = make_task("Swimmer-v5", {"exclude_current_positions_from_observation=0", "forward_reward_weight=2"});
+  const TaskInfo& ti = task->info();
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 9});
+  pool.reset();
+  Replica rep(*task);
+  rep.load(pool.save_slot(0));
+  const auto acts = random_actions(ti, 100, 4, 1.5);
+  for (int t = 0; t < 100; ++t) {
+    const auto a = row(acts, t, ti.act_dim);
+    const double x_before = rep.d->qpos[0];
+    rep.step(a, false);
+    const double expected = 2.0 * ((rep.d->qpos[0] - x_before) / ti.dt) - 1e-4 * sumsq(a);
+    const Batch& b = pool.step(a);
+    CAPTURE(t);
+    CHECK(b.reward[0] == static_cast<float>(expected));
+    CHECK(b.terminated[0] == 0);
+    for (int i = 0; i < 5; ++i) CHECK(b.obs[i] == static_cast<float>(rep.d->qpos[i]));
+    for (int i = 0; i < 5; ++i) CHECK(b.obs[5 + i] == static_cast<float>(rep.d->qvel[i]));
+  }
+  check_same_physics("Swimmer-v4", "Swimmer-v5", 300, {}, {}, [](const Batch& b4, const Batch& b5, int e) {
+    CHECK(b4.reward[e] == b5.reward[e]);
+    CHECK(std::ranges::equal(b4.obs_row(e), b5.obs_row(e)));
+  });
+}
+
+TEST_CASE("Swimmer-v5: reset, deterministic centre, state completeness, time limit") {
+  check_same_reset("Swimmer-v4", "Swimmer-v5");
+  check_deterministic_centre("Swimmer-v5");
+  check_state_completeness("Swimmer-v5");
+  check_time_limit("Swimmer-v5", 1000);
+}

@@ -1,11 +1,13 @@
 #pragma once
 // Checks shared by every task's tests (keep the task alive while using task->model():
-// make_task(id)->model() dangles once the temporary task is gone): state completeness, time-limit truncation, and a replica
-// mjData stepped by hand (the test's own mj_step calls) to compare rewards and observations with.
+// make_task(id)->model() dangles once the temporary task is gone): state completeness, time-limit truncation, a replica
+// mjData stepped by hand (the test's own mj_step calls) to compare rewards and observations with, and the
+// comparisons of a v5 task with its v4 task (model, reset, physics).
 #include <doctest/doctest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -120,6 +122,111 @@ struct Replica {
     if (rne_post) mj_rnePostConstraint(m, d.get());
   }
 };
+
+// ---- v5 against v4 (docs/tasks.md §1.8) ----
+
+// the two compiled models agree in every fact the tasks' tests check (sizes, options, masses and
+// inertias, geometry, contact bits, joints, actuators, qpos0); `friction` = false leaves
+// geom_friction out (Walker2d-v5 changes one foot's)
+inline void check_same_model(const mjModel* a, const mjModel* b, bool friction = true) {
+  CHECK(a->nq == b->nq);
+  CHECK(a->nv == b->nv);
+  CHECK(a->nu == b->nu);
+  CHECK(a->nbody == b->nbody);
+  CHECK(a->ngeom == b->ngeom);
+  CHECK(a->njnt == b->njnt);
+  CHECK(a->nsite == b->nsite);
+  CHECK(a->ntendon == b->ntendon);
+  CHECK(a->opt.timestep == b->opt.timestep);
+  CHECK(a->opt.integrator == b->opt.integrator);
+  CHECK(a->opt.solver == b->opt.solver);
+  CHECK(a->opt.iterations == b->opt.iterations);
+  CHECK(a->opt.density == b->opt.density);
+  CHECK(a->opt.viscosity == b->opt.viscosity);
+  for (int k = 0; k < 3; ++k) CHECK(a->opt.gravity[k] == b->opt.gravity[k]);
+  const auto same = [](const auto* x, const auto* y, int n, const char* what) {
+    CAPTURE(what);
+    for (int i = 0; i < n; ++i) CHECK(x[i] == y[i]);
+  };
+  if (a->nbody != b->nbody || a->ngeom != b->ngeom || a->njnt != b->njnt || a->nu != b->nu || a->nq != b->nq) return;
+  same(a->qpos0, b->qpos0, a->nq, "qpos0");
+  same(a->body_mass, b->body_mass, a->nbody, "body_mass");
+  same(a->body_inertia, b->body_inertia, 3 * a->nbody, "body_inertia");
+  same(a->body_pos, b->body_pos, 3 * a->nbody, "body_pos");
+  same(a->geom_type, b->geom_type, a->ngeom, "geom_type");
+  same(a->geom_size, b->geom_size, 3 * a->ngeom, "geom_size");
+  same(a->geom_pos, b->geom_pos, 3 * a->ngeom, "geom_pos");
+  same(a->geom_contype, b->geom_contype, a->ngeom, "geom_contype");
+  same(a->geom_conaffinity, b->geom_conaffinity, a->ngeom, "geom_conaffinity");
+  same(a->geom_condim, b->geom_condim, a->ngeom, "geom_condim");
+  if (friction) same(a->geom_friction, b->geom_friction, 3 * a->ngeom, "geom_friction");
+  same(a->jnt_type, b->jnt_type, a->njnt, "jnt_type");
+  same(a->jnt_range, b->jnt_range, 2 * a->njnt, "jnt_range");
+  same(a->jnt_stiffness, b->jnt_stiffness, a->njnt, "jnt_stiffness");
+  same(a->dof_damping, b->dof_damping, a->nv, "dof_damping");
+  same(a->dof_armature, b->dof_armature, a->nv, "dof_armature");
+  same(a->actuator_gear, b->actuator_gear, 6 * a->nu, "actuator_gear");
+  same(a->actuator_ctrlrange, b->actuator_ctrlrange, 2 * a->nu, "actuator_ctrlrange");
+  same(a->actuator_trnid, b->actuator_trnid, 2 * a->nu, "actuator_trnid");
+}
+
+// the v5 task resets as its v4 task does: for the same seed every env starts from the same qpos and
+// qvel, and its reset stream has made the same draws
+inline void check_same_reset(const std::string& v4, const std::string& v5, const std::vector<std::string>& v4_overrides = {},
+                             const std::vector<std::string>& v5_overrides = {}) {
+  CAPTURE(v5);
+  auto t4 = make_task(v4, v4_overrides), t5 = make_task(v5, v5_overrides);
+  const mjModel* m = t4->model();
+  EnvPool p4(t4, {.n_env = 16, .n_threads = 1, .seed = 8}), p5(t5, {.n_env = 16, .n_threads = 1, .seed = 8});
+  p4.reset();
+  p5.reset();
+  for (int e = 0; e < 16; ++e) {
+    const SlotRecord r4 = p4.save_slot(e), r5 = p5.save_slot(e);
+    for (int i = 1; i < 1 + m->nq + m->nv; ++i) CHECK(r4.mj_state[i] == r5.mj_state[i]);
+    CHECK(r4.rng == r5.rng);
+  }
+}
+
+// the v5 task's physics equals the v4 task's: the same seed and actions (up to 1.2x the bounds)
+// give, after every step, the same state record (time, qpos, qvel, warm start, ...), the same
+// termination and truncation flags, hence the same auto-resets; `also(b4, b5, env)` adds per-step
+// checks of the outputs (observations, rewards); returns the number of terminations seen
+inline int check_same_physics(const std::string& v4, const std::string& v5, int n_steps,
+                              const std::vector<std::string>& v4_overrides = {},
+                              const std::vector<std::string>& v5_overrides = {},
+                              const std::function<void(const Batch&, const Batch&, int)>& also = {}) {
+  CAPTURE(v5);
+  auto t4 = make_task(v4, v4_overrides), t5 = make_task(v5, v5_overrides);
+  const TaskInfo& ti = t4->info();
+  REQUIRE(t5->info().act_dim == ti.act_dim);
+  REQUIRE(t5->info().dt == ti.dt);
+  constexpr int n_env = 2;
+  EnvPool p4(t4, {.n_env = n_env, .n_threads = 1, .seed = 17}), p5(t5, {.n_env = n_env, .n_threads = 1, .seed = 17});
+  p4.reset();
+  p5.reset();
+  const auto acts = random_actions(ti, n_env * n_steps, 31, 1.2);
+  const size_t width = static_cast<size_t>(n_env) * ti.act_dim;
+  int terminations = 0;
+  for (int t = 0; t < n_steps; ++t) {
+    CAPTURE(t);
+    const std::span<const float> a{acts.data() + t * width, width};
+    const Batch& b4 = p4.step(a);
+    const Batch& b5 = p5.step(a);
+    for (int e = 0; e < n_env; ++e) {
+      CAPTURE(e);
+      REQUIRE(b4.unstable[e] == 0);
+      CHECK(b4.terminated[e] == b5.terminated[e]);
+      CHECK(b4.truncated[e] == b5.truncated[e]);
+      terminations += b4.terminated[e];
+      const SlotRecord r4 = p4.save_slot(e), r5 = p5.save_slot(e);
+      CHECK(r4.mj_state == r5.mj_state);
+      CHECK(r4.rng == r5.rng);
+      CHECK(r4.episode_step == r5.episode_step);
+      if (also) also(b4, b5, e);
+    }
+  }
+  return terminations;
+}
 
 inline double sumsq(std::span<const float> a) {
   double s = 0;

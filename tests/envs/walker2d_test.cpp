@@ -257,3 +257,123 @@ TEST_CASE("Walker2d-v4: reset noise, deterministic centre, state completeness, t
     p3.step({acts.data() + static_cast<size_t>(t) * 4 * 6, static_cast<size_t>(4 * 6)});
   CHECK(p3.unstable_count() == 0);
 }
+
+// ---- Walker2d-v5 (docs/tasks.md §4.1): walker2d_v5.xml (right foot friction 1.9), the healthy reward
+// only while healthy, frame_skip a parameter
+
+TEST_CASE("Walker2d-v5: dimensions and parameters") {
+  auto task = make_task("Walker2d-v5");
+  auto v4 = make_task("Walker2d-v4");
+  const TaskInfo& ti = task->info();
+  CHECK(ti.id == "Walker2d-v5");
+  CHECK(ti.obs_dim == 17);
+  CHECK(ti.act_dim == 6);
+  CHECK(ti.max_episode_steps == 1000);
+  CHECK(ti.frame_skip == 4);
+  CHECK(ti.dt == v4->info().dt);
+  CHECK(make_task("Walker2d-v5", {"exclude_current_positions_from_observation=0"})->info().obs_dim == 18);
+  CHECK(make_task("Walker2d-v5", {"frame_skip=2"})->info().dt == doctest::Approx(0.004));
+  const ParamSet& p = task->params();
+  CHECK(p.get("frame_skip") == 4);
+  for (const auto& d : v4->params().defs()) CHECK(p.get(d.name) == d.value);
+  CHECK(p.defs().size() == v4->params().defs().size() + 1);
+  CHECK_FALSE(p.has("healthy_state_range_low"));
+}
+
+TEST_CASE("Walker2d-v5: the model is v4's with the right foot's friction 1.9") {
+  auto task = make_task("Walker2d-v5");
+  auto v4 = make_task("Walker2d-v4");
+  const mjModel* m = task->model();
+  const mjModel* m4 = v4->model();
+  check_same_model(m4, m, /*friction=*/false);
+  const int right = mj_name2id(m, mjOBJ_GEOM, "foot_geom"), left = mj_name2id(m, mjOBJ_GEOM, "foot_left_geom");
+  REQUIRE(right > 0);
+  REQUIRE(left > 0);
+  for (int g = 0; g < m->ngeom; ++g) {
+    CAPTURE(g);
+    for (int k = 0; k < 3; ++k)
+      if (g != right) CHECK(m->geom_friction[3 * g + k] == m4->geom_friction[3 * g + k]);
+  }
+  // both feet (1.9, 0.1, 0.1): only the sliding coefficient changed
+  for (int g : {right, left}) {
+    CHECK(m->geom_friction[3 * g] == 1.9);
+    CHECK(m->geom_friction[3 * g + 1] == 0.1);
+    CHECK(m->geom_friction[3 * g + 2] == 0.1);
+  }
+  CHECK(m4->geom_friction[3 * right] == 0.9);
+}
+
+TEST_CASE("Walker2d-v5: reward, termination and observation equal a hand computation; no bonus on the fall") {
+  for (const bool terminate : {true, false}) {
+    CAPTURE(terminate);
+    auto task = make_task("Walker2d-v5", {terminate ? "terminate_when_unhealthy=1" : "terminate_when_unhealthy=0"});
+    const TaskInfo& ti = task->info();
+    EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 9});
+    pool.reset();
+    Replica rep(*task);
+    rep.load(pool.save_slot(0));
+    check_walker_obs(pool.batch().obs_row(0), rep.d.get());
+    const auto acts = random_actions(ti, 400, 4, 1.5);
+    int unhealthy_steps = 0;
+    for (int t = 0; t < 400; ++t) {
+      const auto a = row(acts, t, ti.act_dim);
+      const double x_before = rep.d->qpos[0];
+      rep.step(a, false);
+      const bool healthy = walker_healthy(rep.d.get());
+      unhealthy_steps += !healthy;
+      // v5: healthy_reward x [healthy], whether or not the episode terminates
+      const double expected = (rep.d->qpos[0] - x_before) / ti.dt + (healthy ? 1.0 : 0.0) - 1e-3 * sumsq(a);
+      const Batch& b = pool.step(a);
+      CAPTURE(t);
+      CHECK(b.reward[0] == static_cast<float>(expected));
+      CHECK(b.terminated[0] == (terminate && !healthy));
+      if (b.terminated[0]) {
+        check_walker_obs(b.final_obs_row(0), rep.d.get());
+        CHECK(b.episode_length[0] == t + 1);
+        break;
+      }
+      check_walker_obs(b.obs_row(0), rep.d.get());
+    }
+    CHECK(unhealthy_steps > 0);
+  }
+}
+
+TEST_CASE("Walker2d-v5: reset as v4; the right foot's friction changes the physics through its contacts") {
+  check_same_reset("Walker2d-v4", "Walker2d-v5");
+  // the same start and controls, physics step by physics step: identical until the right foot
+  // touches the floor, then apart
+  auto t4 = make_task("Walker2d-v4", {"reset_noise_scale=0"});
+  auto t5 = make_task("Walker2d-v5", {"reset_noise_scale=0"});
+  const mjModel* m4 = t4->model();
+  const mjModel* m5 = t5->model();
+  const int right = mj_name2id(m4, mjOBJ_GEOM, "foot_geom");
+  MjDataPtr d4(mj_makeData(m4)), d5(mj_makeData(m5));
+  const auto acts = random_actions(t4->info(), 300, 6);
+  bool right_foot_touched = false;
+  int first_difference = -1;
+  for (int k = 0; k < 4 * 300 && first_difference < 0; ++k) {
+    for (int j = 0; j < 6; ++j) d4->ctrl[j] = d5->ctrl[j] = acts[static_cast<size_t>(k / 4) * 6 + j];
+    mj_step(m4, d4.get());
+    mj_step(m5, d5.get());
+    // the contacts this physics step used (found before its integration)
+    for (int c = 0; c < d4->ncon; ++c)
+      right_foot_touched = right_foot_touched || d4->contact[c].geom1 == right || d4->contact[c].geom2 == right;
+    for (int i = 0; i < m4->nq; ++i)
+      if (d4->qpos[i] != d5->qpos[i] || d4->qvel[i] != d5->qvel[i]) first_difference = k;
+    if (first_difference >= 0) CHECK(right_foot_touched);
+  }
+  MESSAGE("Walker2d v4 and v5 first differ at physics step " << first_difference);
+  CHECK(first_difference > 0);
+}
+
+TEST_CASE("Walker2d-v5: deterministic centre, state completeness, time limit, stability") {
+  check_deterministic_centre("Walker2d-v5");
+  check_state_completeness("Walker2d-v5");
+  check_time_limit("Walker2d-v5", 1000, {"terminate_when_unhealthy=0"});
+  auto task = make_task("Walker2d-v5");
+  EnvPool pool(task, {.n_env = 4, .n_threads = 1, .seed = 5});
+  pool.reset();
+  const auto acts = random_actions(task->info(), 4 * 1000, 11);
+  for (int t = 0; t < 1000; ++t) pool.step({acts.data() + static_cast<size_t>(t) * 4 * 6, static_cast<size_t>(4 * 6)});
+  CHECK(pool.unstable_count() == 0);
+}
