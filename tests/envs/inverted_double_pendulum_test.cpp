@@ -162,3 +162,100 @@ TEST_CASE("InvertedDoublePendulum-v4: reset noise, deterministic centre, state c
     CHECK(pool.unstable_count() == 0);
   }
 }
+
+// ---- InvertedDoublePendulum-v5 (docs/tasks.md §8.1): only the slider's constraint force observed (9),
+// no healthy_reward on the terminal step, frame_skip a parameter
+
+TEST_CASE("InvertedDoublePendulum-v5: dimensions, parameters and model equal v4's") {
+  auto task = make_task("InvertedDoublePendulum-v5");
+  auto v4 = make_task("InvertedDoublePendulum-v4");
+  const TaskInfo& ti = task->info();
+  CHECK(ti.id == "InvertedDoublePendulum-v5");
+  CHECK(ti.obs_dim == 9);
+  CHECK(ti.act_dim == 1);
+  CHECK(ti.max_episode_steps == 1000);
+  CHECK(ti.frame_skip == 5);
+  CHECK(ti.dt == v4->info().dt);
+  CHECK(make_task("InvertedDoublePendulum-v5", {"frame_skip=2"})->info().dt == doctest::Approx(0.02));
+  const ParamSet& p = task->params();
+  CHECK(p.get("frame_skip") == 5);
+  CHECK(p.get("healthy_reward") == 10.0);
+  CHECK(p.get("reset_noise_scale") == 0.1);
+  for (const auto& d : v4->params().defs()) CHECK(p.get(d.name) == d.value);
+  CHECK(p.defs().size() == v4->params().defs().size() + 1);
+  check_same_model(v4->model(), task->model());
+}
+
+TEST_CASE("InvertedDoublePendulum-v5: reward, termination and observation equal a hand computation") {
+  for (const double healthy_reward : {10.0, 3.0}) {
+    CAPTURE(healthy_reward);
+    auto task = make_task("InvertedDoublePendulum-v5", {"healthy_reward=" + std::to_string(healthy_reward)});
+    const TaskInfo& ti = task->info();
+    const mjModel* m = task->model();
+    const int tip = mj_name2id(m, mjOBJ_SITE, "tip");
+    EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 11});
+    pool.reset();
+    Replica rep(*task);
+    rep.load(pool.save_slot(0));
+    const auto acts = random_actions(ti, 400, 12, 1.5);
+    bool terminated_seen = false;
+    for (int t = 0; t < 400 && !terminated_seen; ++t) {
+      CAPTURE(t);
+      const auto a = row(acts, t, ti.act_dim);
+      rep.step(a, false);
+      const mjData* d = rep.d.get();
+      const double x = d->site_xpos[3 * tip], z = d->site_xpos[3 * tip + 2];
+      const bool expected_term = z <= 1;
+      // v5: alive bonus x [not terminated]
+      const double expected = (expected_term ? 0.0 : healthy_reward) - (0.01 * x * x + (z - 2) * (z - 2)) -
+                              (1e-3 * d->qvel[1] * d->qvel[1] + 5e-3 * d->qvel[2] * d->qvel[2]);
+      const Batch& b = pool.step(a);
+      REQUIRE(b.unstable[0] == 0);
+      CHECK(b.reward[0] == static_cast<float>(expected));
+      CHECK(static_cast<bool>(b.terminated[0]) == expected_term);
+      const float* obs = expected_term ? b.final_obs.data() : b.obs.data();
+      CHECK(obs[0] == static_cast<float>(d->qpos[0]));
+      CHECK(obs[1] == static_cast<float>(std::sin(d->qpos[1])));
+      CHECK(obs[2] == static_cast<float>(std::sin(d->qpos[2])));
+      CHECK(obs[3] == static_cast<float>(std::cos(d->qpos[1])));
+      CHECK(obs[4] == static_cast<float>(std::cos(d->qpos[2])));
+      for (int i = 0; i < 3; ++i) CHECK(obs[5 + i] == static_cast<float>(std::clamp(d->qvel[i], -10.0, 10.0)));
+      CHECK(obs[8] == static_cast<float>(std::clamp(d->qfrc_constraint[0], -10.0, 10.0)));
+      terminated_seen = expected_term;
+      if (terminated_seen) CHECK(b.episode_length[0] == t + 1);
+    }
+    CHECK(terminated_seen);
+  }
+  // the slider limit shows in entry 8
+  auto task = make_task("InvertedDoublePendulum-v5", {"reset_noise_scale=0", "min_tip_height=-10"});
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 1});
+  pool.reset();
+  const float push[1] = {1.f};
+  bool limit_seen = false;
+  for (int t = 0; t < 40 && !limit_seen; ++t) limit_seen = pool.step(push).obs[8] != 0.f;
+  CHECK(limit_seen);
+}
+
+TEST_CASE("InvertedDoublePendulum-v5: physics and the first 9 observation entries equal v4's") {
+  const int terminations = check_same_physics(
+      "InvertedDoublePendulum-v4", "InvertedDoublePendulum-v5", 300, {}, {}, [](const Batch& b4, const Batch& b5, int e) {
+        // v5's observation is v4's without entries 9, 10 (the hinges' constraint forces, always 0)
+        const auto o4 = b4.terminated[e] ? b4.final_obs_row(e) : b4.obs_row(e);
+        const auto o5 = b5.terminated[e] ? b5.final_obs_row(e) : b5.obs_row(e);
+        CHECK(std::ranges::equal(o4.first(9), o5));
+        CHECK(o4[9] == 0.f);
+        CHECK(o4[10] == 0.f);
+        if (b4.terminated[e])
+          CHECK(b5.reward[e] == doctest::Approx(b4.reward[e] - 10.0).epsilon(1e-6));
+        else
+          CHECK(b4.reward[e] == b5.reward[e]);
+      });
+  CHECK(terminations >= 2);
+}
+
+TEST_CASE("InvertedDoublePendulum-v5: reset, deterministic centre, state completeness, time limit") {
+  check_same_reset("InvertedDoublePendulum-v4", "InvertedDoublePendulum-v5");
+  check_deterministic_centre("InvertedDoublePendulum-v5");
+  check_state_completeness("InvertedDoublePendulum-v5");
+  check_time_limit("InvertedDoublePendulum-v5", 5, {"max_episode_steps=5"});
+}

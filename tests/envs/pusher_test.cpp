@@ -228,3 +228,148 @@ TEST_CASE("Pusher-v4: deterministic centre, state completeness, time limit, stab
     CHECK(pool.unstable_count() == 0);
   }
 }
+
+// ---- Pusher-v5 (docs/tasks.md §11.1): pusher_v5.xml (the object's sphere removed, cylinder density
+// 0.01), the distances after the physics step, frame_skip a parameter
+
+TEST_CASE("Pusher-v5: dimensions and parameters") {
+  auto task = make_task("Pusher-v5");
+  auto v4 = make_task("Pusher-v4");
+  const TaskInfo& ti = task->info();
+  CHECK(ti.id == "Pusher-v5");
+  CHECK(ti.obs_dim == 23);
+  CHECK(ti.act_dim == 7);
+  CHECK(ti.max_episode_steps == 100);
+  CHECK(ti.frame_skip == 5);
+  CHECK(ti.dt == v4->info().dt);
+  CHECK(make_task("Pusher-v5", {"frame_skip=2"})->info().dt == doctest::Approx(0.02));
+  const ParamSet& p = task->params();
+  CHECK(p.get("frame_skip") == 5);
+  CHECK(p.get("reward_near_weight") == 0.5);
+  CHECK(p.get("reward_dist_weight") == 1.0);
+  CHECK(p.get("reward_control_weight") == 0.1);
+  for (const auto& d : v4->params().defs()) CHECK(p.get(d.name) == d.value);
+  CHECK(p.defs().size() == v4->params().defs().size() + 1);
+}
+
+TEST_CASE("Pusher-v5: the model is v4's with the object's sphere removed and its cylinder 600x heavier") {
+  auto task = make_task("Pusher-v5");
+  auto v4 = make_task("Pusher-v4");
+  const mjModel* m = task->model();
+  const mjModel* m4 = v4->model();
+  CHECK(m4->ngeom == 21);
+  CHECK(m->ngeom == 20);
+  CHECK(m->nbody == 13);
+  CHECK(mj_name2id(m4, mjOBJ_GEOM, "object_ball") >= 0);
+  CHECK(mj_name2id(m, mjOBJ_GEOM, "object_ball") == -1);
+  const int object = mj_name2id(m, mjOBJ_BODY, "object");
+  REQUIRE(object == mj_name2id(m4, mjOBJ_BODY, "object"));
+  // the cylinder r 0.05, half-height 0.05 at density 0.01: mass 0.01 pi r^2 2h = 7.853981634e-6 kg
+  const double pi = 3.141592653589793, r = 0.05, h = 0.05;
+  const double mass = 0.01 * pi * r * r * 2 * h;
+  CHECK(m->body_mass[object] == doctest::Approx(mass).epsilon(1e-12));
+  CHECK(m->body_mass[object] == doctest::Approx(7.853981634e-6).epsilon(1e-9));
+  CHECK(m4->body_mass[object] == doctest::Approx(1.308996939e-8).epsilon(1e-9));
+  CHECK(m->body_mass[object] / m4->body_mass[object] == doctest::Approx(600).epsilon(1e-9));
+  CHECK(m->body_inertia[3 * object] == doctest::Approx(mass * (3 * r * r + 4 * h * h) / 12).epsilon(1e-9));
+  CHECK(m->body_inertia[3 * object + 1] == doctest::Approx(1.145e-8).epsilon(1e-3));
+  CHECK(m->body_inertia[3 * object + 2] == doctest::Approx(mass * r * r / 2).epsilon(1e-9));
+  // every other body, every joint and actuator, the options: unchanged
+  CHECK(m->nq == m4->nq);
+  CHECK(m->nv == m4->nv);
+  CHECK(m->nu == m4->nu);
+  CHECK(m->opt.timestep == m4->opt.timestep);
+  CHECK(m->opt.integrator == m4->opt.integrator);
+  CHECK(m->opt.iterations == m4->opt.iterations);
+  for (int k = 0; k < 3; ++k) CHECK(m->opt.gravity[k] == m4->opt.gravity[k]);
+  for (int b = 0; b < m->nbody; ++b) {
+    CAPTURE(b);
+    if (b == object) continue;
+    CHECK(m->body_mass[b] == m4->body_mass[b]);
+    for (int k = 0; k < 3; ++k) CHECK(m->body_inertia[3 * b + k] == m4->body_inertia[3 * b + k]);
+  }
+  for (int j = 0; j < m->njnt; ++j) {
+    CHECK(m->jnt_range[2 * j] == m4->jnt_range[2 * j]);
+    CHECK(m->jnt_range[2 * j + 1] == m4->jnt_range[2 * j + 1]);
+  }
+  for (int i = 0; i < m->nv; ++i) {
+    CHECK(m->dof_damping[i] == m4->dof_damping[i]);
+    CHECK(m->dof_armature[i] == m4->dof_armature[i]);
+  }
+  for (int a = 0; a < m->nu; ++a) CHECK(m->actuator_gear[6 * a] == m4->actuator_gear[6 * a]);
+  // every remaining geom equals v4's of the same name (indices after the object shift by one)
+  for (int g = 0; g < m->ngeom; ++g) {
+    const char* name = mj_id2name(m, mjOBJ_GEOM, g);
+    REQUIRE(name != nullptr);
+    CAPTURE(name);
+    const int g4 = mj_name2id(m4, mjOBJ_GEOM, name);
+    REQUIRE(g4 >= 0);
+    CHECK(m->geom_type[g] == m4->geom_type[g4]);
+    CHECK(m->geom_bodyid[g] == m4->geom_bodyid[g4]);
+    CHECK(m->geom_contype[g] == m4->geom_contype[g4]);
+    CHECK(m->geom_conaffinity[g] == m4->geom_conaffinity[g4]);
+    for (int k = 0; k < 3; ++k) {
+      CHECK(m->geom_size[3 * g + k] == m4->geom_size[3 * g4 + k]);
+      CHECK(m->geom_pos[3 * g + k] == m4->geom_pos[3 * g4 + k]);
+      CHECK(m->geom_friction[3 * g + k] == m4->geom_friction[3 * g4 + k]);
+    }
+  }
+}
+
+TEST_CASE("Pusher-v5: post-step reward and observation equal a hand computation") {
+  auto task = make_task("Pusher-v5");
+  const TaskInfo& ti = task->info();
+  const mjModel* m = task->model();
+  const int tips = mj_name2id(m, mjOBJ_BODY, "tips_arm"), object = mj_name2id(m, mjOBJ_BODY, "object"),
+            goal = mj_name2id(m, mjOBJ_BODY, "goal");
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 15});
+  pool.reset();
+  Replica rep(*task);
+  rep.load(pool.save_slot(0));
+  const auto acts = random_actions(ti, 100, 16, 1.5);
+  int contacts = 0;
+  for (int t = 0; t < 100; ++t) {
+    CAPTURE(t);
+    const auto a = row(acts, t, ti.act_dim);
+    rep.step(a, false);
+    const mjData* d = rep.d.get();
+    contacts += d->ncon;
+    // distances from the replica's arrays AFTER its step (v5)
+    const double expected = -body_dist(d, object, goal) - 0.1 * sumsq(a) - 0.5 * body_dist(d, object, tips);
+    const Batch& b = pool.step(a);
+    REQUIRE(b.unstable[0] == 0);
+    CHECK(b.reward[0] == static_cast<float>(expected));
+    CHECK(b.terminated[0] == 0);
+    CHECK(static_cast<bool>(b.truncated[0]) == (t == 99));
+    const float* obs = t == 99 ? b.final_obs.data() : b.obs.data();
+    for (int i = 0; i < 7; ++i) CHECK(obs[i] == static_cast<float>(d->qpos[i]));
+    for (int i = 0; i < 7; ++i) CHECK(obs[7 + i] == static_cast<float>(d->qvel[i]));
+    for (int k = 0; k < 3; ++k) {
+      CHECK(obs[14 + k] == static_cast<float>(d->xpos[3 * tips + k]));
+      CHECK(obs[17 + k] == static_cast<float>(d->xpos[3 * object + k]));
+      CHECK(obs[20 + k] == static_cast<float>(d->xpos[3 * goal + k]));
+    }
+  }
+  MESSAGE("Pusher-v5 hand-computation episode: " << contacts << " contacts over 100 steps");
+}
+
+TEST_CASE("Pusher-v5: weights are parameters") {
+  auto task = make_task("Pusher-v5", {"reward_near_weight=0", "reward_dist_weight=0", "reward_control_weight=1"});
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 1});
+  pool.reset();
+  const float a[7] = {3.f, 0, 0, 0, 0, 0, -1.f};  // raw, beyond the bound: cost 10
+  CHECK(pool.step(a).reward[0] == -10.f);
+}
+
+TEST_CASE("Pusher-v5: reset as v4, deterministic centre (no object draw), state completeness, time limit, stability") {
+  check_same_reset("Pusher-v4", "Pusher-v5");
+  check_deterministic_centre("Pusher-v5");
+  check_state_completeness("Pusher-v5");
+  check_time_limit("Pusher-v5", 100);
+  auto task = make_task("Pusher-v5");
+  EnvPool pool(task, {.n_env = 4, .n_threads = 1, .seed = 7});
+  pool.reset();
+  const auto acts = random_actions(task->info(), 4 * 1000, 8);
+  for (int t = 0; t < 1000; ++t) pool.step({acts.data() + static_cast<size_t>(t) * 28, 28});
+  CHECK(pool.unstable_count() == 0);
+}

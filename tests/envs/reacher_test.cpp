@@ -184,3 +184,99 @@ TEST_CASE("Reacher-v4: deterministic centre, state completeness, time limit, sta
     CHECK(pool.unstable_count() == 0);
   }
 }
+
+// ---- Reacher-v5 (docs/tasks.md §9.1): the distance after the physics step, a 10-entry observation,
+// frame_skip a parameter
+
+TEST_CASE("Reacher-v5: dimensions, parameters and model equal v4's") {
+  auto task = make_task("Reacher-v5");
+  auto v4 = make_task("Reacher-v4");
+  const TaskInfo& ti = task->info();
+  CHECK(ti.id == "Reacher-v5");
+  CHECK(ti.obs_dim == 10);
+  CHECK(ti.act_dim == 2);
+  CHECK(ti.max_episode_steps == 50);
+  CHECK(ti.frame_skip == 2);
+  CHECK(ti.dt == v4->info().dt);
+  CHECK(make_task("Reacher-v5", {"frame_skip=5"})->info().dt == doctest::Approx(0.05));
+  const ParamSet& p = task->params();
+  CHECK(p.get("frame_skip") == 2);
+  CHECK(p.get("reward_dist_weight") == 1.0);
+  CHECK(p.get("reward_control_weight") == 1.0);  // the code's default (the docstring's 0.1 is wrong)
+  for (const auto& d : v4->params().defs()) CHECK(p.get(d.name) == d.value);
+  CHECK(p.defs().size() == v4->params().defs().size() + 1);
+  check_same_model(v4->model(), task->model());
+}
+
+TEST_CASE("Reacher-v5: post-step reward and observation equal a hand computation") {
+  auto task = make_task("Reacher-v5", {"reward_dist_weight=2", "reward_control_weight=0.5"});
+  const TaskInfo& ti = task->info();
+  const mjModel* m = task->model();
+  const int tip = mj_name2id(m, mjOBJ_BODY, "fingertip"), target = mj_name2id(m, mjOBJ_BODY, "target");
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 13});
+  pool.reset();
+  Replica rep(*task);
+  rep.load(pool.save_slot(0));
+  const auto acts = random_actions(ti, 50, 14, 1.5);
+  for (int t = 0; t < 50; ++t) {
+    CAPTURE(t);
+    const auto a = row(acts, t, ti.act_dim);
+    rep.step(a, false);
+    const mjData* d = rep.d.get();
+    // the 3-d distance from the replica's arrays AFTER its step (v5)
+    double dist2 = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double v = d->xpos[3 * tip + k] - d->xpos[3 * target + k];
+      dist2 += v * v;
+    }
+    const double expected = -2 * std::sqrt(dist2) - 0.5 * sumsq(a);
+    const Batch& b = pool.step(a);
+    REQUIRE(b.unstable[0] == 0);
+    CHECK(b.reward[0] == static_cast<float>(expected));
+    CHECK(b.terminated[0] == 0);
+    CHECK(static_cast<bool>(b.truncated[0]) == (t == 49));
+    const float* obs = t == 49 ? b.final_obs.data() : b.obs.data();
+    CHECK(obs[0] == static_cast<float>(std::cos(d->qpos[0])));
+    CHECK(obs[1] == static_cast<float>(std::cos(d->qpos[1])));
+    CHECK(obs[2] == static_cast<float>(std::sin(d->qpos[0])));
+    CHECK(obs[3] == static_cast<float>(std::sin(d->qpos[1])));
+    CHECK(obs[4] == static_cast<float>(d->qpos[2]));
+    CHECK(obs[5] == static_cast<float>(d->qpos[3]));
+    CHECK(obs[6] == static_cast<float>(d->qvel[0]));
+    CHECK(obs[7] == static_cast<float>(d->qvel[1]));
+    for (int k = 0; k < 2; ++k) CHECK(obs[8 + k] == static_cast<float>(d->xpos[3 * tip + k] - d->xpos[3 * target + k]));
+    CHECK(d->xpos[3 * tip + 2] == d->xpos[3 * target + 2]);  // the dropped z difference is 0
+  }
+}
+
+TEST_CASE("Reacher-v5: v4's physics; v4's distance at step t is v5's at step t-1") {
+  check_same_physics("Reacher-v4", "Reacher-v5", 120, {}, {}, [](const Batch& b4, const Batch& b5, int e) {
+    const auto o4 = b4.truncated[e] ? b4.final_obs_row(e) : b4.obs_row(e);
+    const auto o5 = b5.truncated[e] ? b5.final_obs_row(e) : b5.obs_row(e);
+    CHECK(std::ranges::equal(o4.first(10), o5));
+  });
+  // the timing fix: with the control cost off, v4's reward at step t is minus the norm of the
+  // vector in observation t-1 (the reset's for t = 0), v5's minus that of observation t
+  const std::vector<std::string> no_ctrl{"reward_control_weight=0"};
+  auto t4 = make_task("Reacher-v4", no_ctrl), t5 = make_task("Reacher-v5", no_ctrl);
+  EnvPool p4(t4, {.n_env = 1, .n_threads = 1, .seed = 6}), p5(t5, {.n_env = 1, .n_threads = 1, .seed = 6});
+  p4.reset();
+  const auto norm = [](std::span<const float> o) { return std::hypot(double(o[8]), double(o[9])); };
+  std::vector<float> previous(p5.reset().obs);
+  const auto acts = random_actions(t4->info(), 49, 3);
+  for (int t = 0; t < 49; ++t) {
+    CAPTURE(t);
+    const Batch& b4 = p4.step(row(acts, t, 2));
+    const Batch& b5 = p5.step(row(acts, t, 2));
+    CHECK(b4.reward[0] == doctest::Approx(-norm(previous)).epsilon(1e-6));
+    CHECK(b5.reward[0] == doctest::Approx(-norm(b5.obs_row(0))).epsilon(1e-6));
+    previous = b5.obs;
+  }
+}
+
+TEST_CASE("Reacher-v5: reset, deterministic centre (no goal draw), state completeness, time limit") {
+  check_same_reset("Reacher-v4", "Reacher-v5");
+  check_deterministic_centre("Reacher-v5");
+  check_state_completeness("Reacher-v5");
+  check_time_limit("Reacher-v5", 50);
+}
