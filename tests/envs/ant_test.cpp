@@ -360,3 +360,200 @@ TEST_CASE("Ant-v4: random actions run stably; episodes end at plausible times") 
     if (terminated) CHECK(min_len >= 2);
   }
 }
+
+// ---- Ant-v5 (docs/tasks.md §5.1): clipped cfrc_ext of bodies 1..13 observed (105), the contact cost
+// always charged, forward_reward_weight and main_body, the healthy reward only while healthy,
+// frame_skip a parameter
+
+namespace {
+
+// step a v5 pool and a replica with the same actions and compare every output with the formulas of
+// docs/tasks.md §5.1, parameters read from the task; stops at the first termination
+AntRun compare_v5_with_replica(const std::vector<std::string>& overrides, int n_steps, std::uint64_t seed) {
+  auto task = make_task("Ant-v5", overrides);
+  const TaskInfo& ti = task->info();
+  const ParamSet& p = task->params();
+  const bool observe_forces = p.flag("include_cfrc_ext_in_observation");
+  const bool exclude = p.flag("exclude_current_positions_from_observation");
+  const bool terminate = p.flag("terminate_when_unhealthy");
+  const double flo = p.get("contact_force_range_low"), fhi = p.get("contact_force_range_high");
+  const double zlo = p.get("healthy_z_range_low"), zhi = p.get("healthy_z_range_high");
+  const int body = static_cast<int>(p.get("main_body"));
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = seed});
+  pool.reset();
+  Replica rep(*task);
+  const SlotRecord start = pool.save_slot(0);
+  rep.load(start);
+  const mjModel* m = rep.m;
+  const auto acts = random_actions(ti, n_steps, seed + 100, 1.5);
+  AntRun run;
+  for (int t = 0; t < n_steps; ++t) {
+    const auto a = row(acts, t, ti.act_dim);
+    const double x_before = rep.d->xpos[3 * body];
+    rep.step(a, /*rne_post=*/true);  // Gymnasium calls mj_rnePostConstraint after every frame skip
+    const mjData* d = rep.d.get();
+    const double x_velocity = (d->xpos[3 * body] - x_before) / ti.dt;
+    bool healthy = zlo <= d->qpos[2] && d->qpos[2] <= zhi;
+    for (int i = 0; i < m->nq; ++i) healthy = healthy && std::isfinite(d->qpos[i]);
+    for (int i = 0; i < m->nv; ++i) healthy = healthy && std::isfinite(d->qvel[i]);
+    // v5: the bonus only while healthy; the contact cost over all 14 rows of clipped cfrc_ext
+    const double healthy_reward = healthy ? p.get("healthy_reward") : 0.0;
+    double contact_sq = 0;
+    for (int i = 0; i < 6 * m->nbody; ++i) {
+      const double f = std::min(fhi, std::max(flo, d->cfrc_ext[i]));
+      contact_sq += f * f;
+    }
+    const double expected = (p.get("forward_reward_weight") * x_velocity + healthy_reward) -
+                            (p.get("ctrl_cost_weight") * sumsq(a) + p.get("contact_cost_weight") * contact_sq);
+    const bool expect_terminated = terminate && !healthy;
+    const Batch& b = pool.step(a);
+    CAPTURE(t);
+    CHECK(b.reward[0] == static_cast<float>(expected));
+    CHECK(b.terminated[0] == expect_terminated);
+    CHECK(b.unstable[0] == 0);
+    const auto obs = expect_terminated ? b.final_obs_row(0) : b.obs_row(0);
+    REQUIRE(obs.size() == static_cast<size_t>(ti.obs_dim));
+    int k = 0;
+    for (int i = exclude ? 2 : 0; i < 15; ++i) CHECK(obs[k++] == static_cast<float>(d->qpos[i]));
+    for (int i = 0; i < 14; ++i) CHECK(obs[k++] == static_cast<float>(d->qvel[i]));
+    if (observe_forces)
+      for (int i = 6; i < 6 * m->nbody; ++i) {  // bodies 1..13: the world row dropped
+        const double f = std::min(fhi, std::max(flo, d->cfrc_ext[i]));
+        CHECK(obs[k++] == static_cast<float>(f));
+        run.clipped += (f == flo || f == fhi);
+        run.nonzero_force += (f != 0);
+      }
+    CHECK(k == ti.obs_dim);
+    for (int i = 0; i < 6; ++i) CHECK(d->cfrc_ext[i] == 0.0);  // the world row the cost includes is 0
+    run.steps += 1;
+    run.unhealthy += !healthy;
+    if (expect_terminated) {
+      run.terminated = true;
+      break;
+    }
+  }
+  return run;
+}
+
+}  // namespace
+
+TEST_CASE("Ant-v5: dimensions, parameters and model") {
+  auto task = make_task("Ant-v5");
+  auto v4 = make_task("Ant-v4");
+  const TaskInfo& ti = task->info();
+  CHECK(ti.id == "Ant-v5");
+  CHECK(ti.obs_dim == 105);
+  CHECK(ti.act_dim == 8);
+  CHECK(ti.max_episode_steps == 1000);
+  CHECK(ti.frame_skip == 5);
+  CHECK(ti.dt == v4->info().dt);
+  CHECK(make_task("Ant-v5", {"exclude_current_positions_from_observation=0"})->info().obs_dim == 107);
+  CHECK(make_task("Ant-v5", {"include_cfrc_ext_in_observation=0"})->info().obs_dim == 27);
+  CHECK(make_task("Ant-v5", {"include_cfrc_ext_in_observation=0", "exclude_current_positions_from_observation=0"})
+            ->info()
+            .obs_dim == 29);
+  CHECK(make_task("Ant-v5", {"frame_skip=2"})->info().dt == doctest::Approx(0.02));
+  const ParamSet p = task_params("Ant-v5");
+  CHECK(p.get("frame_skip") == 5);
+  CHECK(p.get("forward_reward_weight") == 1.0);
+  CHECK(p.get("ctrl_cost_weight") == 0.5);
+  CHECK(p.get("contact_cost_weight") == 5e-4);
+  CHECK(p.get("healthy_reward") == 1.0);
+  CHECK(p.get("main_body") == 1);
+  CHECK(p.get("terminate_when_unhealthy") == 1);
+  CHECK(p.get("healthy_z_range_low") == 0.2);
+  CHECK(p.get("healthy_z_range_high") == 1.0);
+  CHECK(p.get("contact_force_range_low") == -1.0);
+  CHECK(p.get("contact_force_range_high") == 1.0);
+  CHECK(p.get("reset_noise_scale") == 0.1);
+  CHECK(p.get("exclude_current_positions_from_observation") == 1);
+  CHECK(p.get("include_cfrc_ext_in_observation") == 1);
+  CHECK(p.get("max_episode_steps") == 1000);
+  CHECK_FALSE(p.has("use_contact_forces"));  // gone in v5
+  for (const auto& def : p.defs()) CHECK_FALSE(def.doc.empty());
+  CHECK_THROWS(make_task("Ant-v5", {"healthy_z_range_low=2"}));
+  CHECK_THROWS(make_task("Ant-v5", {"contact_force_range_low=2"}));
+  CHECK_THROWS(make_task("Ant-v5", {"main_body=14"}));
+  check_same_model(v4->model(), task->model());
+}
+
+TEST_CASE("Ant-v5: reward, termination and observation equal a hand computation from mjData") {
+  SUBCASE("defaults: 105-dim observation, contact cost, the clip exercised") {
+    const AntRun r = compare_v5_with_replica({}, 80, 9);
+    CHECK(r.steps >= 10);
+    CHECK(r.nonzero_force > 0);
+    CHECK(r.clipped > 0);
+  }
+  SUBCASE("no cfrc_ext observed (27 dims) but still charged; positions kept; other weights") {
+    const AntRun r = compare_v5_with_replica({"include_cfrc_ext_in_observation=0",
+                                              "exclude_current_positions_from_observation=0", "forward_reward_weight=2",
+                                              "ctrl_cost_weight=0.2", "healthy_reward=2.5"},
+                                             60, 5);
+    CHECK(r.steps >= 1);
+  }
+  SUBCASE("a wider clip range, another contact weight, main_body = a hip link") {
+    const AntRun r = compare_v5_with_replica({"contact_force_range_low=-5", "contact_force_range_high=3",
+                                              "contact_cost_weight=0.01", "main_body=2"},
+                                             60, 11);
+    CHECK(r.nonzero_force > 0);
+  }
+  SUBCASE("contact_cost_weight = 0 turns the cost off") {
+    const AntRun r = compare_v5_with_replica({"contact_cost_weight=0"}, 40, 7);
+    CHECK(r.steps >= 1);
+  }
+  SUBCASE("terminating case: no healthy reward on the terminal step") {
+    const AntRun r = compare_v5_with_replica({"healthy_z_range_low=0.7", "reset_noise_scale=0"}, 200, 3);
+    CHECK(r.terminated);
+    CHECK(r.unhealthy == 1);
+    CHECK(r.steps < 200);
+  }
+  SUBCASE("terminate_when_unhealthy=0: no termination, no healthy reward while unhealthy") {
+    const AntRun r =
+        compare_v5_with_replica({"healthy_z_range_low=0.7", "reset_noise_scale=0", "terminate_when_unhealthy=0"}, 200, 3);
+    CHECK_FALSE(r.terminated);
+    CHECK(r.steps == 200);
+    CHECK(r.unhealthy > 0);
+  }
+}
+
+TEST_CASE("Ant-v5: v4's physics; with the contact terms off, v4's observations and rewards but for the terminal bonus") {
+  // the defaults (contact forces read every step) against v4's defaults (never read): same physics
+  check_same_physics("Ant-v4", "Ant-v5", 150);
+  // v5 without the cfrc_ext observation and cost is v4's default task but for the terminal step
+  int terminal_steps = 0;
+  const int terminations = check_same_physics(
+      "Ant-v4", "Ant-v5", 300, {}, {"include_cfrc_ext_in_observation=0", "contact_cost_weight=0"},
+      [&](const Batch& b4, const Batch& b5, int e) {
+        CHECK(std::ranges::equal(b4.obs_row(e), b5.obs_row(e)));
+        if (b4.terminated[e]) {
+          ++terminal_steps;
+          CHECK(b5.reward[e] == doctest::Approx(b4.reward[e] - 1.0).epsilon(1e-6));
+        } else {
+          CHECK(b4.reward[e] == b5.reward[e]);
+        }
+      });
+  CHECK(terminations == terminal_steps);
+  CHECK(terminations >= 1);
+  // v4's contact-force observation (all 14 rows) is v5's with the world row in front
+  check_same_physics("Ant-v4", "Ant-v5", 60, {"use_contact_forces=1"}, {}, [](const Batch& b4, const Batch& b5, int e) {
+    const auto o4 = b4.terminated[e] ? b4.final_obs_row(e) : b4.obs_row(e);
+    const auto o5 = b5.terminated[e] ? b5.final_obs_row(e) : b5.obs_row(e);
+    CHECK(std::ranges::equal(o4.first(27), o5.first(27)));
+    CHECK(std::ranges::equal(o4.subspan(33), o5.subspan(27)));
+    for (int i = 27; i < 33; ++i) CHECK(o4[i] == 0.f);
+  });
+}
+
+TEST_CASE("Ant-v5: reset, deterministic centre, state completeness, time limit, stability") {
+  check_same_reset("Ant-v4", "Ant-v5");
+  check_deterministic_centre("Ant-v5");
+  check_state_completeness("Ant-v5");
+  check_state_completeness("Ant-v5", {"include_cfrc_ext_in_observation=0", "contact_cost_weight=0"});
+  check_time_limit("Ant-v5", 1000, {"terminate_when_unhealthy=0"});
+  auto task = make_task("Ant-v5");
+  EnvPool pool(task, {.n_env = 4, .n_threads = 2, .seed = 21});
+  pool.reset();
+  const auto acts = random_actions(task->info(), 4 * 1000, 5);
+  for (int t = 0; t < 1000; ++t) pool.step({acts.data() + static_cast<size_t>(t) * 32, 32});
+  CHECK(pool.unstable_count() == 0);
+}

@@ -347,3 +347,194 @@ TEST_CASE("Humanoid-v4: random actions run stably; episodes end at plausible tim
   CHECK(min_len >= 5);
   CHECK(max_len <= 200);
 }
+
+// ---- Humanoid-v5 (docs/tasks.md §6.1): world rows and free-joint actuator forces dropped (348), four
+// include flags, the contact cost restored, the healthy reward only while healthy, frame_skip a parameter
+
+namespace {
+
+struct HumanoidV5Run {
+  int steps = 0, unhealthy = 0;
+  bool terminated = false;
+  int nonzero_force = 0;      // non-zero cfrc_ext entries (bodies 1..13)
+  int contact_clipped = 0;    // steps whose contact cost hit contact_cost_range_high
+  double max_contact_cost = 0;
+};
+
+// step a v5 pool and a replica with the same actions and compare every output with the formulas of
+// docs/tasks.md §6.1, parameters read from the task; stops at the first termination
+HumanoidV5Run compare_v5_with_replica(const std::vector<std::string>& overrides, int n_steps, std::uint64_t seed,
+                                      double widen = 1.5) {
+  auto task = make_task("Humanoid-v5", overrides);
+  const TaskInfo& ti = task->info();
+  const ParamSet& p = task->params();
+  const bool exclude = p.flag("exclude_current_positions_from_observation");
+  const bool terminate = p.flag("terminate_when_unhealthy");
+  const double zlo = p.get("healthy_z_range_low"), zhi = p.get("healthy_z_range_high");
+  const double clo = p.get("contact_cost_range_low"), chi = p.get("contact_cost_range_high");
+  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = seed});
+  pool.reset();
+  Replica rep(*task);
+  rep.load(pool.save_slot(0));
+  const mjModel* m = rep.m;
+  const auto acts = random_actions(ti, n_steps, seed + 100, widen);
+  HumanoidV5Run run;
+  for (int t = 0; t < n_steps; ++t) {
+    const auto a = row(acts, t, ti.act_dim);
+    const double x_before = com_x(m, rep.d.get());
+    rep.step(a, /*rne_post=*/true);
+    const mjData* d = rep.d.get();
+    const double x_velocity = (com_x(m, d) - x_before) / ti.dt;
+    const bool healthy = zlo < d->qpos[2] && d->qpos[2] < zhi;
+    const double healthy_reward = healthy ? p.get("healthy_reward") : 0.0;
+    // the contact cost: weight x sum of squares of the raw cfrc_ext (all 14 rows), then clipped
+    double sq = 0;
+    for (int i = 0; i < 84; ++i) sq += d->cfrc_ext[i] * d->cfrc_ext[i];
+    const double contact_cost = std::min(chi, std::max(clo, p.get("contact_cost_weight") * sq));
+    run.contact_clipped += contact_cost == chi;
+    run.max_contact_cost = std::max(run.max_contact_cost, contact_cost);
+    const double expected = (p.get("forward_reward_weight") * x_velocity + healthy_reward) -
+                            (p.get("ctrl_cost_weight") * sumsq(a) + contact_cost);
+    const bool expect_terminated = terminate && !healthy;
+    const Batch& b = pool.step(a);
+    CAPTURE(t);
+    CHECK(b.reward[0] == static_cast<float>(expected));
+    CHECK(b.terminated[0] == expect_terminated);
+    CHECK(b.unstable[0] == 0);
+    const auto obs = expect_terminated ? b.final_obs_row(0) : b.obs_row(0);
+    REQUIRE(obs.size() == static_cast<size_t>(ti.obs_dim));
+    int k = 0;
+    for (int i = exclude ? 2 : 0; i < 24; ++i) CHECK(obs[k++] == static_cast<float>(d->qpos[i]));
+    for (int i = 0; i < 23; ++i) CHECK(obs[k++] == static_cast<float>(d->qvel[i]));
+    if (p.flag("include_cinert_in_observation"))
+      for (int i = 10; i < 140; ++i) CHECK(obs[k++] == static_cast<float>(d->cinert[i]));
+    if (p.flag("include_cvel_in_observation"))
+      for (int i = 6; i < 84; ++i) CHECK(obs[k++] == static_cast<float>(d->cvel[i]));
+    if (p.flag("include_qfrc_actuator_in_observation"))
+      for (int i = 6; i < 23; ++i) CHECK(obs[k++] == static_cast<float>(d->qfrc_actuator[i]));
+    if (p.flag("include_cfrc_ext_in_observation"))
+      for (int i = 6; i < 84; ++i) {
+        run.nonzero_force += d->cfrc_ext[i] != 0;
+        CHECK(obs[k++] == static_cast<float>(d->cfrc_ext[i]));  // unclipped
+      }
+    CHECK(k == ti.obs_dim);
+    run.steps += 1;
+    run.unhealthy += !healthy;
+    if (expect_terminated) {
+      run.terminated = true;
+      break;
+    }
+  }
+  return run;
+}
+
+}  // namespace
+
+TEST_CASE("Humanoid-v5: dimensions, parameters and model") {
+  auto task = make_task("Humanoid-v5");
+  auto v4 = make_task("Humanoid-v4");
+  const TaskInfo& ti = task->info();
+  CHECK(ti.id == "Humanoid-v5");
+  CHECK(ti.obs_dim == 348);
+  CHECK(ti.act_dim == 17);
+  CHECK(ti.max_episode_steps == 1000);
+  CHECK(ti.frame_skip == 5);
+  CHECK(ti.dt == v4->info().dt);
+  CHECK(make_task("Humanoid-v5", {"exclude_current_positions_from_observation=0"})->info().obs_dim == 350);
+  CHECK(make_task("Humanoid-v5", {"include_cinert_in_observation=0", "include_cvel_in_observation=0",
+                                  "include_qfrc_actuator_in_observation=0", "include_cfrc_ext_in_observation=0"})
+            ->info()
+            .obs_dim == 45);
+  CHECK(make_task("Humanoid-v5", {"include_cinert_in_observation=0"})->info().obs_dim == 348 - 130);
+  CHECK(make_task("Humanoid-v5", {"include_cvel_in_observation=0"})->info().obs_dim == 348 - 78);
+  CHECK(make_task("Humanoid-v5", {"include_qfrc_actuator_in_observation=0"})->info().obs_dim == 348 - 17);
+  CHECK(make_task("Humanoid-v5", {"include_cfrc_ext_in_observation=0"})->info().obs_dim == 348 - 78);
+  CHECK(make_task("Humanoid-v5", {"frame_skip=2"})->info().dt == doctest::Approx(0.006));
+  const ParamSet p = task_params("Humanoid-v5");
+  CHECK(p.get("frame_skip") == 5);
+  CHECK(p.get("forward_reward_weight") == 1.25);
+  CHECK(p.get("ctrl_cost_weight") == 0.1);
+  CHECK(p.get("contact_cost_weight") == 5e-7);
+  CHECK(std::isinf(p.get("contact_cost_range_low")));
+  CHECK(p.get("contact_cost_range_low") < 0);
+  CHECK(p.get("contact_cost_range_high") == 10.0);
+  CHECK(p.get("healthy_reward") == 5.0);
+  CHECK(p.get("terminate_when_unhealthy") == 1);
+  CHECK(p.get("healthy_z_range_low") == 1.0);
+  CHECK(p.get("healthy_z_range_high") == 2.0);
+  CHECK(p.get("reset_noise_scale") == 1e-2);
+  CHECK(p.get("exclude_current_positions_from_observation") == 1);
+  for (const char* flag : {"include_cinert_in_observation", "include_cvel_in_observation",
+                           "include_qfrc_actuator_in_observation", "include_cfrc_ext_in_observation"})
+    CHECK(p.get(flag) == 1);
+  CHECK(p.get("max_episode_steps") == 1000);
+  for (const auto& def : p.defs()) CHECK_FALSE(def.doc.empty());
+  CHECK_THROWS(make_task("Humanoid-v5", {"contact_cost_range_low=11"}));
+  check_same_model(v4->model(), task->model());
+}
+
+TEST_CASE("Humanoid-v5: reward, termination and observation equal a hand computation from mjData") {
+  SUBCASE("defaults: the fall terminates without the healthy reward; contact cost charged") {
+    const HumanoidV5Run r = compare_v5_with_replica({}, 300, 9);
+    CHECK(r.terminated);
+    CHECK(r.unhealthy == 1);
+    CHECK(r.nonzero_force > 0);
+    CHECK(r.max_contact_cost > 0);
+  }
+  SUBCASE("terminate_when_unhealthy=0, a low contact-cost clip that binds") {
+    const HumanoidV5Run r =
+        compare_v5_with_replica({"terminate_when_unhealthy=0", "contact_cost_range_high=1e-4"}, 150, 9);
+    CHECK_FALSE(r.terminated);
+    CHECK(r.steps == 150);
+    CHECK(r.unhealthy > 0);
+    CHECK(r.contact_clipped > 0);
+  }
+  SUBCASE("positions kept, blocks dropped, other weights") {
+    const HumanoidV5Run r = compare_v5_with_replica(
+        {"exclude_current_positions_from_observation=0", "include_cvel_in_observation=0",
+         "include_qfrc_actuator_in_observation=0", "forward_reward_weight=2", "ctrl_cost_weight=0.5",
+         "contact_cost_weight=1e-5", "healthy_reward=1", "healthy_z_range_low=0.8"},
+        100, 4);
+    CHECK(r.steps >= 10);
+  }
+  SUBCASE("no cfrc_ext observed or charged: contact_cost_weight = 0 leaves clip(0, low, high)") {
+    const HumanoidV5Run r = compare_v5_with_replica(
+        {"include_cfrc_ext_in_observation=0", "contact_cost_weight=0", "contact_cost_range_low=0.25"}, 60, 4);
+    CHECK(r.steps >= 10);
+    CHECK(r.max_contact_cost == 0.25);
+  }
+}
+
+TEST_CASE("Humanoid-v5: v4's physics; the observation is v4's without the world rows and free-joint forces") {
+  check_same_physics("Humanoid-v4", "Humanoid-v5", 150, {}, {}, [](const Batch& b4, const Batch& b5, int e) {
+    const auto o4 = b4.terminated[e] ? b4.final_obs_row(e) : b4.obs_row(e);
+    const auto o5 = b5.terminated[e] ? b5.final_obs_row(e) : b5.obs_row(e);
+    // v4: qpos 22, qvel 23 | cinert 140 | cvel 84 | qfrc_actuator 23 | cfrc_ext 84
+    // v5: qpos 22, qvel 23 | cinert 130 | cvel 78 | qfrc_actuator 17 | cfrc_ext 78
+    CHECK(std::ranges::equal(o4.subspan(0, 45), o5.subspan(0, 45)));
+    CHECK(std::ranges::equal(o4.subspan(55, 130), o5.subspan(45, 130)));
+    CHECK(std::ranges::equal(o4.subspan(191, 78), o5.subspan(175, 78)));
+    CHECK(std::ranges::equal(o4.subspan(275, 17), o5.subspan(253, 17)));
+    CHECK(std::ranges::equal(o4.subspan(298, 78), o5.subspan(270, 78)));
+  });
+}
+
+TEST_CASE("Humanoid-v5: reset, deterministic centre, state completeness, time limit, stability") {
+  check_same_reset("Humanoid-v4", "Humanoid-v5");
+  check_deterministic_centre("Humanoid-v5");
+  check_state_completeness("Humanoid-v5");
+  check_time_limit("Humanoid-v5", 1000, {"terminate_when_unhealthy=0"});
+  auto task = make_task("Humanoid-v5");
+  EnvPool pool(task, {.n_env = 4, .n_threads = 2, .seed = 21});
+  pool.reset();
+  Rng rng(5, StreamPurpose::kEnvSample, 0);
+  std::vector<float> a(static_cast<size_t>(4) * 17);
+  int terminated = 0;
+  for (int t = 0; t < 500; ++t) {
+    for (auto& v : a) v = static_cast<float>(rng.uniform(-0.4, 0.4));
+    const Batch& b = pool.step(a);
+    for (int e = 0; e < 4; ++e) terminated += b.terminated[e];
+  }
+  CHECK(terminated > 0);
+  CHECK(pool.unstable_count() == 0);
+}
