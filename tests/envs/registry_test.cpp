@@ -1,8 +1,11 @@
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <set>
 #include <string>
+#include <vector>
 
+#include "engine/env_pool.hpp"
 #include "engine/error.hpp"
 #include "envs/registry.hpp"
 
@@ -29,4 +32,50 @@ TEST_CASE("unknown ids and parameters are rejected with what is valid") {
                        Error);
   CHECK_THROWS_WITH_AS(make_task("HalfCheetah-v4", {"ctrl_cost_weight=-1"}), doctest::Contains("out of range"), Error);
   CHECK(make_task("HalfCheetah-v4", {"max_episode_steps=7"})->info().max_episode_steps == 7);
+}
+
+TEST_CASE("the v5 tasks: registered after v4's with v4's time limits and thresholds; thread-count independent") {
+  const auto& tasks = task_registry();
+  const auto index = [&](std::string_view id) {
+    for (size_t i = 0; i < tasks.size(); ++i)
+      if (tasks[i].id == id) return static_cast<int>(i);
+    return -1;
+  };
+  const char* names[] = {"HalfCheetah", "Hopper",   "Walker2d", "Ant",     "Humanoid",
+                         "InvertedPendulum", "InvertedDoublePendulum", "Reacher", "Swimmer", "Pusher"};
+  for (const char* name : names) {
+    const std::string v4 = std::string(name) + "-v4", v5 = std::string(name) + "-v5";
+    CAPTURE(v5);
+    REQUIRE(index(v5) >= 0);
+    CHECK(index(v5) > index("Pusher-v4"));  // every v5 entry after every v4 one
+    const TaskEntry& e4 = find_task(v4);
+    const TaskEntry& e5 = find_task(v5);
+    CHECK(e5.defaults().get("max_episode_steps") == e4.defaults().get("max_episode_steps"));
+    CHECK((std::isnan(e5.reward_threshold) ? std::isnan(e4.reward_threshold) : e5.reward_threshold == e4.reward_threshold));
+    CHECK(e5.references.size() == e4.references.size());
+    CHECK(e5.defaults().has("frame_skip"));
+    CHECK_FALSE(e4.defaults().has("frame_skip"));
+    // the same batches with 1 and 2 threads
+    auto task = make_task(v5, {"max_episode_steps=9"});
+    const TaskInfo& ti = task->info();
+    EnvPool p1(task, {.n_env = 4, .n_threads = 1, .seed = 2}), p2(task, {.n_env = 4, .n_threads = 2, .seed = 2});
+    p1.reset();
+    p2.reset();
+    Rng rng(3, StreamPurpose::kEnvSample, 0);
+    std::vector<float> a(static_cast<size_t>(4) * ti.act_dim);
+    for (int t = 0; t < 20; ++t) {
+      for (size_t k = 0; k < a.size(); ++k) a[k] = static_cast<float>(rng.uniform(ti.act_low[k % ti.act_dim], ti.act_high[k % ti.act_dim]));
+      const Batch& b1 = p1.step(a);
+      const Batch& b2 = p2.step(a);
+      CHECK(b1.obs == b2.obs);
+      CHECK(b1.reward == b2.reward);
+      CHECK(b1.terminated == b2.terminated);
+      CHECK(b1.final_obs == b2.final_obs);
+    }
+  }
+  CHECK(find_task("Reacher-v5").reward_threshold == -3.75);
+  CHECK(std::isnan(find_task("Walker2d-v5").reward_threshold));
+  CHECK(std::isnan(find_task("Humanoid-v5").reward_threshold));
+  CHECK(find_task("Pusher-v5").reward_threshold == 0.0);
+  CHECK(find_task("Ant-v5").reward_threshold == 6000.0);
 }

@@ -1,0 +1,43 @@
+// Zero heap allocation in EnvPool::step for every v5 task (docs/tasks.md §1.8), resets included: the
+// v5 code paths (contact costs, the post-step distances, the observation blocks) allocate nothing.
+#include <doctest/doctest.h>
+
+#include <string>
+#include <vector>
+
+#include "engine/env_pool.hpp"
+#include "envs/registry.hpp"
+
+#include "support/counting_malloc.hpp"
+
+using curio::test::g_allocations;
+using curio::test::g_counting;
+
+using namespace curio;
+
+TEST_CASE("EnvPool::step allocates nothing for the v5 tasks") {
+  // the counter itself works
+  g_allocations = 0;
+  g_counting = true;
+  std::vector<int>* probe = new std::vector<int>(10);
+  g_counting = false;
+  delete probe;
+  REQUIRE(g_allocations.load() >= 1);
+  for (const auto& e : task_registry()) {
+    const std::string id(e.id);
+    if (!id.ends_with("-v5")) continue;
+    CAPTURE(id);
+    auto task = make_task(id, {"max_episode_steps=7"});  // resets happen inside the counted window
+    const TaskInfo& ti = task->info();
+    EnvPool pool(task, {.n_env = 4, .n_threads = 2, .seed = 1});
+    std::vector<float> a(static_cast<size_t>(4) * ti.act_dim);
+    for (size_t k = 0; k < a.size(); ++k) a[k] = (k % 2 ? 0.7f : -0.7f) * ti.act_high[k % ti.act_dim];
+    pool.reset();
+    for (int i = 0; i < 5; ++i) pool.step(a);  // warm-up: TBB worker start-up
+    g_allocations = 0;
+    g_counting = true;
+    for (int i = 0; i < 40; ++i) pool.step(a);
+    g_counting = false;
+    CHECK(g_allocations.load() == 0);
+  }
+}
