@@ -86,7 +86,8 @@ class Ant final : public MjTask {
     for (int i = exclude_xy_ ? 2 : 0; i < m->nq; ++i) obs[k++] = static_cast<float>(d->qpos[i]);
     for (int i = 0; i < m->nv; ++i) obs[k++] = static_cast<float>(d->qvel[i]);
     if (observe_forces_)
-      for (int i = 6 * first_force_row_; i < 6 * m->nbody; ++i) obs[k++] = static_cast<float>(clip_force(d->cfrc_ext[i]));
+      for (int i = 6 * first_force_row_; i < 6 * m->nbody; ++i)
+        obs[k++] = static_cast<float>(clip_force(d->cfrc_ext[i]));
   }
 
  protected:

@@ -35,8 +35,8 @@ inline int frame_skip_of(const ParamSet& p, int v4_value) {
 // `xml` with each edit's `from` text replaced by its `to` text; every `from` must occur exactly
 // once, so an edit that no longer matches the v4 file fails loudly instead of silently deriving
 // the v4 model (`what` names the derived model in the error)
-inline std::string edit_xml(std::string_view xml, const std::vector<std::pair<std::string_view, std::string_view>>& edits,
-                            std::string_view what) {
+using XmlEdit = std::pair<std::string_view, std::string_view>;  // (from, to)
+inline std::string edit_xml(std::string_view xml, const std::vector<XmlEdit>& edits, std::string_view what) {
   std::string out(xml);
   for (const auto& [from, to] : edits) {
     const auto at = out.find(from);

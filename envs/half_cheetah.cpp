@@ -68,7 +68,11 @@ static ParamSet half_cheetah_param_set(GymVersion v) {
 
 ParamSet half_cheetah_params() { return half_cheetah_param_set(GymVersion::kV4); }
 ParamSet half_cheetah_v5_params() { return half_cheetah_param_set(GymVersion::kV5); }
-std::shared_ptr<const Task> make_half_cheetah(const ParamSet& p) { return std::make_shared<HalfCheetah>(p, GymVersion::kV4); }
-std::shared_ptr<const Task> make_half_cheetah_v5(const ParamSet& p) { return std::make_shared<HalfCheetah>(p, GymVersion::kV5); }
+std::shared_ptr<const Task> make_half_cheetah(const ParamSet& p) {
+  return std::make_shared<HalfCheetah>(p, GymVersion::kV4);
+}
+std::shared_ptr<const Task> make_half_cheetah_v5(const ParamSet& p) {
+  return std::make_shared<HalfCheetah>(p, GymVersion::kV5);
+}
 
 }  // namespace curio

@@ -27,8 +27,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 class Hopper final : public MjTask {
  public:
   Hopper(const ParamSet& p, GymVersion v)
-      : MjTask(gym_id("Hopper", v), assets::hopper_xml(), p.flag("exclude_current_positions_from_observation") ? 11 : 12,
-               frame_skip_of(p, 4), static_cast<int>(p.get("max_episode_steps")), /*rne_post_constraint=*/false) {
+      : MjTask(gym_id("Hopper", v), assets::hopper_xml(),
+               p.flag("exclude_current_positions_from_observation") ? 11 : 12, frame_skip_of(p, 4),
+               static_cast<int>(p.get("max_episode_steps")), /*rne_post_constraint=*/false) {
     params_ = p;
     bonus_when_terminal_ = v == GymVersion::kV4;
     forward_weight_ = p.get("forward_reward_weight");

@@ -204,6 +204,8 @@ static ParamSet humanoid_param_set(GymVersion v) {
 ParamSet humanoid_params() { return humanoid_param_set(GymVersion::kV4); }
 ParamSet humanoid_v5_params() { return humanoid_param_set(GymVersion::kV5); }
 std::shared_ptr<const Task> make_humanoid(const ParamSet& p) { return std::make_shared<Humanoid>(p, GymVersion::kV4); }
-std::shared_ptr<const Task> make_humanoid_v5(const ParamSet& p) { return std::make_shared<Humanoid>(p, GymVersion::kV5); }
+std::shared_ptr<const Task> make_humanoid_v5(const ParamSet& p) {
+  return std::make_shared<Humanoid>(p, GymVersion::kV5);
+}
 
 }  // namespace curio

@@ -78,7 +78,8 @@ static ParamSet inverted_double_pendulum_param_set(GymVersion v) {
   const bool v5 = v == GymVersion::kV5;
   std::vector<ParamDef> defs = {
       {"healthy_reward", 10.0, -1e6, 1e6,
-       v5 ? "alive bonus paid every step but the terminal one (v5)" : "alive bonus paid every step (the terminal step included, v4)"},
+       v5 ? "alive bonus paid every step but the terminal one (v5)"
+          : "alive bonus paid every step (the terminal step included, v4)"},
       {"min_tip_height", 1.0, -1e6, 1e6, "terminated when the tip's world z is <= this"},
       {"reset_noise_scale", 0.1, 0.0, 10.0, "qpos += U[-s, s], qvel += s N(0,1); 0 starts at qpos0 / qvel0"},
       {"max_episode_steps", 1000, 1, 1e9, "time limit in env steps (sets truncated)", ParamKind::kInteger},

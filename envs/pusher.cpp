@@ -113,9 +113,11 @@ static ParamSet pusher_param_set(GymVersion v) {
   const bool v5 = v == GymVersion::kV5;
   std::vector<ParamDef> defs = {
       {"reward_near_weight", 0.5, -1e6, 1e6,
-       v5 ? "weight of the post-step object-tips_arm distance penalty" : "weight of the pre-step object-tips_arm distance penalty"},
+       v5 ? "weight of the post-step object-tips_arm distance penalty"
+          : "weight of the pre-step object-tips_arm distance penalty"},
       {"reward_dist_weight", 1.0, -1e6, 1e6,
-       v5 ? "weight of the post-step object-goal distance penalty" : "weight of the pre-step object-goal distance penalty"},
+       v5 ? "weight of the post-step object-goal distance penalty"
+          : "weight of the pre-step object-goal distance penalty"},
       {"reward_control_weight", 0.1, 0.0, 1e6, "weight of the control cost sum(a^2) on the raw action"},
       {"reset_noise_scale", 0.005, 0.0, 10.0, "arm qvel = U[-s, s] at reset (Gymnasium's fixed 0.005); 0 starts at qpos0 / qvel0 (no object offset)"},
       {"max_episode_steps", 100, 1, 1e9, "time limit in env steps (sets truncated)", ParamKind::kInteger},

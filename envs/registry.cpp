@@ -39,7 +39,8 @@ const std::vector<TaskEntry>& task_registry() {
   // both versions alike: v3 is no closer to v4 than to v5.
   static const std::vector<TaskEntry> entries = [] {
     constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
-    const auto half_cheetah = tianshou({6515, 514}, {9059, 1051}, {12122, 1006}, {5336, 376}, {7546, 717}, {10127, 692});
+    const auto half_cheetah =
+        tianshou({6515, 514}, {9059, 1051}, {12122, 1006}, {5336, 376}, {7546, 717}, {10127, 692});
     const auto hopper = tianshou({2613, 991}, {3388, 115}, {3532, 43}, {597, 288}, {1583, 639}, {3133, 772});
     const auto walker2d = tianshou({1305, 795}, {3387, 1182}, {4961, 327}, {483, 174}, {1663, 445}, {3842, 543});
     const auto ant = tianshou({1020, 450}, {3561, 780}, {5714, 369}, {828, 224}, {2836, 523}, {4911, 918});

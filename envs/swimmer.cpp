@@ -17,8 +17,9 @@ namespace {
 class Swimmer final : public MjTask {
  public:
   Swimmer(const ParamSet& p, GymVersion v)
-      : MjTask(gym_id("Swimmer", v), assets::swimmer_xml(), p.flag("exclude_current_positions_from_observation") ? 8 : 10,
-               frame_skip_of(p, 4), static_cast<int>(p.get("max_episode_steps")), /*rne_post_constraint=*/false) {
+      : MjTask(gym_id("Swimmer", v), assets::swimmer_xml(),
+               p.flag("exclude_current_positions_from_observation") ? 8 : 10, frame_skip_of(p, 4),
+               static_cast<int>(p.get("max_episode_steps")), /*rne_post_constraint=*/false) {
     params_ = p;
     forward_weight_ = p.get("forward_reward_weight");
     ctrl_weight_ = p.get("ctrl_cost_weight");

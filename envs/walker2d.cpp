@@ -36,8 +36,9 @@ std::string walker2d_xml_for(GymVersion v) {
 class Walker2d final : public MjTask {
  public:
   Walker2d(const ParamSet& p, GymVersion v)
-      : MjTask(gym_id("Walker2d", v), walker2d_xml_for(v), p.flag("exclude_current_positions_from_observation") ? 17 : 18,
-               frame_skip_of(p, 4), static_cast<int>(p.get("max_episode_steps")), /*rne_post_constraint=*/false) {
+      : MjTask(gym_id("Walker2d", v), walker2d_xml_for(v),
+               p.flag("exclude_current_positions_from_observation") ? 17 : 18, frame_skip_of(p, 4),
+               static_cast<int>(p.get("max_episode_steps")), /*rne_post_constraint=*/false) {
     params_ = p;
     bonus_when_terminal_ = v == GymVersion::kV4;
     forward_weight_ = p.get("forward_reward_weight");
@@ -113,6 +114,8 @@ static ParamSet walker2d_param_set(GymVersion v) {
 ParamSet walker2d_params() { return walker2d_param_set(GymVersion::kV4); }
 ParamSet walker2d_v5_params() { return walker2d_param_set(GymVersion::kV5); }
 std::shared_ptr<const Task> make_walker2d(const ParamSet& p) { return std::make_shared<Walker2d>(p, GymVersion::kV4); }
-std::shared_ptr<const Task> make_walker2d_v5(const ParamSet& p) { return std::make_shared<Walker2d>(p, GymVersion::kV5); }
+std::shared_ptr<const Task> make_walker2d_v5(const ParamSet& p) {
+  return std::make_shared<Walker2d>(p, GymVersion::kV5);
+}
 
 }  // namespace curio

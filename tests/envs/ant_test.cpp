@@ -508,15 +508,15 @@ TEST_CASE("Ant-v5: reward, termination and observation equal a hand computation 
     CHECK(r.steps < 200);
   }
   SUBCASE("terminate_when_unhealthy=0: no termination, no healthy reward while unhealthy") {
-    const AntRun r =
-        compare_v5_with_replica({"healthy_z_range_low=0.7", "reset_noise_scale=0", "terminate_when_unhealthy=0"}, 200, 3);
+    const AntRun r = compare_v5_with_replica(
+        {"healthy_z_range_low=0.7", "reset_noise_scale=0", "terminate_when_unhealthy=0"}, 200, 3);
     CHECK_FALSE(r.terminated);
     CHECK(r.steps == 200);
     CHECK(r.unhealthy > 0);
   }
 }
 
-TEST_CASE("Ant-v5: v4's physics; with the contact terms off, v4's observations and rewards but for the terminal bonus") {
+TEST_CASE("Ant-v5: v4's physics; the contact terms off, v4's observations and rewards but the terminal bonus") {
   // the defaults (contact forces read every step) against v4's defaults (never read): same physics
   check_same_physics("Ant-v4", "Ant-v5", 150);
   // v5 without the cfrc_ext observation and cost is v4's default task but for the terminal step

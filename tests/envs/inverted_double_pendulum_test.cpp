@@ -237,19 +237,20 @@ TEST_CASE("InvertedDoublePendulum-v5: reward, termination and observation equal 
 }
 
 TEST_CASE("InvertedDoublePendulum-v5: physics and the first 9 observation entries equal v4's") {
-  const int terminations = check_same_physics(
-      "InvertedDoublePendulum-v4", "InvertedDoublePendulum-v5", 300, {}, {}, [](const Batch& b4, const Batch& b5, int e) {
-        // v5's observation is v4's without entries 9, 10 (the hinges' constraint forces, always 0)
-        const auto o4 = b4.terminated[e] ? b4.final_obs_row(e) : b4.obs_row(e);
-        const auto o5 = b5.terminated[e] ? b5.final_obs_row(e) : b5.obs_row(e);
-        CHECK(std::ranges::equal(o4.first(9), o5));
-        CHECK(o4[9] == 0.f);
-        CHECK(o4[10] == 0.f);
-        if (b4.terminated[e])
-          CHECK(b5.reward[e] == doctest::Approx(b4.reward[e] - 10.0).epsilon(1e-6));
-        else
-          CHECK(b4.reward[e] == b5.reward[e]);
-      });
+  const auto compare = [](const Batch& b4, const Batch& b5, int e) {
+    // v5's observation is v4's without entries 9, 10 (the hinges' constraint forces, always 0)
+    const auto o4 = b4.terminated[e] ? b4.final_obs_row(e) : b4.obs_row(e);
+    const auto o5 = b5.terminated[e] ? b5.final_obs_row(e) : b5.obs_row(e);
+    CHECK(std::ranges::equal(o4.first(9), o5));
+    CHECK(o4[9] == 0.f);
+    CHECK(o4[10] == 0.f);
+    if (b4.terminated[e])
+      CHECK(b5.reward[e] == doctest::Approx(b4.reward[e] - 10.0).epsilon(1e-6));
+    else
+      CHECK(b4.reward[e] == b5.reward[e]);
+  };
+  const int terminations =
+      check_same_physics("InvertedDoublePendulum-v4", "InvertedDoublePendulum-v5", 300, {}, {}, compare);
   CHECK(terminations >= 2);
 }
 

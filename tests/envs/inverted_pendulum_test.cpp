@@ -180,12 +180,12 @@ TEST_CASE("InvertedPendulum-v5: reward, termination and observation equal a hand
   }
   CHECK(terminated_seen);
   // v4's physics and observations on the same actions; the rewards differ on terminal steps only
-  const int terminations =
-      check_same_physics("InvertedPendulum-v4", "InvertedPendulum-v5", 300, {}, {}, [](const Batch& b4, const Batch& b5, int e) {
-        CHECK(std::ranges::equal(b4.obs_row(e), b5.obs_row(e)));
-        CHECK(b4.reward[e] == 1.f);
-        CHECK(b5.reward[e] == (b4.terminated[e] ? 0.f : 1.f));
-      });
+  const auto compare = [](const Batch& b4, const Batch& b5, int e) {
+    CHECK(std::ranges::equal(b4.obs_row(e), b5.obs_row(e)));
+    CHECK(b4.reward[e] == 1.f);
+    CHECK(b5.reward[e] == (b4.terminated[e] ? 0.f : 1.f));
+  };
+  const int terminations = check_same_physics("InvertedPendulum-v4", "InvertedPendulum-v5", 300, {}, {}, compare);
   CHECK(terminations >= 2);
 }
 

@@ -51,7 +51,10 @@ TEST_CASE("the v5 tasks: registered after v4's with v4's time limits and thresho
     const TaskEntry& e4 = find_task(v4);
     const TaskEntry& e5 = find_task(v5);
     CHECK(e5.defaults().get("max_episode_steps") == e4.defaults().get("max_episode_steps"));
-    CHECK((std::isnan(e5.reward_threshold) ? std::isnan(e4.reward_threshold) : e5.reward_threshold == e4.reward_threshold));
+    if (std::isnan(e4.reward_threshold))
+      CHECK(std::isnan(e5.reward_threshold));
+    else
+      CHECK(e5.reward_threshold == e4.reward_threshold);
     CHECK(e5.references.size() == e4.references.size());
     CHECK(e5.defaults().has("frame_skip"));
     CHECK_FALSE(e4.defaults().has("frame_skip"));
@@ -64,7 +67,10 @@ TEST_CASE("the v5 tasks: registered after v4's with v4's time limits and thresho
     Rng rng(3, StreamPurpose::kEnvSample, 0);
     std::vector<float> a(static_cast<size_t>(4) * ti.act_dim);
     for (int t = 0; t < 20; ++t) {
-      for (size_t k = 0; k < a.size(); ++k) a[k] = static_cast<float>(rng.uniform(ti.act_low[k % ti.act_dim], ti.act_high[k % ti.act_dim]));
+      for (size_t k = 0; k < a.size(); ++k) {
+        const size_t j = k % static_cast<size_t>(ti.act_dim);
+        a[k] = static_cast<float>(rng.uniform(ti.act_low[j], ti.act_high[j]));
+      }
       const Batch& b1 = p1.step(a);
       const Batch& b2 = p2.step(a);
       CHECK(b1.obs == b2.obs);

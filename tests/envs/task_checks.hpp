@@ -172,7 +172,8 @@ inline void check_same_model(const mjModel* a, const mjModel* b, bool friction =
 
 // the v5 task resets as its v4 task does: for the same seed every env starts from the same qpos and
 // qvel, and its reset stream has made the same draws
-inline void check_same_reset(const std::string& v4, const std::string& v5, const std::vector<std::string>& v4_overrides = {},
+inline void check_same_reset(const std::string& v4, const std::string& v5,
+                             const std::vector<std::string>& v4_overrides = {},
                              const std::vector<std::string>& v5_overrides = {}) {
   CAPTURE(v5);
   auto t4 = make_task(v4, v4_overrides), t5 = make_task(v5, v5_overrides);
