@@ -69,7 +69,10 @@ enum class Leash { kClosed, kSample, kActionGaussian };
 std::vector<ConfigKey> cae_keys(std::vector<ConfigKey> keys, bool with_kl) {
   for (ConfigKey& k : intrinsic_keys()) keys.push_back(std::move(k));
   keys.push_back(config_real("cae.eta", 0.5, 0.0, 1.0, "CAE: probability that an action comes from the explorer pi_phi (else the target pi_theta)"));
-  keys.push_back(config_real("cae.beta", 1.0, 1e-6, 1e6, "CAE: the leash (1/beta) KL(pi_phi || pi_theta); larger beta = weaker leash"));
+  // beta = 10, not the method sheet's 1: the closed-form KL costs d^2 / (2 sigma_theta^2) for a mean
+  // shift d, and a converged target's sigma_theta is small (MountainCar: ~0.09), so beta = 1 pinned
+  // the explorer to the target (studies/mountaincar-cae-defaults.toml; docs/method.md §7)
+  keys.push_back(config_real("cae.beta", 10.0, 1e-6, 1e6, "CAE: the leash (1/beta) KL(pi_phi || pi_theta); larger beta = weaker leash"));
   keys.push_back(config_real("cae.reward_decay", 0.99, 0.0, 1.0,
                              "CAE: weight of z's statistics so far at each mini-batch: 0.99 = about the last 100 batches, so z~ "
                              "stays at the unit scale the leash's beta is meant against; 1 = every batch alike (z~ fades)"));
