@@ -85,10 +85,10 @@ class Pusher final : public MjTask {
 
   StepOutcome reward(const mjData* d, const std::array<double, kCarryDim>& before, const float* raw) const override {
     // v4: the norms carried from before the step; v5: those this step left (recorded the same way)
-    std::array<double, kCarryDim> after;
+    std::array<double, kCarryDim> after{};
     if (post_step_) record_carry(d, after);
-    const std::array<double, kCarryDim>& n = post_step_ ? after : before;
-    const double r = -dist_weight_ * n[1] - ctrl_weight_ * sum_sq(raw, info_.act_dim) - near_weight_ * n[0];
+    const std::array<double, kCarryDim>& norms = post_step_ ? after : before;
+    const double r = -dist_weight_ * norms[1] - ctrl_weight_ * sum_sq(raw, info_.act_dim) - near_weight_ * norms[0];
     return {r, false};
   }
 

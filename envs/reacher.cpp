@@ -75,10 +75,10 @@ class Reacher final : public MjTask {
 
   StepOutcome reward(const mjData* d, const std::array<double, kCarryDim>& before, const float* raw) const override {
     // v4: the vector carried from before the step; v5: the one this step left (recorded the same way)
-    std::array<double, kCarryDim> after;
+    std::array<double, kCarryDim> after{};
     if (post_step_) record_carry(d, after);
-    const std::array<double, kCarryDim>& v = post_step_ ? after : before;
-    const double dist = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    const std::array<double, kCarryDim>& vec = post_step_ ? after : before;
+    const double dist = std::sqrt(vec[0] * vec[0] + vec[1] * vec[1] + vec[2] * vec[2]);
     return {-dist_weight_ * dist - ctrl_weight_ * sum_sq(raw, info_.act_dim), false};
   }
 
