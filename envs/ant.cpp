@@ -64,6 +64,7 @@ class Ant final : public MjTask {
     first_force_row_ = v5 ? 1 : 0;
     charge_contacts_ = ant_charges_contacts(p, v);
     bonus_when_terminal_ = !v5;
+    zero_forces_at_reset_ = v5;
     contact_weight_ = p.get("contact_cost_weight");
     healthy_reward_ = p.get("healthy_reward");
     terminate_ = p.flag("terminate_when_unhealthy");
@@ -85,9 +86,12 @@ class Ant final : public MjTask {
     int k = 0;
     for (int i = exclude_xy_ ? 2 : 0; i < m->nq; ++i) obs[k++] = static_cast<float>(d->qpos[i]);
     for (int i = 0; i < m->nv; ++i) obs[k++] = static_cast<float>(d->qvel[i]);
-    if (observe_forces_)
+    if (observe_forces_) {
+      // v5's reset observation has zero contact forces, as Gymnasium's (at_reset)
+      const bool zero = zero_forces_at_reset_ && at_reset(d);
       for (int i = 6 * first_force_row_; i < 6 * m->nbody; ++i)
-        obs[k++] = static_cast<float>(clip_force(d->cfrc_ext[i]));
+        obs[k++] = zero ? 0.f : static_cast<float>(clip_force(d->cfrc_ext[i]));
+    }
   }
 
  protected:
@@ -139,6 +143,7 @@ class Ant final : public MjTask {
   double forward_weight_, ctrl_weight_, contact_weight_, healthy_reward_, z_low_, z_high_, force_low_, force_high_;
   bool observe_forces_, charge_contacts_, terminate_, exclude_xy_;
   bool bonus_when_terminal_;  // v4: the bonus is paid on the terminal unhealthy step too
+  bool zero_forces_at_reset_;  // v5: the reset observation's contact forces are 0 (v4: the last step's)
   int first_force_row_;       // first cfrc_ext row observed: v4 0 (the world too), v5 1
   int main_body_ = -1;        // the body whose xpos gives the velocity (v4: the torso)
 };

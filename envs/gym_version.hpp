@@ -3,6 +3,8 @@
 // differences expressed once, in the same file: the task class takes a GymVersion, its parameter
 // table adds the v5 parameters, and a v5 model that differs from the v4 one (Walker2d, Pusher) is
 // derived from curio's v4 MJCF text by named edits. What every v5 task shares is here.
+#include <mujoco/mujoco.h>
+
 #include <string>
 #include <string_view>
 #include <utility>
@@ -31,6 +33,13 @@ inline void add_frame_skip_param(std::vector<ParamDef>& defs, int v4_value) {
 inline int frame_skip_of(const ParamSet& p, int v4_value) {
   return p.has("frame_skip") ? static_cast<int>(p.get("frame_skip")) : v4_value;
 }
+
+// whether d holds a state right after a reset. Gymnasium's reset clears all of mjData
+// (mj_resetData) and its mj_forward does not compute cfrc_ext, so its reset observation shows zero
+// contact forces; curio's reset (mj_reset_state) leaves the previous episode's last cfrc_ext in
+// place. Only a reset state has time 0 (every step advances it), so the v5 tasks that observe
+// cfrc_ext (Ant, Humanoid) observe 0 there (docs/tasks.md §1.8).
+inline bool at_reset(const mjData* d) { return d->time == 0.0; }
 
 // `xml` with each edit's `from` text replaced by its `to` text; every `from` must occur exactly
 // once, so an edit that no longer matches the v4 file fails loudly instead of silently deriving

@@ -74,6 +74,7 @@ class Humanoid final : public MjTask {
     params_ = p;
     bonus_when_terminal_ = v == GymVersion::kV4;
     charge_contacts_ = v == GymVersion::kV5;
+    zero_forces_at_reset_ = v == GymVersion::kV5;
     if (charge_contacts_) {
       contact_weight_ = p.get("contact_cost_weight");
       contact_low_ = p.get("contact_cost_range_low");
@@ -107,8 +108,11 @@ class Humanoid final : public MjTask {
       for (int i = 6 * row; i < 6 * m->nbody; ++i) obs[k++] = static_cast<float>(d->cvel[i]);
     if (blocks_.qfrc_actuator)
       for (int i = blocks_.first_dof; i < m->nv; ++i) obs[k++] = static_cast<float>(d->qfrc_actuator[i]);
-    if (blocks_.cfrc_ext)
-      for (int i = 6 * row; i < 6 * m->nbody; ++i) obs[k++] = static_cast<float>(d->cfrc_ext[i]);
+    if (blocks_.cfrc_ext) {
+      // v5's reset observation has zero contact forces, as Gymnasium's (at_reset)
+      const bool zero = zero_forces_at_reset_ && at_reset(d);
+      for (int i = 6 * row; i < 6 * m->nbody; ++i) obs[k++] = zero ? 0.f : static_cast<float>(d->cfrc_ext[i]);
+    }
   }
 
  protected:
@@ -160,6 +164,7 @@ class Humanoid final : public MjTask {
   HumanoidBlocks blocks_;
   bool bonus_when_terminal_;  // v4: the bonus is paid on the terminal unhealthy step too
   bool charge_contacts_;      // v5: the contact cost is part of the reward
+  bool zero_forces_at_reset_;  // v5: the reset observation's cfrc_ext is 0 (v4: the last step's)
   double contact_weight_ = 0, contact_low_ = 0, contact_high_ = 0;
 };
 

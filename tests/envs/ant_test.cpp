@@ -557,3 +557,37 @@ TEST_CASE("Ant-v5: reset, deterministic centre, state completeness, time limit, 
   for (int t = 0; t < 1000; ++t) pool.step({acts.data() + static_cast<size_t>(t) * 32, 32});
   CHECK(pool.unstable_count() == 0);
 }
+
+TEST_CASE("Ant-v5: the reset observation shows zero contact forces, after an auto-reset too") {
+  // Gymnasium's reset clears mjData and does not compute cfrc_ext; curio's keeps the last step's
+  // cfrc_ext in mjData, which v5 must not observe (v4's observation keeps showing it)
+  for (const char* id : {"Ant-v4", "Ant-v5"}) {
+    CAPTURE(id);
+    const bool v5 = std::string(id) == "Ant-v5";
+    auto task = make_task(id, {"max_episode_steps=20", "terminate_when_unhealthy=0",
+                               v5 ? "include_cfrc_ext_in_observation=1" : "use_contact_forces=1"});
+    const TaskInfo& ti = task->info();
+    EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 4});
+    const auto contacts = [&](std::span<const float> obs) {
+      int nonzero = 0;
+      for (int i = 27; i < ti.obs_dim; ++i) nonzero += obs[i] != 0.f;
+      return nonzero;
+    };
+    CHECK(contacts(pool.reset().obs_row(0)) == 0);
+    const auto acts = random_actions(ti, 200, 8);
+    const size_t first = static_cast<size_t>(27);  // the contact block
+    int ends_in_contact = 0;
+    for (int t = 0; t < 200; ++t) {
+      const Batch& b = pool.step(row(acts, t, ti.act_dim));
+      if (!b.done(0)) continue;
+      REQUIRE(b.truncated[0] == 1);
+      ends_in_contact += contacts(b.final_obs_row(0)) > 0;
+      const auto reset_obs = b.obs_row(0), final_obs = b.final_obs_row(0);
+      if (v5)
+        CHECK(contacts(reset_obs) == 0);
+      else  // v4: the previous episode's last contact forces
+        CHECK(std::ranges::equal(reset_obs.subspan(first), final_obs.subspan(first)));
+    }
+    CHECK(ends_in_contact > 0);
+  }
+}

@@ -538,3 +538,36 @@ TEST_CASE("Humanoid-v5: reset, deterministic centre, state completeness, time li
   CHECK(terminated > 0);
   CHECK(pool.unstable_count() == 0);
 }
+
+TEST_CASE("Humanoid-v5: the reset observation shows zero contact forces, after an auto-reset too") {
+  // Gymnasium's reset clears mjData and does not compute cfrc_ext; curio's keeps the last step's
+  // cfrc_ext in mjData, which v5 must not observe (v4's observation keeps showing it)
+  for (const char* id : {"Humanoid-v4", "Humanoid-v5"}) {
+    CAPTURE(id);
+    const bool v5 = std::string(id) == "Humanoid-v5";
+    auto task = make_task(id, {"max_episode_steps=20", "terminate_when_unhealthy=0"});
+    const TaskInfo& ti = task->info();
+    EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 4});
+    const auto contacts = [&](std::span<const float> obs) {
+      int nonzero = 0;
+      for (int i = ti.obs_dim - (v5 ? 78 : 84); i < ti.obs_dim; ++i) nonzero += obs[i] != 0.f;
+      return nonzero;
+    };
+    CHECK(contacts(pool.reset().obs_row(0)) == 0);
+    const auto acts = random_actions(ti, 200, 8);
+    const size_t first = static_cast<size_t>(ti.obs_dim - 84);  // the contact block
+    int ends_in_contact = 0;
+    for (int t = 0; t < 200; ++t) {
+      const Batch& b = pool.step(row(acts, t, ti.act_dim));
+      if (!b.done(0)) continue;
+      REQUIRE(b.truncated[0] == 1);
+      ends_in_contact += contacts(b.final_obs_row(0)) > 0;
+      const auto reset_obs = b.obs_row(0), final_obs = b.final_obs_row(0);
+      if (v5)
+        CHECK(contacts(reset_obs) == 0);
+      else  // v4: the previous episode's last contact forces
+        CHECK(std::ranges::equal(reset_obs.subspan(first), final_obs.subspan(first)));
+    }
+    CHECK(ends_in_contact > 0);
+  }
+}
