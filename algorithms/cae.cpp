@@ -24,12 +24,14 @@
 //
 // Implementation details:
 //  1. The explorer is a SAC kernel state (nn::sac_update) trained on the reward
-//     r_eff = z~ - gamma (1 - d) (1/beta) KL(s'): the leash's bootstrapped part depends on s'
-//     only, so folding it into the reward gives exactly the critic target above. In the sample
-//     forms KL(s') is estimated at a sample of pi_phi(.|s') drawn from a stream of its own (seed,
-//     kLearner, 8): an unbiased estimate, independent of the kernel's a'. The actor's KL term enters through the
+//     r_eff = z~ - gamma (1 - d) (1/beta) KL(s'), folded in by the kernel's reward_hook at its own
+//     sample a' ~ pi_phi(.|s') (so the sample forms use exactly the critic target above, and no
+//     extra pass of the explorer's actor is needed). The actor's KL term enters through the
 //     kernel's actor_extra hook (its gradient into the explorer's head, per shard).
-//  2. pi_theta in the leash is the target policy after this update's own step (no gradient).
+//  2. pi_theta in the leash is the target policy at the start of this update (no gradient): for
+//     cae-sac the Gaussians the SAC kernel itself computed at s and s' (no extra forward pass;
+//     after a step without an actor update, sac.policy_frequency > 1, they are recomputed), for
+//     cae-td3 mu_theta at s and s' before its step.
 //  3. cae-sac starts phi as a copy of theta (KL = 0); cae-td3 cannot (a deterministic actor has
 //     no log-std) and starts phi at random. The explorer's critics are its own (seed-derived
 //     init); its update noise comes from its own stream (seed, kLearner, 7). Its learning rates
@@ -121,23 +123,26 @@ class CaeExplorer {
         seed_(seed),
         p_(explorer_params(c, task)),
         model_(c.settings, task, c.batch_size, resolved_shards(c), seed, c.settings.get_real("cae.reward_decay")),
-        rng_(seed, StreamPurpose::kLearner, 7),
-        leash_rng_(seed, StreamPurpose::kLearner, 8) {
+        rng_(seed, StreamPurpose::kLearner, 7) {
     state_ = nn::sac_init<float>(p_, seed ^ 0x6361655f65787031ULL);  // its own critics (and actor)
     ws_ = nn::SacWorkspace<float>(p_);
     squash_ = ws_.squash;
     const int B = c.batch_size, A = p_.act_dim;
     z_.assign(static_cast<size_t>(B), 0.f);
-    reward_.assign(static_cast<size_t>(B), 0.f);
     for (auto& t : target_) t = nn::TanhGaussianCache<float>(A, B);
-    phi_next_ = nn::TanhGaussianCache<float>(A, B);
-    mlp_next_ = nn::MlpCache<float>(state_.actor.layout(), B);
     kl_next_ = nn::Matrix<float>::Zero(1, B);
-    noise_next_ = nn::Matrix<float>::Zero(A, B);
     for (const auto& sh : ws_.shards) {
       theta_pi_.emplace_back(A, sh.cols);
+      theta_next_.emplace_back(A, sh.cols);
       kl_pi_.push_back(nn::Matrix<float>::Zero(1, sh.cols));
     }
+    reward_hook_ = [this](int s, int col0, int cols, nn::TanhGaussianCache<float>& next, nn::MatView<float> r) {
+      // the leash at the kernel's a' ~ pi_phi(.|s'), folded into the reward (module comment 1)
+      auto kl = nn::MatView<float>(kl_next_.data() + col0, 1, cols, Eigen::OuterStride<>(1));
+      leash_term(next, theta_next_[static_cast<size_t>(s)], 0.f, kl);
+      const float g = static_cast<float>(p_.gamma), ib = static_cast<float>(inv_beta_);
+      for (int j = 0; j < cols; ++j) r(0, j) -= g * (1.f - done_[static_cast<size_t>(col0 + j)]) * ib * kl(0, j);
+    };
     actor_extra_ = [this](int s, int, int, nn::TanhGaussianCache<float>& head) {
       // (1/beta) KL at s, its gradient into the explorer's head
       const float coef = static_cast<float>(inv_beta_) / static_cast<float>(p_.batch_size);
@@ -211,33 +216,24 @@ class CaeExplorer {
 
   void update(const MiniBatch& b) {
     const int B = b.batch_size;
-    // KL(s') for the critic target: the explorer at s' against the target there
     const auto obs_next = col_view(b.next_obs.data(), p_.obs_dim, B);
-    nn::mlp_forward(state_.actor, obs_next, mlp_next_);
-    if (leash_ == Leash::kClosed) {
-      nn::tanh_gaussian_stats(squash_, nn::cview(mlp_next_.output()), phi_next_);
-    } else {
-      for (int j = 0; j < B; ++j)
-        for (int i = 0; i < p_.act_dim; ++i) noise_next_(i, j) = static_cast<float>(leash_rng_.normal());
-      nn::tanh_gaussian_forward(squash_, nn::cview(mlp_next_.output()), nn::cview(noise_next_), phi_next_);
-    }
-    phi_next_.zero_grads();
-    leash_term(phi_next_, target_[1], 0.f, nn::view(kl_next_));
-    const float g = static_cast<float>(p_.gamma), ib = static_cast<float>(inv_beta_);
-    for (int j = 0; j < B; ++j) reward_[j] = z_[j] - g * (1.f - b.done[j]) * ib * kl_next_(0, j);
-    // the target at s, per shard of the explorer's actor step
+    done_ = b.done.data();
+    // the target at s and s', per shard of the explorer's step
     for (size_t s = 0; s < ws_.shards.size(); ++s) {
       const auto& sh = ws_.shards[s];
-      theta_pi_[s].mean = target_[0].mean.middleCols(sh.col0, sh.cols);
-      theta_pi_[s].log_std = target_[0].log_std.middleCols(sh.col0, sh.cols);
-      theta_pi_[s].std = target_[0].std.middleCols(sh.col0, sh.cols);
+      for (auto [k, out] : {std::pair{0, &theta_pi_[s]}, std::pair{1, &theta_next_[s]}}) {
+        out->mean = target_[k].mean.middleCols(sh.col0, sh.cols);
+        out->log_std = target_[k].log_std.middleCols(sh.col0, sh.cols);
+        out->std = target_[k].std.middleCols(sh.col0, sh.cols);
+      }
     }
-    // the explorer: SAC on r_eff with the leash in its actor loss
+    // the explorer: SAC on r_eff (reward_hook) with the leash in its actor loss (actor_extra)
     nn::SacBatch<float> eb{col_view(b.obs.data(), p_.obs_dim, B), col_view(b.action.data(), p_.act_dim, B),
-                           col_view(static_cast<const float*>(reward_.data()), 1, B), obs_next, col_view(b.done.data(), 1, B),
+                           col_view(static_cast<const float*>(z_.data()), 1, B), obs_next, col_view(b.done.data(), 1, B),
                            nn::cview(ws_.noise_next), nn::cview(ws_.noise_pi)};
     eb.noise_rng = &rng_;
     eb.actor_extra = &actor_extra_;
+    eb.reward_hook = &reward_hook_;
     nn::sac_update(p_, state_, ws_, eb, m_);
     if (intrinsic_) model_.train();
   }
@@ -255,7 +251,7 @@ class CaeExplorer {
     for (int j = 0; j < B; ++j) kl += kl_next_(0, j);
     const double v[kMetrics] = {kl / B,
                                 -m_.log_pi,
-                                fraction_,
+                                fraction_ < 0 ? std::nan("") : fraction_,
                                 intrinsic_ ? model_.raw_mean() : 0.0,
                                 intrinsic_ ? model_.scaled_mean() : 0.0,
                                 m_.qf1_values,
@@ -269,7 +265,6 @@ class CaeExplorer {
     visit_kernel_state(state_, v, "explorer/");
     model_.visit(v);
     if (v.rng) v.rng("explorer/noise_rng", rng_.mutable_state());
-    if (v.rng) v.rng("explorer/leash_rng", leash_rng_.mutable_state());
     if (v.counter) {
       v.counter("explorer/block_explorer_actions", block_explorer_);
       v.counter("explorer/block_actions", block_actions_);
@@ -277,12 +272,11 @@ class CaeExplorer {
     if (v.stats) v.stats("explorer/fraction", &fraction_, 1);
   }
 
-  // FLOPs of one explorer update beyond the base algorithm's: its SAC step, the model, its
-  // actor at s' and the target's at s and s'
+  // FLOPs of one explorer update beyond the base algorithm's: its SAC step and the model (the
+  // target's Gaussians come from the base update; cae-td3 adds its two forward passes itself)
   static double flops(const AgentConfig& c, const TaskInfo& t) {
     const nn::SacParams p = explorer_params(c, t);
-    const double actor_fwd = nn::mlp_forward_flops(nn::sac_actor_spec(p), c.batch_size);
-    return nn::sac_update_flops(p, true) + IntrinsicModel(c.settings, t, c.batch_size, 1, 0, 1.0).flops() + 3 * actor_fwd;
+    return nn::sac_update_flops(p, true) + IntrinsicModel(c.settings, t, c.batch_size, 1, 0, 1.0).flops();
   }
 
  private:
@@ -309,28 +303,28 @@ class CaeExplorer {
   std::uint64_t seed_;
   nn::SacParams p_;
   IntrinsicModel model_;
-  Rng rng_;        // the explorer kernel's update noise (drawn ahead in the background by the kernel)
-  Rng leash_rng_;  // the sample forms' draw at s' (its own stream: rng_ may be busy in the background)
+  Rng rng_;  // the explorer kernel's update noise (drawn ahead in the background by the kernel)
   nn::SacState<float> state_;
   nn::SacWorkspace<float> ws_;
   nn::SquashSpec<float> squash_;
   nn::SacMetrics m_;
   ActCaches<Cache> caches_;
   Cache* cache_ = nullptr;                              // the last prepare()'s
-  std::vector<float> z_, reward_;                       // (batch_size)
-  nn::MlpCache<float> mlp_next_;
+  std::vector<float> z_;                                // (batch_size)
+  const float* done_ = nullptr;                         // the mini-batch's done flags, for reward_hook_
   nn::TanhGaussianCache<float> target_[2];              // the target at s and s' (act_dim x batch_size)
-  nn::TanhGaussianCache<float> phi_next_;               // the explorer at s'
   std::vector<nn::TanhGaussianCache<float>> theta_pi_;  // per shard: the target at s
+  std::vector<nn::TanhGaussianCache<float>> theta_next_;  // per shard: the target at s'
   std::vector<nn::Matrix<float>> kl_pi_;                // per shard: KL(s)
-  nn::Matrix<float> kl_next_;                           // (1 x batch_size) KL(s')
-  nn::Matrix<float> noise_next_;                        // (act_dim x batch_size) the sample forms' draw at s'
+  nn::Matrix<float> kl_next_;                           // (1 x batch_size) KL(s') at the kernel's a'
   std::function<double(int, int, int, nn::TanhGaussianCache<float>&)> actor_extra_;
+  std::function<void(int, int, int, nn::TanhGaussianCache<float>&, nn::MatView<float>)> reward_hook_;
   // the training loop's explorer actions and all its exploring actions in the current block, and
-  // the last completed block's fraction (module comment 6; NaN before the first block)
+  // the last completed block's fraction (module comment 6; -1 before the first block, logged as
+  // NaN: checkpoints hold finite statistics only)
   static constexpr std::int64_t kBlock = 1000;
   std::int64_t block_explorer_ = 0, block_actions_ = 0;
-  double fraction_ = std::nan("");
+  double fraction_ = -1;
 };
 
 // ---- the agents: cae-sac and cae-td3 ----------------------------------------------------------
@@ -375,22 +369,36 @@ class CaeAgent final : public Base {
     const int B = b.batch_size;
     const int obs_dim = this->p_.obs_dim, act_dim = this->p_.act_dim;
     x_.intrinsic_rewards(b);
-    // the target: the base algorithm on the extrinsic reward
-    if constexpr (kSac)
+    // the target: the base algorithm on the extrinsic reward; its distribution at s and s' at the
+    // start of this update (module comment 2), no gradient
+    if constexpr (kSac) {
       this->sac_step(b, b.reward.data(), rng);
-    else
-      this->td3_step(b, rng);
-    // the target's distribution at s and s' after its step (no gradient)
-    for (int k : {0, 1}) {
-      nn::mlp_forward(this->state_.actor, col_view((k == 0 ? b.obs : b.next_obs).data(), obs_dim, B), mlp_);
-      if constexpr (kSac) {
-        nn::tanh_gaussian_stats(this->squash_, nn::cview(mlp_.output()), x_.target(k));
+      if (this->m_.actor_updated) {
+        // the SAC kernel's own passes: heads (s') and heads_pi (s), per shard, before its step
+        for (size_t s = 0; s < this->ws_.shards.size(); ++s) {
+          const auto& sh = this->ws_.shards[s];
+          for (auto [k, h] : {std::pair{0, &this->ws_.heads_pi[s]}, std::pair{1, &this->ws_.heads[s]}}) {
+            nn::TanhGaussianCache<float>& t = x_.target(k);
+            t.mean.middleCols(sh.col0, sh.cols) = h->mean;
+            t.log_std.middleCols(sh.col0, sh.cols) = h->log_std;
+            t.std.middleCols(sh.col0, sh.cols) = h->std;
+          }
+        }
       } else {
+        for (int k : {0, 1}) {
+          nn::mlp_forward(this->state_.actor, col_view((k == 0 ? b.obs : b.next_obs).data(), obs_dim, B), mlp_);
+          nn::tanh_gaussian_stats(this->squash_, nn::cview(mlp_.output()), x_.target(k));
+        }
+      }
+    } else {
+      for (int k : {0, 1}) {
+        nn::mlp_forward(this->state_.actor, col_view((k == 0 ? b.obs : b.next_obs).data(), obs_dim, B), mlp_);
         nn::Matrix<float>& mean = x_.target(k).mean;
         const auto& raw = mlp_.output();
         for (int j = 0; j < B; ++j)
           for (int i = 0; i < act_dim; ++i) mean(i, j) = std::tanh(raw(i, j)) * this->squash_.scale(i) + this->squash_.bias(i);
       }
+      this->td3_step(b, rng);
     }
     x_.update(b);
     x_.write_metrics(this->metrics_, first_);
@@ -473,7 +481,10 @@ const AlgorithmEntry& cae_td3_algorithm() {
       [](const AgentConfig& c, const TaskInfo& t, std::uint64_t seed) -> std::unique_ptr<Agent> {
         return std::make_unique<CaeAgent<Td3Agent>>(c, t, seed);
       },
-      [](const AgentConfig& c, const TaskInfo& t) { return td3_flops(c, t) + CaeExplorer::flops(c, t); }};
+      [](const AgentConfig& c, const TaskInfo& t) {
+        const double actor_fwd = nn::mlp_forward_flops(nn::td3_actor_spec(td3_params(c, t)), c.batch_size);
+        return td3_flops(c, t) + CaeExplorer::flops(c, t) + 2 * actor_fwd;
+      }};
   return entry;
 }
 

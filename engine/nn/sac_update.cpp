@@ -132,8 +132,16 @@ template <class S>
 void td_target(SacWorkspace<S>& ws, const SacBatch<S>& b, int s, const Matrix<S>& q1, const Matrix<S>& q2, S gamma,
                S alpha) {
   UpdateShard<S>& sh = ws.shards[static_cast<size_t>(s)];
+  TanhGaussianCache<S>& next = ws.heads[static_cast<size_t>(s)];
+  if (b.reward_hook) {
+    sh.reward = cols(b.rewards, sh.col0, sh.cols);
+    (*b.reward_hook)(s, sh.col0, sh.cols, next, view(sh.reward));
+    sac_target(cview(sh.reward), cols(b.dones, sh.col0, sh.cols), view(q1), view(q2), cview(next.log_prob), gamma, alpha,
+               view(sh.y));
+    return;
+  }
   sac_target(cols(b.rewards, sh.col0, sh.cols), cols(b.dones, sh.col0, sh.cols), view(q1), view(q2),
-             cview(ws.heads[static_cast<size_t>(s)].log_prob), gamma, alpha, view(sh.y));
+             cview(next.log_prob), gamma, alpha, view(sh.y));
 }
 
 // J = (1/B) sum alpha log pi - min q and its gradients with respect to both critics' outputs

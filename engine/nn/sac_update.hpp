@@ -93,6 +93,14 @@ struct SacBatch {
   // (already divided by the batch size). Called concurrently for different shards: it must touch
   // only that shard's data. (CAE's KL leash to the target policy.)
   std::function<double(int shard, int col0, int cols, TanhGaussianCache<S>& head)>* actor_extra = nullptr;
+  // when set, called for each shard s before its TD target, with the policy head at
+  // [s'; a' ~ pi(.|s')] (mean, log-std, std, the sample u', a' and log pi) and the shard's rewards
+  // (1 x cols, a copy of rewards' columns): it may rewrite them, and the TD target uses them. Called
+  // concurrently for different shards. (CAE folds its leash at s' into the explorer's reward here,
+  // at the kernel's own a'.)
+  // (The head's gradient accumulators are unused at s': the hook may use functions that add to them.)
+  std::function<void(int shard, int col0, int cols, TanhGaussianCache<S>& next_head, MatView<S> rewards)>* reward_hook =
+      nullptr;
 };
 
 struct SacMetrics {

@@ -32,6 +32,7 @@ struct UpdateShard {
         actor(actor_layout, cols_),
         critic{MlpCache<S>(critic_layout, cols_), MlpCache<S>(critic_layout, cols_)},
         y(Matrix<S>::Zero(1, cols_)),
+        reward(Matrix<S>::Zero(1, cols_)),
         g_q{Matrix<S>::Zero(1, cols_), Matrix<S>::Zero(1, cols_)},
         dq_da{Matrix<S>::Zero(act_dim, cols_), Matrix<S>::Zero(act_dim, cols_)},
         grad_critic{Vector<S>::Zero(critic_layout.n_params()), Vector<S>::Zero(critic_layout.n_params())},
@@ -43,6 +44,7 @@ struct UpdateShard {
   MlpCache<S> actor;                      // actor activations
   std::array<MlpCache<S>, 2> critic;      // critic (and target critic) activations
   Matrix<S> y;                            // (1 x cols) TD target
+  Matrix<S> reward;                       // (1 x cols) the reward after SacBatch::reward_hook
   std::array<Matrix<S>, 2> g_q;           // (1 x cols) d loss / d q_i
   std::array<Matrix<S>, 2> dq_da;         // (act_dim x cols) the action rows of critic i's input
                                           // gradient, copied out of its cache (a small tensor to

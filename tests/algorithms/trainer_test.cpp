@@ -1,6 +1,8 @@
 #include <doctest/doctest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <map>
 #include <set>
 #include <string>
@@ -85,8 +87,11 @@ TEST_CASE("a run is a function of its seed, not of the learner's thread count (e
     c.seed = seed;
     Trainer t(c, short_task("Pendulum-v1"));
     while (!t.done()) t.step();
-    std::vector<double> out(t.last_eval().returns);
-    for (const Metric& m : t.agent().metrics()) out.push_back(m.value);
+    std::vector<double> v(t.last_eval().returns);
+    for (const Metric& m : t.agent().metrics()) v.push_back(m.value);
+    // compared as bits: a metric may be NaN (CAE's explorer fraction before its first block)
+    std::vector<std::uint64_t> out;
+    for (double x : v) out.push_back(std::bit_cast<std::uint64_t>(x));
     return out;
   };
   const auto a = run(1, 5);
