@@ -532,7 +532,7 @@ std::string write_study_report(const StudySpec& s) {
       md << "\nNormalised final score, 100 (x − random) / (reference − random): reference = Tianshou's SAC at "
          << steps_text(ref_steps) << " (" << num(ref->mean) << " ± " << num(ref->std) << ", 10 seeds"
          << (td3 ? "; its TD3: " + num(td3->mean) + " ± " + num(td3->std) : std::string()) << "), random = "
-         << num(rnd) << " (uniform actions, 10 episodes). Tianshou ran gym 0.17's v3 / v2 tasks, not v4.\n\n"
+         << num(rnd) << " (uniform actions, 10 episodes). Tianshou ran gym 0.17's v3 / v2 tasks, not Gymnasium's v4 / v5.\n\n"
          << "| variant | normalised final IQM [95% CI] | normalised final mean | runs ≥ reference mean |\n|---|---|---|---|\n";
       ensure_group(f, "aggregate/" + env);
       h5::Group eg = f.open_group("aggregate/" + env);
