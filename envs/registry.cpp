@@ -20,8 +20,8 @@ std::vector<ReferenceReturn> tianshou(MeanStd sac100k, MeanStd sac300k, MeanStd 
   const auto r = [](const char* algo, std::int64_t steps, MeanStd v) {
     return ReferenceReturn{"Tianshou", algo, steps, v.first, v.second};
   };
-  return {r("sac", 100000, sac100k), r("sac", 300000, sac300k), r("sac", 1000000, sac1m),
-          r("td3", 100000, td3100k), r("td3", 300000, td3300k), r("td3", 1000000, td31m)};
+  return {r("SAC", 100000, sac100k), r("SAC", 300000, sac300k), r("SAC", 1000000, sac1m),
+          r("TD3", 100000, td3100k), r("TD3", 300000, td3300k), r("TD3", 1000000, td31m)};
 }
 
 }  // namespace

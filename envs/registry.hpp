@@ -17,7 +17,7 @@ namespace curio {
 // of its deterministic evaluations at `steps` env steps
 struct ReferenceReturn {
   std::string_view source;  // e.g. "Tianshou"
-  std::string_view algo;    // "sac", "td3"
+  std::string_view algo;    // the published algorithm: "SAC", "TD3"
   std::int64_t steps = 0;
   double mean = 0, std = 0;
 };

@@ -526,9 +526,9 @@ std::string write_study_report(const StudySpec& s) {
     // normalised final scores, where a published reference exists at the study's budget:
     // 100 (x - random) / (reference - random), the reference Tianshou's SAC
     const std::int64_t ref_steps = s.reference_steps > 0 ? s.reference_steps : s.steps;
-    if (const ReferenceReturn* ref = find_reference(task, "Tianshou", "sac", ref_steps)) {
+    if (const ReferenceReturn* ref = find_reference(task, "Tianshou", "SAC", ref_steps)) {
       const double rnd = random_return(env, 10);
-      const ReferenceReturn* td3 = find_reference(task, "Tianshou", "td3", ref_steps);
+      const ReferenceReturn* td3 = find_reference(task, "Tianshou", "TD3", ref_steps);
       md << "\nNormalised final score, 100 (x − random) / (reference − random): reference = Tianshou's SAC at "
          << steps_text(ref_steps) << " (" << num(ref->mean) << " ± " << num(ref->std) << ", 10 seeds"
          << (td3 ? "; its TD3: " + num(td3->mean) + " ± " + num(td3->std) : std::string()) << "), random = "
@@ -538,7 +538,7 @@ std::string write_study_report(const StudySpec& s) {
       h5::Group eg = f.open_group("aggregate/" + env);
       eg.write_real_attr("random_return", rnd);
       eg.write_real_attr("reference_return", ref->mean);
-      eg.write_string_attr("reference", "Tianshou sac " + steps_text(ref_steps));
+      eg.write_string_attr("reference", "Tianshou SAC " + steps_text(ref_steps));
       for (const auto& v : s.variants) {
         if (!finals.count(v.name) || finals.at(v.name)[0].empty()) continue;
         std::vector<double> x;
