@@ -154,7 +154,6 @@ class CaeExplorer {
   }
 
   nn::SacState<float>& state() { return state_; }
-  bool intrinsic() const { return intrinsic_; }
   void observe(std::span<const float> obs, int n) {
     if (intrinsic_) model_.observe(obs, n);
   }
@@ -197,11 +196,7 @@ class CaeExplorer {
   }
   // a sample of the prepared explorer's policy for column j
   void sample(int j, Rng& rng, nn::MatView<float> action) const {
-    const nn::TanhGaussianCache<float>& h = cache_->head;
-    for (int i = 0; i < p_.act_dim; ++i) {
-      const float u = h.mean(i, j) + h.std(i, j) * static_cast<float>(rng.normal());
-      action(i, j) = std::tanh(u) * squash_.scale(i) + squash_.bias(i);
-    }
+    sample_tanh_column(squash_, cache_->head.mean, cache_->head.std, j, rng, action);
   }
 
   // ---- the update ----
@@ -351,7 +346,6 @@ class CaeAgent final : public Base {
         }
       }
     }
-    mlp_ = nn::MlpCache<float>(this->state_.actor.layout(), c.batch_size);
     first_ = this->metrics_.size();
     CaeExplorer::add_metric_names(this->metrics_);
   }
@@ -367,7 +361,6 @@ class CaeAgent final : public Base {
 
   void update(const MiniBatch& b, Rng& rng) override {
     const int B = b.batch_size;
-    const int obs_dim = this->p_.obs_dim, act_dim = this->p_.act_dim;
     x_.intrinsic_rewards(b);
     // the target: the base algorithm on the extrinsic reward; its distribution at s and s' at the
     // start of this update (module comment 2), no gradient
@@ -386,18 +379,12 @@ class CaeAgent final : public Base {
         }
       } else {
         for (int k : {0, 1}) {
-          nn::mlp_forward(this->state_.actor, col_view((k == 0 ? b.obs : b.next_obs).data(), obs_dim, B), mlp_);
-          nn::tanh_gaussian_stats(this->squash_, nn::cview(mlp_.output()), x_.target(k));
+          const auto& raw = this->act_forward(k == 0 ? b.obs : b.next_obs, B).mlp.output();
+          nn::tanh_gaussian_stats(this->squash_, nn::cview(raw), x_.target(k));
         }
       }
     } else {
-      for (int k : {0, 1}) {
-        nn::mlp_forward(this->state_.actor, col_view((k == 0 ? b.obs : b.next_obs).data(), obs_dim, B), mlp_);
-        nn::Matrix<float>& mean = x_.target(k).mean;
-        const auto& raw = mlp_.output();
-        for (int j = 0; j < B; ++j)
-          for (int i = 0; i < act_dim; ++i) mean(i, j) = std::tanh(raw(i, j)) * this->squash_.scale(i) + this->squash_.bias(i);
-      }
+      for (int k : {0, 1}) x_.target(k).mean = this->mu_forward(k == 0 ? b.obs : b.next_obs, B);
       this->td3_step(b, rng);
     }
     x_.update(b);
@@ -444,10 +431,7 @@ class CaeAgent final : public Base {
       if (phi) {
         x_.sample(j, rng, action);
       } else if constexpr (kSac) {
-        for (int i = 0; i < act_dim; ++i) {
-          const float u = theta->mean(i, j) + theta->std(i, j) * static_cast<float>(rng.normal());
-          action(i, j) = std::tanh(u) * this->squash_.scale(i) + this->squash_.bias(i);
-        }
+        sample_tanh_column(this->squash_, theta->mean, theta->std, j, rng, action);
       } else {
         this->explore_column(*mu, j, rng, action);
       }
@@ -455,7 +439,6 @@ class CaeAgent final : public Base {
   }
 
   CaeExplorer x_;
-  nn::MlpCache<float> mlp_;  // the target's actor on the mini-batch
   size_t first_ = 0;
 };
 

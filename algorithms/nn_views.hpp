@@ -2,12 +2,15 @@
 // What the agents share around the nn kernels: views of row-major (n x dim) buffers — the env
 // pool's batches and the replay's mini-batches — as column-major (dim x n) matrices without a
 // copy; per-size caches for acting; and the adapter from a kernel state's visit to StateVisitor.
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "algorithms/agent.hpp"
 #include "engine/nn/eigen.hpp"
+#include "engine/nn/heads.hpp"
+#include "engine/rng.hpp"
 
 namespace curio {
 
@@ -16,6 +19,16 @@ inline nn::ConstMatView<float> col_view(const float* data, int dim, int n) {
 }
 inline nn::MatView<float> col_view(float* data, int dim, int n) {
   return nn::MatView<float>(data, dim, n, Eigen::OuterStride<>(dim));
+}
+
+// column j of a tanh-Gaussian's action: a = tanh(mean + std eps) * scale + bias, one N(0, 1) draw
+// from rng per action dimension, in order (the exploring samples of SAC's relatives)
+inline void sample_tanh_column(const nn::SquashSpec<float>& sq, const nn::Matrix<float>& mean, const nn::Matrix<float>& std,
+                               int j, Rng& rng, nn::MatView<float> action) {
+  for (int i = 0; i < sq.act_dim; ++i) {
+    const float u = mean(i, j) + std(i, j) * static_cast<float>(rng.normal());
+    action(i, j) = std::tanh(u) * sq.scale(i) + sq.bias(i);
+  }
 }
 
 // the fields every actor-critic kernel's Params shares, from the common configuration

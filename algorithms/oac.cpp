@@ -44,11 +44,7 @@ class OacAgent final : public SacAgent {
     nn::oac_explore_mean(squash_, raw, col_view(obs.data(), p_.obs_dim, n), state_.qf1, state_.qf2, beta_ub_, delta_, c);
     // a = tanh(mu_E + std_T eps) scale + bias
     nn::MatView<float> action = col_view(out.data(), p_.act_dim, n);
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < p_.act_dim; ++i) {
-        const float u = c.mean_e(i, j) + c.head.std(i, j) * static_cast<float>(rng.normal());
-        action(i, j) = std::tanh(u) * squash_.scale(i) + squash_.bias(i);
-      }
+    for (int j = 0; j < n; ++j) sample_tanh_column(squash_, c.mean_e, c.head.std, j, rng, action);
   }
 
  private:
