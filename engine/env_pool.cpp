@@ -70,27 +70,39 @@ void EnvPool::require_sync(const char* what) const {
 
 void EnvPool::worker() {
   const int act_dim = task_->info().act_dim;
+  int env = -1;  // the env this thread has just stepped (-1: none yet)
   for (;;) {
-    int env;
+    bool wake = false;
     {
+      // one lock per env: publish the env just stepped and take the next pending one
       std::unique_lock<std::mutex> lock(mutex_);
+      if (env >= 0) {
+        ready_[static_cast<size_t>((ready_head_ + ready_size_) % n_env())] = env;
+        ++ready_size_;
+        state_[static_cast<size_t>(env)] = EnvState::kReady;
+        // wake recv() only when its batch is complete: a wake-up per finished env costs a context
+        // switch each on a machine whose cores the workers occupy (measured: the async pool at
+        // 0.86 of the synchronous one on Walker2d-v4 at 2 threads with a notify per env)
+        wake = recv_waiting_ && ready_size_ >= batch_size_;
+        if (wake) recv_waiting_ = false;
+      }
+      if (wake && pending_size_ == 0) {
+        lock.unlock();
+        ready_cv_.notify_one();
+        wake = false;
+        lock.lock();
+      }
       work_cv_.wait(lock, [&] { return stop_ || pending_size_ > 0; });
       if (stop_) return;
       env = pending_[static_cast<size_t>(pending_head_)];
       pending_head_ = (pending_head_ + 1) % n_env();
       --pending_size_;
     }
+    if (wake) ready_cv_.notify_one();
     // this env's slot and batch_ row are this thread's alone until it is ready again
     step_slot(env, actions_.data() + static_cast<size_t>(env) * act_dim);
     const auto end = Clock::now();
     latency_[static_cast<size_t>(env)] = std::chrono::duration<double>(end - sent_at_[static_cast<size_t>(env)]).count();
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      ready_[static_cast<size_t>((ready_head_ + ready_size_) % n_env())] = env;
-      ++ready_size_;
-      state_[static_cast<size_t>(env)] = EnvState::kReady;
-    }
-    ready_cv_.notify_one();
   }
 }
 
@@ -153,7 +165,11 @@ const Batch& EnvPool::recv() {
   if (in_flight < batch_size_)
     throw Error("EnvPool::recv: only " + std::to_string(in_flight) + " envs are sent or ready, fewer than batch_size " +
                 std::to_string(batch_size_) + ": it would wait for ever");
-  ready_cv_.wait(lock, [&] { return ready_size_ >= batch_size_; });
+  while (ready_size_ < batch_size_) {
+    recv_waiting_ = true;
+    ready_cv_.wait(lock);
+  }
+  recv_waiting_ = false;
   const int obs_dim = batch_.obs_dim;
   for (int r = 0; r < batch_size_; ++r) {
     const int env = ready_[static_cast<size_t>(ready_head_)];

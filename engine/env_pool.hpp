@@ -127,6 +127,7 @@ class EnvPool {
   mutable std::mutex mutex_;
   std::condition_variable work_cv_, ready_cv_;
   bool stop_ = false;
+  bool recv_waiting_ = false;  // recv() sleeps on ready_cv_ until batch_size envs are ready
   std::vector<std::thread> workers_;  // last: started once everything above exists
 };
 
