@@ -268,10 +268,12 @@ class CaeExplorer {
   }
 
   // FLOPs of one explorer update beyond the base algorithm's: its SAC step and the model (the
-  // target's Gaussians come from the base update; cae-td3 adds its two forward passes itself)
+  // target's Gaussians come from the base update; cae-td3 adds its two forward passes itself;
+  // cae.intrinsic = none trains no model)
   static double flops(const AgentConfig& c, const TaskInfo& t) {
     const nn::SacParams p = explorer_params(c, t);
-    return nn::sac_update_flops(p, true) + IntrinsicModel(c.settings, t, c.batch_size, 1, 0, 1.0).flops();
+    const bool model = c.settings.get_string("cae.intrinsic") == "model";
+    return nn::sac_update_flops(p, true) + (model ? IntrinsicModel(c.settings, t, c.batch_size, 1, 0, 1.0).flops() : 0.0);
   }
 
  private:

@@ -29,6 +29,8 @@
 #include "bench/bench.hpp"
 #include "algorithms/registry.hpp"
 #include "engine/replay.hpp"
+#include "io/config.hpp"
+#include "io/train_config.hpp"
 #include "engine/nn/mlp.hpp"
 #include "engine/nn/threads.hpp"
 #include "engine/parallel.hpp"
@@ -52,6 +54,7 @@ struct UpdateBenchOptions {
   std::uint64_t seed = 0;
   std::string baseline;  // empty: none
   std::int64_t replay = 0;  // 0: no training-like form
+  std::vector<std::string> sets;  // algorithm keys "section.key=value" (as curio train --set)
 };
 
 double median(std::vector<double> v) {
@@ -135,6 +138,13 @@ void run_one(const UpdateBenchOptions& o, const std::vector<int>& hidden, int n_
   // the agent as training builds it (registry), on a task of the given shapes with actions in [-1, 1]
   const AlgorithmEntry& entry = find_algorithm(o.algo);
   AgentConfig c;
+  if (!o.sets.empty()) {
+    // the algorithms' own keys through the training schema's checks (types, ranges, suggestions)
+    ConfigSources src;
+    src.sets = o.sets;
+    src.flags.emplace_back("algo.name", ConfigValue(std::string(o.algo)));
+    c = trainer_config(resolve_config(train_schema(), src)).agent;
+  }
   c.algo = o.algo;
   c.hidden = hidden;
   c.layer_norm = o.layer_norm;
@@ -214,6 +224,11 @@ void run_one(const UpdateBenchOptions& o, const std::vector<int>& hidden, int n_
                     median(replay_rates));
       baseline_json += buf;
     }
+    if (!o.sets.empty()) {
+      baseline_json += "\"sets\":[";
+      for (size_t i = 0; i < o.sets.size(); ++i) baseline_json += (i ? ",\"" : "\"") + o.sets[i] + "\"";
+      baseline_json += "],";
+    }
     if (base) {
       const double b = median(base_rates);
       char buf[160];
@@ -260,6 +275,8 @@ void add_update_bench_command(CLI::App& bench) {
   cmd->add_option("--seed", o->seed, "seed")->capture_default_str();
   cmd->add_option("--replay", o->replay, "also the training-like form: mini-batches gathered from a buffer of N transitions")
       ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 32));
+  cmd->add_option("--set", o->sets, "algorithm key for the measured agent: section.key=value (repeatable; "
+                                   "e.g. cae.intrinsic=none); the baseline keeps the defaults");
   cmd->add_option("--baseline", o->baseline, "also measure this algorithm in alternating rounds and report cost_ratio")
       ->check(CLI::IsMember(algorithm_names()));
   cmd->callback([o] {
