@@ -9,6 +9,11 @@
 //                        Humanoid lying in contact with the floor costs far more per step than the
 //                        pool's standing ones, and the ratio exceeds 1)
 //   ratio                = physics_steps_per_s / (threads x raw_physics_steps_per_s)
+//   raw_parallel_physics_steps_per_s: (threads > 1) `threads` such loops at once, one per core,
+//                        summed — what that many busy cores of this machine do; on a shared VM
+//                        each busy core can run slower than a lone one, which `ratio` charges to
+//                        the pool
+//   ratio_parallel       = physics_steps_per_s / raw_parallel_physics_steps_per_s (= ratio at 1 thread)
 // With --batch-size B (< envs) each round also runs the asynchronous pool (recv B envs, send
 // them their next actions) between the synchronous pool and the baseline, and the line adds its
 // rate, its ratio and the percentiles of its per-env step latency (send to end of step).
@@ -104,6 +109,20 @@ double raw_physics_rate(const Task& task, const std::vector<float>& table, int n
   return static_cast<double>(steps) / (t - t0);
 }
 
+// the same loop on `threads` cores at once, one mjData each: the physical limit of that many busy
+// cores of this machine (a shared VM's cores can each run slower when all are busy); summed rate
+double raw_parallel_rate(const Task& task, const std::vector<float>& table, int n_rows, double seconds, int episode_length,
+                         int threads) {
+  std::vector<double> rates(static_cast<size_t>(threads), 0.0);
+  std::vector<std::thread> team;
+  for (int t = 0; t < threads; ++t)
+    team.emplace_back([&, t] { rates[static_cast<size_t>(t)] = raw_physics_rate(task, table, n_rows, seconds, episode_length); });
+  for (auto& th : team) th.join();
+  double sum = 0;
+  for (double r : rates) sum += r;
+  return sum;
+}
+
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const size_t n = v.size();
@@ -162,7 +181,7 @@ void run_one(const EnvBenchOptions& o, int threads) {
       for (int i = 0; i < 10 * n_env / o.batch_size; ++i) async_round();  // warm up
     // pool and baseline alternate in rounds (each a slice of --seconds) and each is reported as
     // its median over the rounds, so slow drifts of a shared machine hit both alike
-    std::vector<double> pool_rates, raw_rates;
+    std::vector<double> pool_rates, raw_rates, raw_parallel_rates;
     long pool_steps = 0, episodes = 0;
     double pool_time = 0;
     for (int round = 0; round < o.rounds; ++round) {
@@ -197,12 +216,17 @@ void run_one(const EnvBenchOptions& o, int threads) {
       // the single-threaded baseline on this VM by up to 30 %
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
       raw_rates.push_back(raw_physics_rate(*task, table, kRows, o.seconds / o.rounds, episode_length));
+      if (threads > 1)
+        raw_parallel_rates.push_back(raw_parallel_rate(*task, table, kRows, o.seconds / o.rounds, episode_length, threads));
     }
     const long env_steps = pool_steps * n_env;
     const int episode_length = episodes > 0 ? static_cast<int>(std::max<long>(1, env_steps / episodes)) : ti.max_episode_steps;
     const double env_rate = median(pool_rates);
     const double raw = median(raw_rates);
     const double physics_rate = env_rate * ti.frame_skip;
+    // against `threads` concurrent plain loops (threads > 1): the pool's own overhead, without
+    // the machine's multi-core slowdown that `ratio` includes
+    const double raw_parallel = threads > 1 ? median(raw_parallel_rates) : threads * raw;
     std::string async_json;
     if (apool) {
       std::sort(latencies.begin(), latencies.end());
@@ -213,16 +237,20 @@ void run_one(const EnvBenchOptions& o, int threads) {
       char buf[512];
       std::snprintf(buf, sizeof buf,
                     "\"batch_size\":%d,\"async_env_steps_per_s\":%.1f,\"async_ratio\":%.4f,\"async_vs_sync\":%.4f,"
+                    "\"async_ratio_parallel\":%.4f,"
                     "\"latency_us_p50\":%.1f,\"latency_us_p90\":%.1f,\"latency_us_p99\":%.1f,\"latency_us_max\":%.1f,",
-                    o.batch_size, async_rate, async_rate * ti.frame_skip / (threads * raw), async_rate / env_rate, pct(0.5),
+                    o.batch_size, async_rate, async_rate * ti.frame_skip / (threads * raw), async_rate / env_rate,
+                    async_rate * ti.frame_skip / raw_parallel, pct(0.5),
                     pct(0.9), pct(0.99), pct(1.0));
       async_json = buf;
     }
     std::printf(
         "{\"bench\":\"env\",\"env\":\"%s\",\"envs\":%d,\"threads\":%d,\"seconds\":%.3f,\"rounds\":%d,\"env_steps_per_s\":%.1f,"
-        "\"physics_steps_per_s\":%.1f,\"raw_physics_steps_per_s\":%.1f,\"ratio\":%.4f,\"frame_skip\":%d,"
+        "\"physics_steps_per_s\":%.1f,\"raw_physics_steps_per_s\":%.1f,\"ratio\":%.4f,"
+        "\"raw_parallel_physics_steps_per_s\":%.1f,\"ratio_parallel\":%.4f,\"frame_skip\":%d,"
         "\"unstable_steps\":%lld,\"mean_episode_length\":%d,%s%s}\n",
         ti.id.c_str(), n_env, threads, pool_time, o.rounds, env_rate, physics_rate, raw, physics_rate / (threads * raw),
+        raw_parallel, physics_rate / raw_parallel,
         ti.frame_skip, static_cast<long long>(pool.unstable_count()), episode_length, async_json.c_str(),
         bench_context_json().c_str());
     std::fflush(stdout);
