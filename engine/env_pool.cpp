@@ -41,12 +41,15 @@ EnvPool::EnvPool(std::shared_ptr<const Task> task, const EnvPoolOptions& options
     out_.resize(batch_size_, ti.obs_dim);
     actions_.assign(n * ti.act_dim, 0.f);
     state_.assign(n, EnvState::kIdle);
-    pending_.assign(n, 0);
+    const auto workers = static_cast<size_t>(arena_.threads());
+    pending_.assign(workers * n, 0);
+    pending_head_.assign(workers, 0);
+    pending_count_.assign(workers, 0);
     ready_.assign(n, 0);
     sent_at_.assign(n, Clock::time_point{});
     latency_.assign(n, 0.0);
     latency_out_.assign(static_cast<size_t>(batch_size_), 0.0);
-    for (int t = 0; t < arena_.threads(); ++t) workers_.emplace_back([this] { worker(); });
+    for (int t = 0; t < arena_.threads(); ++t) workers_.emplace_back([this, t] { worker(t); });
   }
 }
 
@@ -68,7 +71,24 @@ void EnvPool::require_sync(const char* what) const {
       throw Error(std::string("EnvPool::") + what + ": an env is still being stepped asynchronously; recv() it first");
 }
 
-void EnvPool::worker() {
+// the pending ring of worker w: env ids [w * n_env, (w + 1) * n_env) of pending_
+int EnvPool::pop_pending(int w) {
+  const int n_workers = static_cast<int>(pending_count_.size());
+  int from = w;
+  if (pending_count_[static_cast<size_t>(w)] == 0) {
+    // steal from the longest other ring
+    for (int v = 0; v < n_workers; ++v)
+      if (pending_count_[static_cast<size_t>(v)] > pending_count_[static_cast<size_t>(from)]) from = v;
+  }
+  const auto f = static_cast<size_t>(from);
+  const int env = pending_[f * static_cast<size_t>(n_env()) + static_cast<size_t>(pending_head_[f])];
+  pending_head_[f] = (pending_head_[f] + 1) % n_env();
+  --pending_count_[f];
+  --pending_size_;
+  return env;
+}
+
+void EnvPool::worker(int w) {
   const int act_dim = task_->info().act_dim;
   int env = -1;  // the env this thread has just stepped (-1: none yet)
   for (;;) {
@@ -94,9 +114,7 @@ void EnvPool::worker() {
       }
       work_cv_.wait(lock, [&] { return stop_ || pending_size_ > 0; });
       if (stop_) return;
-      env = pending_[static_cast<size_t>(pending_head_)];
-      pending_head_ = (pending_head_ + 1) % n_env();
-      --pending_size_;
+      env = pop_pending(w);
     }
     if (wake) ready_cv_.notify_one();
     // this env's slot and batch_ row are this thread's alone until it is ready again
@@ -147,7 +165,12 @@ void EnvPool::send(std::span<const float> actions, std::span<const std::int32_t>
       const int env = env_ids[k];
       std::copy_n(actions.data() + k * act_dim, act_dim, actions_.data() + static_cast<size_t>(env) * act_dim);
       sent_at_[static_cast<size_t>(env)] = now;
-      pending_[static_cast<size_t>((pending_head_ + pending_size_) % n_env())] = env;
+      // each env has a home worker (env mod workers), so that its mjData stays in one core's
+      // cache; an idle worker steals (pop_pending). Measured on Walker2d-v4 at 2 threads, 32
+      // envs, batch 16: see docs/BENCHMARKS.md, "The asynchronous env pool"
+      const auto h = static_cast<size_t>(env % static_cast<int>(pending_count_.size()));
+      pending_[h * static_cast<size_t>(n_env()) + static_cast<size_t>((pending_head_[h] + pending_count_[h]) % n_env())] = env;
+      ++pending_count_[h];
       ++pending_size_;
     }
   }

@@ -100,7 +100,8 @@ class EnvPool {
  private:
   void step_slot(int env, const float* action);
   void reset_slot(int env);
-  void worker();
+  void worker(int w);
+  int pop_pending(int w);  // under mutex_, pending_size_ > 0
   void require_sync(const char* what) const;
 
   std::shared_ptr<const Task> task_;
@@ -111,7 +112,7 @@ class EnvPool {
   std::int64_t unstable_count_ = 0;
 
   // the asynchronous form: batch_ holds each env's latest step (row = env); the workers take env
-  // ids from `pending_`, step them and put them in `ready_` (both rings of n_env ids, guarded by
+  // ids from their `pending_` rings (or steal), step them and put them in `ready_` (both rings of n_env ids, guarded by
   // mutex_); recv() copies batch_size ready rows into out_
   using Clock = std::chrono::steady_clock;
   enum class EnvState : std::uint8_t { kIdle, kPending, kReady };
@@ -119,8 +120,10 @@ class EnvPool {
   Batch out_;
   std::vector<float> actions_;        // (n_env x act_dim) the action each env was sent
   std::vector<EnvState> state_;       // (n_env), guarded by mutex_
-  std::vector<std::int32_t> pending_, ready_;  // rings of capacity n_env
-  int pending_head_ = 0, pending_size_ = 0, ready_head_ = 0, ready_size_ = 0;
+  std::vector<std::int32_t> pending_;  // one ring of capacity n_env per worker (its home envs)
+  std::vector<int> pending_head_, pending_count_;  // per worker
+  std::vector<std::int32_t> ready_;    // ring of capacity n_env
+  int pending_size_ = 0, ready_head_ = 0, ready_size_ = 0;  // pending_size_: all workers' rings
   std::vector<Clock::time_point> sent_at_;  // (n_env)
   std::vector<double> latency_;             // (n_env) of each env's last step
   std::vector<double> latency_out_;         // (batch_size) of the last recv()
