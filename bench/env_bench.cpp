@@ -20,6 +20,7 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <memory>
 #include <chrono>
 #include <thread>
@@ -115,8 +116,14 @@ double raw_parallel_rate(const Task& task, const std::vector<float>& table, int 
                          int threads) {
   std::vector<double> rates(static_cast<size_t>(threads), 0.0);
   std::vector<std::thread> team;
+  std::atomic<int> arrived{0};
   for (int t = 0; t < threads; ++t)
-    team.emplace_back([&, t] { rates[static_cast<size_t>(t)] = raw_physics_rate(task, table, n_rows, seconds, episode_length); });
+    team.emplace_back([&, t] {
+      // start together, so that the loops overlap for (nearly) all of their measuring time
+      arrived.fetch_add(1);
+      while (arrived.load() < threads) std::this_thread::yield();
+      rates[static_cast<size_t>(t)] = raw_physics_rate(task, table, n_rows, seconds, episode_length);
+    });
   for (auto& th : team) th.join();
   double sum = 0;
   for (double r : rates) sum += r;
@@ -129,10 +136,12 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-void run_one(const EnvBenchOptions& o, int threads) {
+void run_one(const EnvBenchOptions& o, int requested_threads) {
   auto task = make_task(o.env);
   const TaskInfo& ti = task->info();
-  const int n_env = o.envs > 0 ? o.envs : 16 * threads;
+  const int n_env = o.envs > 0 ? o.envs : 16 * requested_threads;
+  // the threads the pool really uses (never more than envs), for the ratios and the baselines
+  const int threads = std::max(1, std::min(requested_threads, n_env));
   constexpr int kRows = 1024;
   const auto table = action_table(ti, kRows, o.seed);
   // actions for the pool: row (step, env) = table[(step + env) mod kRows]

@@ -113,7 +113,11 @@ void EnvPool::worker(int w) {
         lock.lock();
       }
       work_cv_.wait(lock, [&] { return stop_ || pending_size_ > 0; });
-      if (stop_) return;
+      if (stop_) {
+        lock.unlock();
+        if (wake) ready_cv_.notify_one();
+        return;
+      }
       env = pop_pending(w);
     }
     if (wake) ready_cv_.notify_one();

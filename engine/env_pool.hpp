@@ -73,7 +73,8 @@ class EnvPool {
   // step the envs env_ids (k of them, each ready: returned by a recv() and not sent since) with
   // actions (k x act_dim, row-major); returns without waiting
   void send(std::span<const float> actions, std::span<const std::int32_t> env_ids);
-  // wait until batch_size envs are ready and return them (batch_size rows; Batch::env_id)
+  // wait until batch_size envs are ready and return them (batch_size rows; Batch::env_id). One
+  // thread calls send() and recv() (a single consumer: recv's wake-up is for one waiter)
   const Batch& recv();
   // seconds from send() to the end of the step, per row of the last recv() (0 for rows that
   // came from async_reset)
@@ -112,8 +113,8 @@ class EnvPool {
   std::int64_t unstable_count_ = 0;
 
   // the asynchronous form: batch_ holds each env's latest step (row = env); the workers take env
-  // ids from their `pending_` rings (or steal), step them and put them in `ready_` (both rings of n_env ids, guarded by
-  // mutex_); recv() copies batch_size ready rows into out_
+  // ids from their `pending_` rings (or steal), step them and put them in the `ready_` ring (all
+  // guarded by mutex_); recv() copies batch_size ready rows into out_
   using Clock = std::chrono::steady_clock;
   enum class EnvState : std::uint8_t { kIdle, kPending, kReady };
   int batch_size_;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <functional>
 #include <vector>
 
 #include "engine/env_pool.hpp"
@@ -235,7 +236,10 @@ PerEnv sync_trace(const std::shared_ptr<const Task>& task, int n_env, int steps)
   return t;
 }
 
-PerEnv async_trace(const std::shared_ptr<const Task>& task, int n_env, int batch, int threads, int steps) {
+// active(env): the envs that are sent again after each recv (the others stay idle once returned);
+// one_by_one: one send() per env instead of one for the whole batch
+PerEnv async_trace(const std::shared_ptr<const Task>& task, int n_env, int batch, int threads, int steps,
+                   const std::function<bool(int)>& active = {}, bool one_by_one = false) {
   const TaskInfo& ti = task->info();
   EnvPool pool(task, {.n_env = n_env, .n_threads = threads, .seed = 4, .batch_size = batch});
   REQUIRE(pool.asynchronous());
@@ -244,21 +248,33 @@ PerEnv async_trace(const std::shared_ptr<const Task>& task, int n_env, int batch
   std::vector<float> a(static_cast<size_t>(batch) * ti.act_dim);
   std::vector<std::int32_t> ids(static_cast<size_t>(batch));
   pool.async_reset();
+  const auto is_active = [&](int env) { return !active || active(env); };
   for (;;) {
     const Batch& b = pool.recv();
     REQUIRE(b.n_env == batch);
-    bool all = true;
+    int k = 0;
     for (int r = 0; r < batch; ++r) {
       const int env = b.env_id[r];
       // the k-th result of env is the outcome of its (k-1)-th action; results past `steps` are ignored
       if (sent[env] <= steps) record(t, b, r, env, sent[env] > 0);
-      ids[r] = env;
-      action_of(ti, env, sent[env], a.data() + static_cast<size_t>(r) * ti.act_dim);
+      if (!is_active(env)) {
+        sent[env] = steps + 1;
+        continue;
+      }
+      ids[k] = env;
+      action_of(ti, env, sent[env], a.data() + static_cast<size_t>(k) * ti.act_dim);
       ++sent[env];
+      ++k;
     }
+    bool all = true;
     for (int i = 0; i < n_env; ++i) all = all && sent[i] > steps;
     if (all) break;
-    pool.send(a, ids);
+    if (one_by_one) {
+      for (int j = 0; j < k; ++j)
+        pool.send({a.data() + static_cast<size_t>(j) * ti.act_dim, static_cast<size_t>(ti.act_dim)}, {&ids[j], 1});
+    } else {
+      pool.send({a.data(), static_cast<size_t>(k) * ti.act_dim}, {ids.data(), static_cast<size_t>(k)});
+    }
   }
   return t;
 }
@@ -278,6 +294,43 @@ TEST_CASE("asynchronous pool: each env's trajectory equals the synchronous pool'
         const PerEnv got = async_trace(task, n_env, batch, threads, steps);
         for (int i = 0; i < n_env; ++i) CHECK(got[i] == ref[i]);
       }
+  }
+}
+
+TEST_CASE("asynchronous pool: envs whose home worker is busy are stolen by the idle one, same trajectories") {
+  // 6 envs on 2 workers, batch 2; only the even envs are sent again, so after the reset's ready
+  // envs are drained every env in flight has worker 0 as its home (env mod 2): worker 1 steps only
+  // what it steals
+  auto task = make_task("Hopper-v4", {"max_episode_steps=17"});
+  const int n_env = 6, steps = 50;
+  const PerEnv ref = sync_trace(task, n_env, steps);
+  for (bool one_by_one : {false, true}) {
+    CAPTURE(one_by_one);
+    const PerEnv got = async_trace(task, n_env, 2, 2, steps, [](int env) { return env % 2 == 0; }, one_by_one);
+    for (int i = 0; i < n_env; i += 2) CHECK(got[i] == ref[i]);
+    for (int i = 1; i < n_env; i += 2) CHECK(got[i] == std::vector<float>(ref[i].begin(), ref[i].begin() + task->info().obs_dim));
+  }
+}
+
+TEST_CASE("asynchronous pool: more workers than cores, every batch size, one send per env; destroyed with envs in flight") {
+  auto task = make_task("Pendulum-v1", {"max_episode_steps=11"});
+  const int n_env = 8, steps = 40;
+  const PerEnv ref = sync_trace(task, n_env, steps);
+  for (int batch = 1; batch < n_env; ++batch)
+    for (bool one_by_one : {false, true}) {
+      CAPTURE(batch);
+      CAPTURE(one_by_one);
+      const PerEnv got = async_trace(task, n_env, batch, 4, steps, {}, one_by_one);
+      for (int i = 0; i < n_env; ++i) CHECK(got[i] == ref[i]);
+    }
+  // the destructor stops the workers with envs pending and ready (and returns: the test ends)
+  for (int round = 0; round < 20; ++round) {
+    EnvPool pool(task, {.n_env = n_env, .n_threads = 4, .seed = 2, .batch_size = 3});
+    pool.async_reset();
+    const Batch& b = pool.recv();
+    const std::vector<std::int32_t> ids(b.env_id.begin(), b.env_id.end());
+    pool.send(std::vector<float>(3, 0.25f), ids);
+    CHECK(pool.asynchronous());
   }
 }
 
