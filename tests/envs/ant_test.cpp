@@ -126,7 +126,7 @@ TEST_CASE("Ant-v4: dimensions, bounds and limits") {
   CHECK_THROWS(make_task("Ant-v4", {"healthy_z_range_low=2"}));
 }
 
-TEST_CASE("Ant-v4: compiled model facts equal envs.md") {
+TEST_CASE("Ant-v4: compiled model facts equal docs/tasks.md") {
   auto task = make_task("Ant-v4");
   const mjModel* m = task->model();
   CHECK(m->nq == 15);

@@ -19,7 +19,7 @@ TEST_CASE("HalfCheetah-v4: dimensions, bounds and limits") {
   CHECK(make_task("HalfCheetah-v4", {"exclude_current_positions_from_observation=0"})->info().obs_dim == 18);
 }
 
-TEST_CASE("HalfCheetah-v4: compiled model facts equal envs.md") {
+TEST_CASE("HalfCheetah-v4: compiled model facts equal docs/tasks.md") {
   auto task = make_task("HalfCheetah-v4");
   const mjModel* m = task->model();
   CHECK(m->nq == 9);

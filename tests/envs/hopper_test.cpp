@@ -71,7 +71,7 @@ TEST_CASE("Hopper-v4: dimensions, bounds, limits and documented parameters") {
   }
 }
 
-TEST_CASE("Hopper-v4: compiled model facts equal envs.md") {
+TEST_CASE("Hopper-v4: compiled model facts equal docs/tasks.md") {
   auto task = make_task("Hopper-v4");
   const mjModel* m = task->model();
   CHECK(m->nq == 6);

@@ -123,7 +123,7 @@ TEST_CASE("Humanoid-v4: dimensions, bounds and limits") {
   for (const auto& def : p.defs()) CHECK_FALSE(def.doc.empty());
 }
 
-TEST_CASE("Humanoid-v4: compiled model facts equal envs.md") {
+TEST_CASE("Humanoid-v4: compiled model facts equal docs/tasks.md") {
   auto task = make_task("Humanoid-v4");
   const mjModel* m = task->model();
   CHECK(m->nq == 24);

@@ -20,7 +20,7 @@ TEST_CASE("InvertedDoublePendulum-v4: dimensions, bounds and limits") {
   CHECK(ti.act_high[0] == 1.f);
 }
 
-TEST_CASE("InvertedDoublePendulum-v4: compiled model facts equal envs.md") {
+TEST_CASE("InvertedDoublePendulum-v4: compiled model facts equal docs/tasks.md") {
   auto task = make_task("InvertedDoublePendulum-v4");
   const mjModel* m = task->model();
   CHECK(m->nq == 3);

@@ -20,7 +20,7 @@ TEST_CASE("InvertedPendulum-v4: dimensions, bounds and limits") {
   CHECK(task->params().get("reset_noise_scale") == 0.01);
 }
 
-TEST_CASE("InvertedPendulum-v4: compiled model facts equal envs.md") {
+TEST_CASE("InvertedPendulum-v4: compiled model facts equal docs/tasks.md") {
   auto task = make_task("InvertedPendulum-v4");
   const mjModel* m = task->model();
   CHECK(m->nq == 2);

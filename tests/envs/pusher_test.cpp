@@ -34,7 +34,7 @@ TEST_CASE("Pusher-v4: dimensions, bounds and limits") {
   }
 }
 
-TEST_CASE("Pusher-v4: compiled model facts equal envs.md") {
+TEST_CASE("Pusher-v4: compiled model facts equal docs/tasks.md") {
   auto task = make_task("Pusher-v4");
   const mjModel* m = task->model();
   CHECK(m->nq == 11);

@@ -21,7 +21,7 @@ TEST_CASE("Reacher-v4: dimensions, bounds and limits") {
   }
 }
 
-TEST_CASE("Reacher-v4: compiled model facts equal envs.md") {
+TEST_CASE("Reacher-v4: compiled model facts equal docs/tasks.md") {
   auto task = make_task("Reacher-v4");
   const mjModel* m = task->model();
   CHECK(m->nq == 4);

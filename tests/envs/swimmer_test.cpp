@@ -36,7 +36,7 @@ TEST_CASE("Swimmer-v4: dimensions, bounds, limits and documented parameters") {
   }
 }
 
-TEST_CASE("Swimmer-v4: compiled model facts equal envs.md") {
+TEST_CASE("Swimmer-v4: compiled model facts equal docs/tasks.md") {
   auto task = make_task("Swimmer-v4");
   const mjModel* m = task->model();
   CHECK(m->nq == 5);

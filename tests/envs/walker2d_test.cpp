@@ -64,7 +64,7 @@ TEST_CASE("Walker2d-v4: dimensions, bounds, limits and documented parameters") {
   }
 }
 
-TEST_CASE("Walker2d-v4: compiled model facts equal envs.md") {
+TEST_CASE("Walker2d-v4: compiled model facts equal docs/tasks.md") {
   auto task = make_task("Walker2d-v4");
   const mjModel* m = task->model();
   CHECK(m->nq == 9);
