@@ -41,7 +41,7 @@ curio_add_test(algorithms_trainer_test SOURCES algorithms/trainer_test.cpp LABEL
 # its thread-count case alone, so that the tsan preset runs every algorithm's kernels on 1 and 2
 # threads without the whole smoke suite
 add_test(NAME algorithms_trainer_threads_test
-         COMMAND algorithms_trainer_test "--test-case=a run is a function of its seed, not of the learner's thread count*")
+         COMMAND algorithms_trainer_test "--test-case=a run is a function of its seed*")
 set_tests_properties(algorithms_trainer_threads_test PROPERTIES LABELS threads)
 curio_add_test(algorithms_agents_test SOURCES algorithms/agents_test.cpp algorithms/statistics_test.cpp LABELS unit LIBS curio::algorithms)
 if(NOT CURIO_SANITIZE AND NOT CURIO_TSAN)
