@@ -59,7 +59,7 @@ def main():
 
     n = len(runs)
     colours = plt.get_cmap("tab10").colors
-    fig = plt.figure(figsize=(max(8.0, 2.9 * n), 6.4))
+    fig = plt.figure(figsize=(max(8.0, 3.2 * n), 6.4))
     grid = fig.add_gridspec(2, n, height_ratios=[1.15, 1.0], hspace=0.45, wspace=0.12)
     vmax = max(1, max(int(r["grid"].max()) for r in runs))
     norm = mcolors.LogNorm(vmin=1, vmax=vmax)
