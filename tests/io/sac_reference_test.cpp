@@ -7,10 +7,12 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
 #include "engine/nn/sac_update.hpp"
+#include "engine/nn/td3_update.hpp"
 #include "io/hdf5.hpp"
 #include "support/io_support.hpp"
 
@@ -31,9 +33,10 @@ Matrix<double> random(int rows, int cols, std::uint64_t seed, double lo, double 
 // a (dim x B) column-major matrix is the (B, dim) row-major array the file holds
 std::vector<double> rows_of(const Matrix<double>& m) { return std::vector<double>(m.data(), m.data() + m.size()); }
 
-void write_nets(h5::File& f, const std::string& group, SacState<double>& st) {
+template <class State>
+void write_nets(h5::File& f, const std::string& group, State& st, std::initializer_list<const char*> nets) {
   f.create_group(group);
-  for (const char* net : {"actor", "qf1", "qf2", "qf1_target", "qf2_target"}) f.create_group(group + "/" + net);
+  for (const char* net : nets) f.create_group(group + "/" + net);
   st.visit(
       [&](const std::string& name, TensorRef<double> t) {
         if (name.find("_adam") != std::string::npos) return;
@@ -97,13 +100,13 @@ TEST_CASE("one SAC update equals an independent numpy reference of the same loss
     put("dones", dones);
     put("noise_next", noise_next);
     put("noise_pi", noise_pi);
-    write_nets(f, "before", st);
+    write_nets(f, "before", st, {"actor", "qf1", "qf2", "qf1_target", "qf2_target"});
 
     SacMetrics m;
     const SacBatch<double> batch{cview(obs), cview(actions), cview(rewards), cview(next_obs), cview(dones), cview(noise_next), cview(noise_pi)};
     sac_update(p, st, ws, batch, m);
     REQUIRE(m.actor_updated);
-    write_nets(f, "after", st);
+    write_nets(f, "after", st, {"actor", "qf1", "qf2", "qf1_target", "qf2_target"});
     {
       h5::Group metrics = f.create_group("metrics");
       metrics.write_real_attr("qf1_loss", m.qf1_loss);
@@ -117,6 +120,91 @@ TEST_CASE("one SAC update equals an independent numpy reference of the same loss
                                             path.string());
     INFO(r.out);
     MESSAGE(r.out);  // the largest difference: 4.5e-16 when written
+    CHECK(r.code == 0);
+    CHECK(curio::test::contains(r.out, "largest relative difference"));
+    fs::remove(path);
+  }
+}
+
+TEST_CASE("two TD3 updates (actor and targets, then critics only) equal an independent numpy reference") {
+  for (int shards : {1, 4}) {
+    CAPTURE(shards);
+    Td3Params p;
+    p.obs_dim = 5;
+    p.act_dim = 3;
+    p.hidden = {16, 12};
+    p.batch_size = 32;
+    p.n_shards = shards;
+    p.action_low = {-2.0, -1.0, 0.0};
+    p.action_high = {2.0, 1.0, 0.5};
+    p.learning_rate = 1e-2;  // large steps, so that a wrong term shows
+    const int B = p.batch_size;
+    Td3State<double> st = td3_init<double>(p, 9);
+    // distinct targets, so that a swapped network shows; the target actor scaled up until its tanh
+    // saturates, so that a' meets the action bounds and their clip acts
+    for (Mlp<double>* m : {&st.qf1_target, &st.qf2_target}) m->params() *= 0.9;
+    st.actor_target.params() *= 4.0;
+    // and the two target critics' output biases equal, so that neither is below the other on every
+    // sample and the min in the TD target picks each of them somewhere
+    double* b1 = nullptr;
+    st.qf1_target.visit([&](const std::string& t, TensorRef<double> r) { if (t == "b2") b1 = r.data; });
+    st.qf2_target.visit([&](const std::string& t, TensorRef<double> r) { if (t == "b2") *r.data = *b1; });
+    Td3Workspace<double> ws(p);
+    const Matrix<double> obs = random(5, B, 1, 0, 0, true), next_obs = random(5, B, 2, 0, 0, true);
+    Matrix<double> actions = random(3, B, 3, -1, 1), rewards = random(1, B, 4, -1, 1), dones = Matrix<double>::Zero(1, B);
+    for (int j = 0; j < B; ++j) actions(0, j) *= 2;
+    dones(0, 5) = dones(0, 17) = 1;
+    // large enough that the smoothing clip (0.5 / 0.2 = 2.5 sigma) and the action bounds both act
+    Matrix<double> noise_next = random(3, B, 5, 0, 0, true) * 2.0;
+
+    const fs::path path = fs::temp_directory_path() / ("curio_td3_reference_" + std::to_string(getpid()) + ".h5");
+    h5::File f = h5::File::create(path.string());
+    f.write_real_attr("gamma", p.gamma);
+    f.write_real_attr("tau", p.tau);
+    f.write_real_attr("learning_rate", p.learning_rate);
+    f.write_real_attr("policy_noise", p.policy_noise);
+    f.write_real_attr("noise_clip", p.noise_clip);
+    f.write_real_attr("adam_beta1", p.adam_beta1);
+    f.write_real_attr("adam_beta2", p.adam_beta2);
+    f.write_real_attr("adam_eps", p.adam_eps);
+    std::vector<double> scale, bias;
+    for (int i = 0; i < 3; ++i) {
+      scale.push_back((p.action_high[i] - p.action_low[i]) / 2);
+      bias.push_back((p.action_high[i] + p.action_low[i]) / 2);
+    }
+    f.write<double>("scale", scale, {3});
+    f.write<double>("bias", bias, {3});
+    f.write<double>("low", p.action_low, {3});
+    f.write<double>("high", p.action_high, {3});
+    const auto put = [&](const char* name, const Matrix<double>& m) {
+      if (m.rows() == 1) f.write<double>(name, rows_of(m), {static_cast<h5::Size>(B)});
+      else f.write<double>(name, rows_of(m), {static_cast<h5::Size>(B), static_cast<h5::Size>(m.rows())});
+    };
+    put("obs", obs);
+    put("actions", actions);
+    put("rewards", rewards);
+    put("next_obs", next_obs);
+    put("dones", dones);
+    put("noise_next", noise_next);
+    const std::initializer_list<const char*> nets{"actor", "actor_target", "qf1", "qf2", "qf1_target", "qf2_target"};
+    write_nets(f, "before", st, nets);
+    const Td3Batch<double> batch{cview(obs), cview(actions), cview(rewards), cview(next_obs), cview(dones), cview(noise_next)};
+    for (int u : {0, 1}) {
+      Td3Metrics m;
+      td3_update(p, st, ws, batch, m);
+      CHECK(m.actor_updated == (u == 0));
+      write_nets(f, "after" + std::to_string(u), st, nets);
+      h5::Group metrics = f.create_group("metrics" + std::to_string(u));
+      metrics.write_real_attr("qf1_loss", m.qf1_loss);
+      metrics.write_real_attr("qf2_loss", m.qf2_loss);
+      if (m.actor_updated) metrics.write_real_attr("actor_loss", m.actor_loss);
+    }
+    f.close();
+
+    const auto r = curio::test::run_command("/usr/bin/python3 " + std::string(CURIO_SOURCE_DIR) + "/scripts/td3_reference.py " +
+                                            path.string());
+    INFO(r.out);
+    MESSAGE(r.out);
     CHECK(r.code == 0);
     CHECK(curio::test::contains(r.out, "largest relative difference"));
     fs::remove(path);
