@@ -1,7 +1,8 @@
-// One SAC update against an independent reference: scripts/sac_reference.py recomputes it in
-// numpy (float64) from the documented equations (CleanRL's losses, Adam, Polyak) on the same
-// networks, mini-batch and noise, and compares every parameter and loss. The case is written in
-// double precision, so agreement is to rounding (1e-9 relative), and with 1 and 4 shards.
+// One SAC update, and two TD3 updates, against independent references: scripts/sac_reference.py
+// and scripts/td3_reference.py recompute them in numpy (float64) from the documented equations
+// (CleanRL's losses, Adam, Polyak, TD3's smoothing and delay) on the same networks, mini-batch and
+// noise, and compare every parameter and loss. The cases are written in double precision, so
+// agreement is to rounding (1e-9 relative), and with 1 and 4 shards.
 #include <doctest/doctest.h>
 
 #include <unistd.h>
