@@ -76,6 +76,32 @@ def unflatten(flat, like):
     return out
 
 
+def compare_nets(nets, group, tol, tag=""):
+    """the largest relative difference of the reference networks (name -> layers) from curio's in
+    group (each tensor against its own scale), and the tensors above tol"""
+    worst, bad = 0.0, []
+    for name, net in nets.items():
+        for k, (r, c) in enumerate(zip(net, layers(group, name))):
+            for which, x, y in (("W", r[0], c[0]), ("b", r[1], c[1])):
+                e = np.abs(x - y).max() / max(1e-12, np.abs(x).max())
+                worst = max(worst, e)
+                if e > tol:
+                    bad.append(f"{tag}{name}/{which}{k}: {e:.3g}")
+    return worst, bad
+
+
+def compare_values(values, curio, tol, tag=""):
+    """the same for scalars: values (name -> reference) against curio (name -> curio's value)"""
+    worst, bad = 0.0, []
+    for k, v in values.items():
+        c = float(curio[k])
+        e = abs(v - c) / max(1e-12, abs(v))
+        worst = max(worst, e)
+        if e > tol:
+            bad.append(f"{tag}{k}: reference {v:.12g}, curio {c:.12g}")
+    return worst, bad
+
+
 def policy(actor, obs, noise, scale, bias, lo=-5.0, hi=2.0):
     out, acts = forward(actor, obs)
     a_dim = scale.size
@@ -163,26 +189,12 @@ def main():
 
     # compare with curio
     g1_ = f["after"]
-    worst = 0.0
-    bad = []
-    for name, net in (("actor", new_actor), ("qf1", q1n_), ("qf2", q2n_), ("qf1_target", new_q1t), ("qf2_target", new_q2t)):
-        ref = layers(g1_, name)
-        for k, (lr_, lc) in enumerate(zip(net, ref)):
-            for which, r, c in (("W", lr_[0], lc[0]), ("b", lr_[1], lc[1])):
-                e = np.abs(r - c).max() / max(1e-12, np.abs(r).max())
-                worst = max(worst, e)
-                if e > a.tol:
-                    bad.append(f"{name}/{which}{k}: {e:.3g}")
-    e = abs(new_log_alpha - float(g1_["log_alpha"][()])) / max(1e-12, abs(new_log_alpha))
-    worst = max(worst, e)
-    if e > a.tol:
-        bad.append(f"log_alpha: {e:.3g}")
-    for k, v in losses.items():
-        c = float(f["metrics"].attrs[k])
-        e = abs(v - c) / max(1e-12, abs(v))
-        worst = max(worst, e)
-        if e > a.tol:
-            bad.append(f"{k}: reference {v:.12g}, curio {c:.12g}")
+    nets = {"actor": new_actor, "qf1": q1n_, "qf2": q2n_, "qf1_target": new_q1t, "qf2_target": new_q2t}
+    worst, bad = compare_nets(nets, g1_, a.tol)
+    w, b = compare_values({"log_alpha": new_log_alpha}, {"log_alpha": g1_["log_alpha"][()]}, a.tol)
+    worst, bad = max(worst, w), bad + b
+    w, b = compare_values(losses, f["metrics"].attrs, a.tol)
+    worst, bad = max(worst, w), bad + b
     print(f"largest relative difference {worst:.3g} over the 5 networks, log alpha and 4 losses")
     if bad:
         print("differ:", "; ".join(bad))

@@ -18,7 +18,7 @@ import numpy as np
 import h5py
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from sac_reference import Adam, backward, forward, layers, unflatten  # noqa: E402
+from sac_reference import Adam, backward, compare_nets, compare_values, forward, layers, unflatten  # noqa: E402
 
 NETS = ("actor", "actor_target", "qf1", "qf2", "qf1_target", "qf2_target")
 
@@ -31,24 +31,6 @@ def mu(actor, obs, scale, bias):
 
 def polyak(new, old, tau):
     return [[tau * p + (1 - tau) * t for p, t in zip(lp, lt)] for lp, lt in zip(new, old)]
-
-
-def compare(group, nets, losses, metrics, tol, tag):
-    worst, bad = 0.0, []
-    for name in NETS:
-        for k, (r, c) in enumerate(zip(nets[name], layers(group, name))):
-            for which, x, y in (("W", r[0], c[0]), ("b", r[1], c[1])):
-                e = np.abs(x - y).max() / max(1e-12, np.abs(x).max())
-                worst = max(worst, e)
-                if e > tol:
-                    bad.append(f"{tag} {name}/{which}{k}: {e:.3g}")
-    for k, v in losses.items():
-        c = float(metrics.attrs[k])
-        e = abs(v - c) / max(1e-12, abs(v))
-        worst = max(worst, e)
-        if e > tol:
-            bad.append(f"{tag} {k}: reference {v:.12g}, curio {c:.12g}")
-    return worst, bad
 
 
 def main():
@@ -95,8 +77,9 @@ def main():
             nets["actor"] = unflatten(opt["actor"].step(nets["actor"], grads), nets["actor"])
             for n in ("actor", "qf1", "qf2"):
                 nets[n + "_target"] = polyak(nets[n], nets[n + "_target"], tau)
-        w, b = compare(f[f"after{update}"], nets, losses, f[f"metrics{update}"], a.tol, f"update {update}:")
-        worst, bad = max(worst, w), bad + b
+        for w, b in (compare_nets(nets, f[f"after{update}"], a.tol, f"update {update}: "),
+                     compare_values(losses, f[f"metrics{update}"].attrs, a.tol, f"update {update}: ")):
+            worst, bad = max(worst, w), bad + b
     print(f"largest relative difference {worst:.3g} over the 6 networks and the losses of two updates")
     if bad:
         print("differ:", "; ".join(bad))

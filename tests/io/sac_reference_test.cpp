@@ -50,6 +50,56 @@ void write_nets(h5::File& f, const std::string& group, State& st, std::initializ
       [](const std::string&, std::int64_t&) {});
 }
 
+// the mini-batch of both cases (5 observations, 3 actions, two terminal samples) and the file that
+// carries it to the reference, with the action bounds' scale and bias (and the bounds themselves)
+struct Case {
+  Matrix<double> obs, actions, rewards, next_obs, dones;
+  explicit Case(int B)
+      : obs(random(5, B, 1, 0, 0, true)),
+        actions(random(3, B, 3, -1, 1)),
+        rewards(random(1, B, 4, -1, 1)),
+        next_obs(random(5, B, 2, 0, 0, true)),
+        dones(Matrix<double>::Zero(1, B)) {
+    dones(0, 5) = dones(0, 17) = 1;
+  }
+};
+
+// a (dim x B) matrix as the (B,) or (B, dim) dataset `name`
+void put(h5::File& f, const char* name, const Matrix<double>& m) {
+  const auto B = static_cast<h5::Size>(m.cols());
+  if (m.rows() == 1) f.write<double>(name, rows_of(m), {B});
+  else f.write<double>(name, rows_of(m), {B, static_cast<h5::Size>(m.rows())});
+}
+
+void put_case(h5::File& f, const Case& c, const std::vector<double>& low, const std::vector<double>& high) {
+  std::vector<double> scale, bias;
+  for (size_t i = 0; i < low.size(); ++i) {
+    scale.push_back((high[i] - low[i]) / 2);
+    bias.push_back((high[i] + low[i]) / 2);
+  }
+  const auto n = static_cast<h5::Size>(low.size());
+  f.write<double>("scale", scale, {n});
+  f.write<double>("bias", bias, {n});
+  f.write<double>("low", low, {n});
+  f.write<double>("high", high, {n});
+  put(f, "obs", c.obs);
+  put(f, "actions", c.actions);
+  put(f, "rewards", c.rewards);
+  put(f, "next_obs", c.next_obs);
+  put(f, "dones", c.dones);
+}
+
+// run scripts/<script> on the case file and check that it agrees; removes the file
+void check_reference(const char* script, const fs::path& path) {
+  const auto r = curio::test::run_command("/usr/bin/python3 " + std::string(CURIO_SOURCE_DIR) + "/scripts/" + script + " " +
+                                          path.string());
+  INFO(r.out);
+  MESSAGE(r.out);
+  CHECK(r.code == 0);
+  CHECK(curio::test::contains(r.out, "largest relative difference"));
+  fs::remove(path);
+}
+
 }  // namespace
 
 TEST_CASE("one SAC update equals an independent numpy reference of the same losses and steps") {
@@ -67,10 +117,8 @@ TEST_CASE("one SAC update equals an independent numpy reference of the same loss
     const int B = p.batch_size;
     SacState<double> st = sac_init<double>(p, 9);
     SacWorkspace<double> ws(p);
-    const Matrix<double> obs = random(5, B, 1, 0, 0, true), next_obs = random(5, B, 2, 0, 0, true);
-    Matrix<double> actions = random(3, B, 3, -1, 1), rewards = random(1, B, 4, -1, 1), dones = Matrix<double>::Zero(1, B);
-    for (int j = 0; j < 3; ++j) actions(0, j) *= 2;
-    dones(0, 5) = dones(0, 17) = 1;
+    Case c(B);
+    for (int j = 0; j < 3; ++j) c.actions(0, j) *= 2;
     const Matrix<double> noise_next = random(3, B, 5, 0, 0, true), noise_pi = random(3, B, 6, 0, 0, true);
 
     const fs::path path = fs::temp_directory_path() / ("curio_sac_reference_" + std::to_string(getpid()) + ".h5");
@@ -83,28 +131,14 @@ TEST_CASE("one SAC update equals an independent numpy reference of the same loss
     f.write_real_attr("adam_beta1", p.adam_beta1);
     f.write_real_attr("adam_beta2", p.adam_beta2);
     f.write_real_attr("adam_eps", p.adam_eps);
-    std::vector<double> scale, bias;
-    for (int i = 0; i < 3; ++i) {
-      scale.push_back((p.action_high[i] - p.action_low[i]) / 2);
-      bias.push_back((p.action_high[i] + p.action_low[i]) / 2);
-    }
-    f.write<double>("scale", scale, {3});
-    f.write<double>("bias", bias, {3});
-    const auto put = [&](const char* name, const Matrix<double>& m) {
-      if (m.rows() == 1) f.write<double>(name, rows_of(m), {static_cast<h5::Size>(B)});
-      else f.write<double>(name, rows_of(m), {static_cast<h5::Size>(B), static_cast<h5::Size>(m.rows())});
-    };
-    put("obs", obs);
-    put("actions", actions);
-    put("rewards", rewards);
-    put("next_obs", next_obs);
-    put("dones", dones);
-    put("noise_next", noise_next);
-    put("noise_pi", noise_pi);
+    put_case(f, c, p.action_low, p.action_high);
+    put(f, "noise_next", noise_next);
+    put(f, "noise_pi", noise_pi);
     write_nets(f, "before", st, {"actor", "qf1", "qf2", "qf1_target", "qf2_target"});
 
     SacMetrics m;
-    const SacBatch<double> batch{cview(obs), cview(actions), cview(rewards), cview(next_obs), cview(dones), cview(noise_next), cview(noise_pi)};
+    const SacBatch<double> batch{cview(c.obs),    cview(c.actions),   cview(c.rewards), cview(c.next_obs),
+                                 cview(c.dones), cview(noise_next), cview(noise_pi)};
     sac_update(p, st, ws, batch, m);
     REQUIRE(m.actor_updated);
     write_nets(f, "after", st, {"actor", "qf1", "qf2", "qf1_target", "qf2_target"});
@@ -116,14 +150,7 @@ TEST_CASE("one SAC update equals an independent numpy reference of the same loss
       metrics.write_real_attr("alpha_loss", m.alpha_loss);
     }
     f.close();
-
-    const auto r = curio::test::run_command("/usr/bin/python3 " + std::string(CURIO_SOURCE_DIR) + "/scripts/sac_reference.py " +
-                                            path.string());
-    INFO(r.out);
-    MESSAGE(r.out);  // the largest difference: 4.5e-16 when written
-    CHECK(r.code == 0);
-    CHECK(curio::test::contains(r.out, "largest relative difference"));
-    fs::remove(path);
+    check_reference("sac_reference.py", path);  // the largest difference: 6.1e-16 (1 shard), 4.5e-16 (4)
   }
 }
 
@@ -151,10 +178,8 @@ TEST_CASE("two TD3 updates (actor and targets, then critics only) equal an indep
     st.qf1_target.visit([&](const std::string& t, TensorRef<double> r) { if (t == "b2") b1 = r.data; });
     st.qf2_target.visit([&](const std::string& t, TensorRef<double> r) { if (t == "b2") *r.data = *b1; });
     Td3Workspace<double> ws(p);
-    const Matrix<double> obs = random(5, B, 1, 0, 0, true), next_obs = random(5, B, 2, 0, 0, true);
-    Matrix<double> actions = random(3, B, 3, -1, 1), rewards = random(1, B, 4, -1, 1), dones = Matrix<double>::Zero(1, B);
-    for (int j = 0; j < B; ++j) actions(0, j) *= 2;
-    dones(0, 5) = dones(0, 17) = 1;
+    Case c(B);
+    for (int j = 0; j < B; ++j) c.actions(0, j) *= 2;
     // large enough that the smoothing clip (0.5 / 0.2 = 2.5 sigma) and the action bounds both act
     Matrix<double> noise_next = random(3, B, 5, 0, 0, true) * 2.0;
 
@@ -168,28 +193,11 @@ TEST_CASE("two TD3 updates (actor and targets, then critics only) equal an indep
     f.write_real_attr("adam_beta1", p.adam_beta1);
     f.write_real_attr("adam_beta2", p.adam_beta2);
     f.write_real_attr("adam_eps", p.adam_eps);
-    std::vector<double> scale, bias;
-    for (int i = 0; i < 3; ++i) {
-      scale.push_back((p.action_high[i] - p.action_low[i]) / 2);
-      bias.push_back((p.action_high[i] + p.action_low[i]) / 2);
-    }
-    f.write<double>("scale", scale, {3});
-    f.write<double>("bias", bias, {3});
-    f.write<double>("low", p.action_low, {3});
-    f.write<double>("high", p.action_high, {3});
-    const auto put = [&](const char* name, const Matrix<double>& m) {
-      if (m.rows() == 1) f.write<double>(name, rows_of(m), {static_cast<h5::Size>(B)});
-      else f.write<double>(name, rows_of(m), {static_cast<h5::Size>(B), static_cast<h5::Size>(m.rows())});
-    };
-    put("obs", obs);
-    put("actions", actions);
-    put("rewards", rewards);
-    put("next_obs", next_obs);
-    put("dones", dones);
-    put("noise_next", noise_next);
+    put_case(f, c, p.action_low, p.action_high);
+    put(f, "noise_next", noise_next);
     const std::initializer_list<const char*> nets{"actor", "actor_target", "qf1", "qf2", "qf1_target", "qf2_target"};
     write_nets(f, "before", st, nets);
-    const Td3Batch<double> batch{cview(obs), cview(actions), cview(rewards), cview(next_obs), cview(dones), cview(noise_next)};
+    const Td3Batch<double> batch{cview(c.obs), cview(c.actions), cview(c.rewards), cview(c.next_obs), cview(c.dones), cview(noise_next)};
     for (int u : {0, 1}) {
       Td3Metrics m;
       td3_update(p, st, ws, batch, m);
@@ -201,13 +209,6 @@ TEST_CASE("two TD3 updates (actor and targets, then critics only) equal an indep
       if (m.actor_updated) metrics.write_real_attr("actor_loss", m.actor_loss);
     }
     f.close();
-
-    const auto r = curio::test::run_command("/usr/bin/python3 " + std::string(CURIO_SOURCE_DIR) + "/scripts/td3_reference.py " +
-                                            path.string());
-    INFO(r.out);
-    MESSAGE(r.out);
-    CHECK(r.code == 0);
-    CHECK(curio::test::contains(r.out, "largest relative difference"));
-    fs::remove(path);
+    check_reference("td3_reference.py", path);
   }
 }
