@@ -51,6 +51,21 @@
 //     checkpoint probe, benchmarks) takes row j as episode 0 of env j.
 //  8. eta anneals linearly to cae.eta_end over cae.eta_anneal updates when that is > 0 (a function
 //     of the update count, which the checkpoint holds).
+//  9. cae-sac runs the explorer's kernel in the SAC agent's own workspace (the scratch of one
+//     update: activations, per-shard gradients, heads), after the agent has copied the target's
+//     Gaussians out of it; the two updates are sequential, so one set of scratch serves both
+//     (4.3 MB less resident memory at HalfCheetah shapes, `/usr/bin/time -v curio bench update
+//     --algo cae-sac`; its effect on speed was within this VM's noise). Each keeps its own
+//     drawn-ahead noise (SacBatch::noise_ahead). Nothing in the workspace outlives an update, so
+//     the numbers are the same bits either way (a checkpoint after 1500 updates: every dataset equal).
+// 10. cae-td3's leash is (sigma_e^2 / beta) KL, sigma_e^2 the mean over action dimensions of
+//     TD3's exploring variance (docs/method.md §7): its pi_theta = N(mu_theta, sigma_e^2) has the
+//     fixed width sigma_e = 0.1 x scale from the first step, so (1/beta) KL made a mean shift d
+//     cost d^2 / (2 beta sigma_e^2) = 5 d^2 nats per step at beta = 10, and the leash's strength
+//     a function of td3.exploration_noise. Weighed by sigma_e^2 a shift costs d^2 / (2 beta) in
+//     units of the action range, whatever the noise, as cae-sac's leash does while its sigma_theta
+//     is near 1: one cae.beta means the same for both. (cae-td3 MountainCar seed 0 with the
+//     unweighed leash: KL -> 0.01, coverage stuck at 0.457, never reached the goal in 100k.)
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -74,6 +89,7 @@ std::vector<ConfigKey> cae_keys(std::vector<ConfigKey> keys, bool with_kl) {
   // beta = 10, not the method sheet's 1: the closed-form KL costs d^2 / (2 sigma_theta^2) for a mean
   // shift d, and a converged target's sigma_theta is small (MountainCar: ~0.09), so beta = 1 pinned
   // the explorer to the target (studies/mountaincar-cae-defaults.toml; docs/method.md §7)
+  // (cae-td3 weighs its KL by sigma_e^2 as well: module comment 10)
   keys.push_back(config_real("cae.beta", 10.0, 1e-6, 1e6, "CAE: the leash (1/beta) KL(pi_phi || pi_theta); larger beta = weaker leash"));
   keys.push_back(config_real("cae.reward_decay", 0.99, 0.0, 1.0,
                              "CAE: weight of z's statistics so far at each mini-batch: 0.99 = about the last 100 batches, so z~ "
@@ -125,13 +141,15 @@ class CaeExplorer {
         model_(c.settings, task, c.batch_size, resolved_shards(c), seed, c.settings.get_real("cae.reward_decay")),
         rng_(seed, StreamPurpose::kLearner, 7) {
     state_ = nn::sac_init<float>(p_, seed ^ 0x6361655f65787031ULL);  // its own critics (and actor)
-    ws_ = nn::SacWorkspace<float>(p_);
-    squash_ = ws_.squash;
+    own_ws_ = nn::SacWorkspace<float>(p_);
+    ws_ = &own_ws_;
+    squash_ = own_ws_.squash;
     const int B = c.batch_size, A = p_.act_dim;
+    noise_ = nn::NoiseAhead<float>(2, A, B);
     z_.assign(static_cast<size_t>(B), 0.f);
     for (auto& t : target_) t = nn::TanhGaussianCache<float>(A, B);
     kl_next_ = nn::Matrix<float>::Zero(1, B);
-    for (const auto& sh : ws_.shards) {
+    for (const auto& sh : own_ws_.shards) {
       theta_pi_.emplace_back(A, sh.cols);
       theta_next_.emplace_back(A, sh.cols);
       kl_pi_.push_back(nn::Matrix<float>::Zero(1, sh.cols));
@@ -154,6 +172,18 @@ class CaeExplorer {
   }
 
   nn::SacState<float>& state() { return state_; }
+  // the leash's 1/beta times f (cae-td3's sigma_e^2: module comment 10)
+  void weigh_leash(double f) { inv_beta_ *= f; }
+  // run the explorer's updates in the base SAC agent's workspace (module comment 9): p, the base's
+  // parameters, must give the same shapes as the explorer's
+  void share_workspace(nn::SacWorkspace<float>& base, const nn::SacParams& p) {
+    const bool same = p.obs_dim == p_.obs_dim && p.act_dim == p_.act_dim && p.hidden == p_.hidden &&
+                      p.layer_norm == p_.layer_norm && p.batch_size == p_.batch_size && p.n_shards == p_.n_shards &&
+                      p.action_low == p_.action_low && p.action_high == p_.action_high;
+    if (!same) return;
+    ws_ = &base;
+    own_ws_ = nn::SacWorkspace<float>();
+  }
   void observe(std::span<const float> obs, int n) {
     if (intrinsic_) model_.observe(obs, n);
   }
@@ -214,8 +244,8 @@ class CaeExplorer {
     const auto obs_next = col_view(b.next_obs.data(), p_.obs_dim, B);
     done_ = b.done.data();
     // the target at s and s', per shard of the explorer's step
-    for (size_t s = 0; s < ws_.shards.size(); ++s) {
-      const auto& sh = ws_.shards[s];
+    for (size_t s = 0; s < ws_->shards.size(); ++s) {
+      const auto& sh = ws_->shards[s];
       for (auto [k, out] : {std::pair{0, &theta_pi_[s]}, std::pair{1, &theta_next_[s]}}) {
         out->mean = target_[k].mean.middleCols(sh.col0, sh.cols);
         out->log_std = target_[k].log_std.middleCols(sh.col0, sh.cols);
@@ -225,11 +255,12 @@ class CaeExplorer {
     // the explorer: SAC on r_eff (reward_hook) with the leash in its actor loss (actor_extra)
     nn::SacBatch<float> eb{col_view(b.obs.data(), p_.obs_dim, B), col_view(b.action.data(), p_.act_dim, B),
                            col_view(static_cast<const float*>(z_.data()), 1, B), obs_next, col_view(b.done.data(), 1, B),
-                           nn::cview(ws_.noise_next), nn::cview(ws_.noise_pi)};
+                           nn::cview(ws_->noise_next), nn::cview(ws_->noise_pi)};
     eb.noise_rng = &rng_;
+    eb.noise_ahead = &noise_;
     eb.actor_extra = &actor_extra_;
     eb.reward_hook = &reward_hook_;
-    nn::sac_update(p_, state_, ws_, eb, m_);
+    nn::sac_update(p_, state_, *ws_, eb, m_);
     if (intrinsic_) model_.train();
   }
 
@@ -302,7 +333,9 @@ class CaeExplorer {
   IntrinsicModel model_;
   Rng rng_;  // the explorer kernel's update noise (drawn ahead in the background by the kernel)
   nn::SacState<float> state_;
-  nn::SacWorkspace<float> ws_;
+  nn::SacWorkspace<float> own_ws_;   // unless it shares the base's (share_workspace)
+  nn::SacWorkspace<float>* ws_ = nullptr;
+  nn::NoiseAhead<float> noise_;      // its update noise drawn ahead (its own, even in a shared workspace)
   nn::SquashSpec<float> squash_;
   nn::SacMetrics m_;
   ActCaches<Cache> caches_;
@@ -338,8 +371,12 @@ class CaeAgent final : public Base {
       : Base(kSac ? "cae-sac" : "cae-td3", c, task, seed), x_(c, task, seed, leash_of(c)) {
     if constexpr (kSac) {
       x_.state().actor = this->state_.actor;  // phi = theta: KL starts at 0
+      x_.share_workspace(this->ws_, this->p_);
     } else {
       // pi_theta = N(mu_theta(s), sigma_e^2 I): the log-std is the same everywhere
+      double var = 0;
+      for (int i = 0; i < this->p_.act_dim; ++i) var += double(this->exploration_sigma(i)) * this->exploration_sigma(i);
+      x_.weigh_leash(var / this->p_.act_dim);
       for (auto k : {0, 1}) {
         nn::TanhGaussianCache<float>& t = x_.target(k);
         for (int i = 0; i < this->p_.act_dim; ++i) {

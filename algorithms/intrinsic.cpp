@@ -15,7 +15,7 @@ std::vector<ConfigKey> intrinsic_keys() {
       config_enum("intrinsic.model", "forward", {"forward", "rnd"},
                   "intrinsic reward: forward = forward-dynamics prediction error of (s, a) -> s' (Burda et al. 2018), "
                   "rnd = random network distillation on s' (state only)"),
-      config_int_list("intrinsic.hidden", {256, 256}, 1, 65536, "hidden widths of the trained model (RND's predictor adds one more)"),
+      config_int_list("intrinsic.hidden", {128, 128}, 1, 65536, "hidden widths of the trained model (RND's predictor adds one more)"),
       config_real("intrinsic.lr", 1e-3, 0.0, 1.0, "Adam learning rate of the model"),
       config_enum("intrinsic.features", "state", {"state", "random"},
                   "forward model target: state = the normalised next state, random = random features of it (a fixed random MLP)"),

@@ -98,9 +98,13 @@ using detail::UpdateShard;
 
 // this update's noise from the caller's stream (drawn ahead when it could be)
 template <class S>
-void take_noise(Rng& rng, SacWorkspace<S>& ws) {
+NoiseAhead<S>& noise_ahead(SacWorkspace<S>& ws, const SacBatch<S>& b) {
+  return b.noise_ahead ? *b.noise_ahead : ws.noise;
+}
+template <class S>
+void take_noise(const SacBatch<S>& b, SacWorkspace<S>& ws) {
   Matrix<S>* const out[] = {&ws.noise_next, &ws.noise_pi};
-  ws.noise.take(rng, out);
+  noise_ahead(ws, b).take(*b.noise_rng, out);
 }
 
 // a' ~ pi(.|s') for the target with its critic input [s'; a'], and the critic input [s; a]
@@ -255,10 +259,10 @@ void sac_update_lanes(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, 
         detail::critic_td_forward(st.qf1, x_sa[0], sh, 0);
         break;
       case kNoise:  // drawn ahead at the end of the last update, unless the stream moved since
-        if (b.noise_rng) take_noise(*b.noise_rng, ws);
+        if (b.noise_rng) take_noise(b, ws);
         break;
       case kNoiseAhead:  // the next update's noise, while lane 0 finishes
-        if (b.noise_rng) ws.noise.draw_ahead(*b.noise_rng);
+        if (b.noise_rng) noise_ahead(ws, b).draw_ahead(*b.noise_rng);
         break;
       case kSampleNext:
         sample_next(st, ws, b, noise_next, 0);
@@ -325,7 +329,7 @@ void sac_update_shards(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws,
                        bool polyak_now, bool actor_step) {
   const int n_shards = static_cast<int>(ws.shards.size());
   const S inv_batch = S(1) / static_cast<S>(p.batch_size);
-  if (b.noise_rng) take_noise(*b.noise_rng, ws);
+  if (b.noise_rng) take_noise(b, ws);
   const ConstMatView<S> noise_next = b.noise_rng ? cview(ws.noise_next) : b.noise_next;
   const ConstMatView<S> noise_pi = b.noise_rng ? cview(ws.noise_pi) : b.noise_pi;
   // the actor's samples: a' for the target and, on actor updates, a for the actor step (two units
@@ -378,7 +382,7 @@ void sac_update(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const 
     sac_update_lanes(p, st, ws, b, alpha, polyak_now, m.actor_updated);
   } else {
     sac_update_shards(p, st, ws, b, alpha, polyak_now, m.actor_updated);
-    if (b.noise_rng) ws.noise.start(*b.noise_rng);  // the next update's noise, while the caller goes on
+    if (b.noise_rng) noise_ahead(ws, b).start(*b.noise_rng);  // the next update's noise, while the caller goes on
   }
 
   m.qf1_loss = m.qf2_loss = m.qf1_values = m.qf2_values = 0;

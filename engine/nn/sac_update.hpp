@@ -87,6 +87,11 @@ struct SacBatch {
   // draws the next update's ahead of time (NoiseAhead): on the second core at the end of a
   // two-lane update, in the background after a sharded one
   Rng* noise_rng = nullptr;
+  // with noise_rng: where the next update's noise is drawn ahead (NoiseAhead of 2 matrices of
+  // act_dim x B); null: the workspace's. A caller that runs two kernel states on one workspace (CAE's
+  // target and explorer, which share it to halve the scratch memory an update streams through)
+  // keeps one per stream here, so that neither discards the other's draw
+  NoiseAhead<S>* noise_ahead = nullptr;
   // when set, called for each shard s (columns [col0, col0 + cols)) of the actor step after the
   // SAC actor loss, with the policy head at [s; a ~ pi(.|s)]: adds an extra loss term's gradients
   // to the head's accumulators (g_mean, g_log_std, g_u) and returns the term's part of the loss

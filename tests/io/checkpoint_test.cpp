@@ -330,8 +330,15 @@ struct FileSizeLimit {
 };
 }  // namespace
 
+// sac-bonus with a 256 x 256 intrinsic model: a checkpoint of about 0.8 MB, past the limits below
+TrainerConfig large_checkpoint() {
+  TrainerConfig c = small("Hopper-v4", "sac-bonus");
+  c.agent.settings.set("intrinsic.hidden", std::vector<std::int64_t>{256, 256});
+  return c;
+}
+
 TEST_CASE("a write past the file size limit fails cleanly: named, and nothing is left behind") {
-  Trainer t(small("Hopper-v4", "sac-bonus"), make_task("Hopper-v4"));
+  Trainer t(large_checkpoint(), make_task("Hopper-v4"));
   const auto rows = run_to(t, 300);
   const fs::path dir = scratch("limited");
   fs::create_directories(dir / "checkpoints");
@@ -386,7 +393,7 @@ TEST_CASE("a full disk (a small tmpfs, where this process may mount one): the sa
     MESSAGE("mounting a tmpfs is not allowed here; the RLIMIT_FSIZE test above covers the error paths");
     return;
   }
-  Trainer t(small("Hopper-v4", "sac-bonus"), make_task("Hopper-v4"));
+  Trainer t(large_checkpoint(), make_task("Hopper-v4"));
   const auto rows = run_to(t, 300);
   fs::create_directories(mnt / "run" / "checkpoints");
   const long open_before = h5::open_file_count();  // (the file size limit test may leave some)
