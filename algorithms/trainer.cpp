@@ -33,6 +33,9 @@ void check_config(const TrainerConfig& c) {
   require(c.buffer_capacity >= c.agent.batch_size, "buffer capacity must hold at least one mini-batch");
   require(c.eval_interval >= 1 && c.eval_episodes >= 1, "eval_interval and eval_episodes must be >= 1");
   require(c.log_interval >= 1, "log_interval must be >= 1");
+  require(!c.async_envs || (c.n_env >= 2 && c.n_env % 2 == 0),
+          "the asynchronous env pool (run.async_envs) needs an even number of envs >= 2 (env.envs = " +
+              std::to_string(c.n_env) + ")");
 }
 
 constexpr std::uint64_t kEvalSeedMix = 0x9e3779b97f4a7c15ULL;
@@ -42,7 +45,10 @@ constexpr std::uint64_t kEvalSeedMix = 0x9e3779b97f4a7c15ULL;
 Trainer::Trainer(const TrainerConfig& config, std::shared_ptr<const Task> task)
     : config_((check_config(config), config)),
       task_(std::move(task)),
-      pool_(task_, {.n_env = config.n_env, .n_threads = config.env_threads, .seed = config.seed}),
+      pool_(task_, {.n_env = config.n_env,
+                    .n_threads = config.env_threads,
+                    .seed = config.seed,
+                    .batch_size = config.async_envs ? config.n_env / 2 : 0}),
       eval_pool_(task_, {.n_env = config.eval_episodes, .n_threads = config.env_threads, .seed = config.seed ^ kEvalSeedMix}),
       replay_(config.buffer_capacity, task_->info().obs_dim, task_->info().act_dim, config.seed),
       agent_(make_agent(config.agent, task_->info(), config.seed)),
@@ -53,7 +59,25 @@ Trainer::Trainer(const TrainerConfig& config, std::shared_ptr<const Task> task)
   const TaskInfo& ti = task_->info();
   nn::set_threads(config.learner_threads);
   batch_.resize(config.agent.batch_size, ti.obs_dim, ti.act_dim);
-  obs_ = pool_.reset().obs;
+  if (config.async_envs) {
+    // every env's first observation: the pool has them all ready after async_reset
+    obs_.assign(static_cast<size_t>(config.n_env) * ti.obs_dim, 0.f);
+    pool_.async_reset();
+    held_.reserve(static_cast<size_t>(config.n_env));
+    for (int got = 0; got < config.n_env; got += pool_.batch_size()) {
+      const Batch& b = pool_.recv();
+      for (int r = 0; r < b.n_env; ++r) {
+        const auto row = b.obs_row(r);
+        std::copy(row.begin(), row.end(), obs_.begin() + static_cast<std::ptrdiff_t>(b.env_id[r]) * ti.obs_dim);
+        held_.push_back(b.env_id[r]);
+      }
+    }
+    rows_obs_.assign(static_cast<size_t>(config.n_env) * ti.obs_dim, 0.f);
+    rows_actions_.assign(static_cast<size_t>(config.n_env) * ti.act_dim, 0.f);
+    rows_source_.assign(static_cast<size_t>(config.n_env), 0);
+  } else {
+    obs_ = pool_.reset().obs;
+  }
   actions_.assign(static_cast<size_t>(config.n_env) * ti.act_dim, 0.f);
   act_episode_.assign(static_cast<size_t>(config.n_env), 0);
   act_source_.assign(static_cast<size_t>(config.n_env), static_cast<std::uint8_t>(ReplaySource::kPolicy));
@@ -67,6 +91,7 @@ double Trainer::wall_seconds() const { return now() - start_time_; }
 
 void Trainer::step() {
   if (done()) return;
+  if (config_.async_envs) return step_async();
   Stopwatch total(timing_.total);
   const TaskInfo& ti = task_->info();
   const int n_env = config_.n_env;
@@ -119,11 +144,111 @@ void Trainer::step() {
     }
   }
   env_steps_ += n_env;
+  finish_iteration(n_env);
+}
 
+void Trainer::step_async() {
+  Stopwatch total(timing_.total);
+  const TaskInfo& ti = task_->info();
+  // actions for the envs the loop holds, gathered into rows, then sent
+  const int k = static_cast<int>(held_.size());
+  const std::span<float> acts(rows_actions_.data(), static_cast<size_t>(k) * ti.act_dim);
+  {
+    Stopwatch sw(timing_.act);
+    const bool warm_up = env_steps_ < config_.learning_starts;
+    for (int r = 0; r < k; ++r) {
+      const auto e = static_cast<size_t>(held_[static_cast<size_t>(r)]);
+      std::copy_n(obs_.begin() + static_cast<std::ptrdiff_t>(e) * ti.obs_dim, ti.obs_dim,
+                  rows_obs_.begin() + static_cast<std::ptrdiff_t>(r) * ti.obs_dim);
+      act_episode_[static_cast<size_t>(r)] = pool_.episode_id(static_cast<int>(e));  // a held env: no worker touches it
+    }
+    if (warm_up) {
+      std::fill_n(rows_source_.begin(), k, static_cast<std::uint8_t>(ReplaySource::kRandom));
+      for (int r = 0; r < k; ++r)
+        for (int j = 0; j < ti.act_dim; ++j)
+          acts[static_cast<size_t>(r) * ti.act_dim + j] = static_cast<float>(sampler_rng_.uniform(ti.act_low[j], ti.act_high[j]));
+    } else {
+      agent_->act_training(std::span<const float>(rows_obs_.data(), static_cast<size_t>(k) * ti.obs_dim), k, sampler_rng_,
+                           acts, ActStep{std::span<const std::int64_t>(act_episode_.data(), static_cast<size_t>(k)),
+                                         std::span<std::uint8_t>(rows_source_.data(), static_cast<size_t>(k))});
+    }
+    for (int r = 0; r < k; ++r) {
+      const auto e = static_cast<size_t>(held_[static_cast<size_t>(r)]);
+      std::copy_n(acts.begin() + static_cast<std::ptrdiff_t>(r) * ti.act_dim, ti.act_dim,
+                  actions_.begin() + static_cast<std::ptrdiff_t>(e) * ti.act_dim);
+      act_source_[e] = rows_source_[static_cast<size_t>(r)];
+    }
+  }
+  {
+    Stopwatch sw(timing_.env);
+    pool_.send(acts, held_);
+    in_flight_ += k;
+    held_.clear();
+  }
+  // the first envs to finish (the rest step on in the pool's workers while this half is used)
+  const Batch* b;
+  {
+    Stopwatch sw(timing_.env);
+    b = &pool_.recv();
+  }
+  finish_iteration(absorb(*b));
+}
+
+int Trainer::absorb(const Batch& b) {
+  Stopwatch sw(timing_.store);
+  const TaskInfo& ti = task_->info();
+  in_flight_ -= b.n_env;
+  const int n = static_cast<int>(std::min<std::int64_t>(b.n_env, config_.total_steps - env_steps_));
+  // each row's observation before its step, its action and source, in the batch's row order
+  for (int r = 0; r < b.n_env; ++r) {
+    const auto e = static_cast<size_t>(b.env_id[static_cast<size_t>(r)]);
+    std::copy_n(obs_.begin() + static_cast<std::ptrdiff_t>(e) * ti.obs_dim, ti.obs_dim,
+                rows_obs_.begin() + static_cast<std::ptrdiff_t>(r) * ti.obs_dim);
+    std::copy_n(actions_.begin() + static_cast<std::ptrdiff_t>(e) * ti.act_dim, ti.act_dim,
+                rows_actions_.begin() + static_cast<std::ptrdiff_t>(r) * ti.act_dim);
+    rows_source_[static_cast<size_t>(r)] = act_source_[e];
+  }
+  if (n > 0) {
+    agent_->observe(std::span<const float>(rows_obs_.data(), static_cast<size_t>(n) * ti.obs_dim), n);
+    visits_.add(std::span<const float>(rows_obs_.data(), static_cast<size_t>(n) * ti.obs_dim), n, ti.obs_dim);
+    replay_.add(rows_obs_, rows_actions_, b, rows_source_, n);
+  }
+  for (int r = 0; r < b.n_env; ++r) {
+    const auto e = static_cast<size_t>(b.env_id[static_cast<size_t>(r)]);
+    const auto row = b.obs_row(r);
+    std::copy(row.begin(), row.end(), obs_.begin() + static_cast<std::ptrdiff_t>(e) * ti.obs_dim);
+    held_.push_back(static_cast<std::int32_t>(e));
+    if (r >= n || !b.done(r) || b.unstable[r]) continue;
+    if (b.terminated[r]) visits_.terminated(env_steps_ + n);
+    ++episodes_;
+    recent_returns_.push_back(b.episode_return[r]);
+    recent_lengths_.push_back(b.episode_length[r]);
+    if (recent_returns_.size() > 100) {
+      recent_returns_.pop_front();
+      recent_lengths_.pop_front();
+    }
+  }
+  env_steps_ += n;
+  return n;
+}
+
+void Trainer::drain() {
+  Stopwatch total(timing_.total);
+  while (in_flight_ > 0) {
+    const Batch* b;
+    {
+      Stopwatch sw(timing_.env);
+      b = &pool_.recv();
+    }
+    if (const int n = absorb(*b); n > 0) finish_iteration(n);  // (past the budget nothing is due)
+  }
+}
+
+void Trainer::finish_iteration(int stored) {
   // gradient updates due at this point (update-to-data ratio, after the warm-up)
   if (env_steps_ >= config_.learning_starts && replay_.size() >= config_.agent.batch_size) {
     Stopwatch sw(timing_.update);
-    updates_owed_ += config_.updates_per_step * n_env;
+    updates_owed_ += config_.updates_per_step * stored;
     while (updates_owed_ >= 1.0) {
       replay_.sample(batch_);
       agent_->update(batch_, learner_rng_);
@@ -170,9 +295,11 @@ void Trainer::set_loop_state(const LoopState& s) {
   auto require = [](bool ok, const std::string& what) {
     if (!ok) throw Error("loop state: " + what);
   };
-  require(s.env_steps >= 0 && s.env_steps <= config_.total_steps && s.env_steps % config_.n_env == 0,
+  // (the asynchronous form stores batches of n_env / 2 and clamps the last one at the budget)
+  require(s.env_steps >= 0 && s.env_steps <= config_.total_steps && (config_.async_envs || s.env_steps % config_.n_env == 0),
           "env_steps " + std::to_string(s.env_steps) + " is not a multiple of n_env in [0, total_steps = " +
               std::to_string(config_.total_steps) + "]");
+  require(in_flight_ == 0, "the asynchronous pool has envs in flight (drain() first)");
   require(s.episodes >= 0, "episodes " + std::to_string(s.episodes) + " is negative");
   require(s.next_log > s.env_steps - config_.n_env && s.next_eval > s.env_steps - config_.n_env,
           "next_log / next_eval lie in the past");

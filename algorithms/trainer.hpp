@@ -3,6 +3,16 @@
 // pool, store the transitions, run the updates that are due, evaluate and emit log rows when
 // due). It does no I/O: the driver (io/) writes the rows it hands out, handles signals and
 // checkpoints, so the whole loop state can be saved and restored between two step() calls.
+//
+// With async_envs the training pool is EnvPool's asynchronous form with batch n_env / 2: an
+// iteration sends the envs it holds (their actions from the policy), then takes the n_env / 2
+// that finish first, stores their transitions and runs the updates they make due, while the other
+// half steps in the pool's workers (env stepping overlaps acting and learning). Which envs finish
+// first depends on timing, so such a run is not reproducible, across runs or thread counts; the
+// synchronous default is. drain() takes every env still in flight (their transitions stored, and
+// what they make due done) so that the loop can be checkpointed: the driver drains before every
+// checkpoint; a resumed run continues from the drained state (not bit-for-bit, as said). The
+// budget is exact: transitions past total_steps are not stored.
 #include <cstdint>
 #include <deque>
 #include <memory>
@@ -30,6 +40,7 @@ struct TrainerConfig {
   std::int64_t eval_interval = 5000;    // env steps between evaluations (and one at the end)
   int eval_episodes = 10;               // deterministic-policy episodes per evaluation
   std::int64_t log_interval = 1000;     // env steps between log rows
+  bool async_envs = false;              // the asynchronous pool (module comment; needs an even n_env >= 2)
   AgentConfig agent;
   VisitationRequest visitation;         // state-visitation histogram (visitation.hpp)
 };
@@ -81,6 +92,10 @@ class Trainer {
 
   // one iteration over all envs; no-op once done()
   void step();
+  // the asynchronous form: take every env in flight (module comment); a no-op when none is (and
+  // always for the synchronous form). After it the pools can be saved.
+  void drain();
+  int in_flight() const { return in_flight_; }  // envs sent and not yet taken back (asynchronous form)
   bool done() const { return env_steps_ >= config_.total_steps; }
 
   // evaluate the deterministic policy over eval_episodes episodes (one per env of the eval pool)
@@ -110,6 +125,12 @@ class Trainer {
 
  private:
   void emit_row(bool with_eval);
+  void step_async();
+  // the asynchronous form: store the transitions of a recv()'s rows (up to the budget) and take
+  // their envs back; returns the number stored
+  int absorb(const Batch& b);
+  // the updates that the last `stored` env steps made due, then evaluation and log rows
+  void finish_iteration(int stored);
   double wall_seconds() const;
 
   TrainerConfig config_;
@@ -139,6 +160,12 @@ class Trainer {
   LoopTiming timing_;
   double start_time_ = 0;
   double last_env_seconds_ = 0;  // duration of the last pool step (timing only, never results)
+  // the asynchronous form: envs held by the loop (received, not sent), how many are in flight,
+  // and row-gathered copies of what the held envs' rows need (acting; storing a recv())
+  std::vector<std::int32_t> held_;
+  int in_flight_ = 0;
+  std::vector<float> rows_obs_, rows_actions_;
+  std::vector<std::uint8_t> rows_source_;
 };
 
 }  // namespace curio

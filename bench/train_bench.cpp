@@ -7,6 +7,8 @@
 //   loop_overhead          everything that is neither env stepping nor updating, as a fraction
 //   update_only_per_s      the same agent's updates alone on the same replay buffer
 //   env_only_steps_per_s   the same pool stepped alone with the same kind of actions
+// --async: the training pool is the asynchronous one (run.async_envs; --envs even): env stepping
+// overlaps acting and learning, and the env-only baseline is the same pool's send/recv loop
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -36,6 +38,7 @@ struct TrainBenchOptions {
   double updates_per_step = 1.0;
   std::uint64_t seed = 0;
   int repeats = 1;
+  bool async = false;  // run.async_envs
 };
 
 std::vector<int> parse_widths(const std::string& s) {
@@ -71,6 +74,7 @@ void run_once(const TrainBenchOptions& o) {
   c.agent.hidden = parse_widths(o.hidden);
   c.agent.batch_size = o.batch;
   c.agent.n_shards = o.shards;
+  c.async_envs = o.async;
   Trainer t(c, make_task(o.env));
 
   // warm-up, then the learning phase measured on its own
@@ -78,6 +82,7 @@ void run_once(const TrainBenchOptions& o) {
   const LoopTiming w = t.timing();
   const std::int64_t steps0 = t.env_steps(), updates0 = t.updates();
   while (!t.done()) t.step();
+  t.drain();
   LoopTiming l = t.timing();
   const double eval = l.eval - w.eval;
   const double total = (l.total - w.total) - eval;
@@ -98,24 +103,47 @@ void run_once(const TrainBenchOptions& o) {
   }
   const double update_only = n_base / (now_seconds() - t0);
   std::vector<float> acts(static_cast<size_t>(o.envs) * t.task_info().act_dim, 0.f);
-  const int n_env_base = n_base * 4;
-  t0 = now_seconds();
-  for (int i = 0; i < n_env_base; ++i) {
+  const auto random_actions = [&] {
     for (size_t k = 0; k < acts.size(); ++k) {
       const int j = static_cast<int>(k % t.task_info().act_dim);
       acts[k] = static_cast<float>(rng.uniform(t.task_info().act_low[j], t.task_info().act_high[j]));
     }
-    t.pool().step(acts);
+  };
+  const int n_env_base = n_base * 4;
+  double env_only = 0;
+  if (o.async) {
+    // every env sent once, then each recv()'s envs sent straight back: n_env_base batches' worth
+    EnvPool& pool = t.pool();
+    const int bs = pool.batch_size();
+    std::vector<std::int32_t> ids(static_cast<size_t>(o.envs));
+    for (int e = 0; e < o.envs; ++e) ids[static_cast<size_t>(e)] = e;
+    random_actions();
+    t0 = now_seconds();
+    pool.send(acts, ids);
+    const int recvs = n_env_base * o.envs / bs;
+    for (int i = 0; i < recvs; ++i) {
+      const Batch& b = pool.recv();
+      random_actions();
+      pool.send(std::span<const float>(acts.data(), static_cast<size_t>(bs) * t.task_info().act_dim), b.env_id);
+    }
+    env_only = static_cast<double>(recvs) * bs / (now_seconds() - t0);
+    for (int got = 0; got < o.envs; got += bs) pool.recv();  // (the pool idle again)
+  } else {
+    t0 = now_seconds();
+    for (int i = 0; i < n_env_base; ++i) {
+      random_actions();
+      t.pool().step(acts);
+    }
+    env_only = static_cast<double>(n_env_base) * o.envs / (now_seconds() - t0);
   }
-  const double env_only = static_cast<double>(n_env_base) * o.envs / (now_seconds() - t0);
 
   std::printf(
-      "{\"bench\":\"train\",\"env\":\"%s\",\"algo\":\"%s\",\"hidden\":\"%s\",\"batch\":%d,\"shards\":%d,\"envs\":%d,\"threads\":%d,"
+      "{\"bench\":\"train\",\"env\":\"%s\",\"algo\":\"%s\",\"hidden\":\"%s\",\"batch\":%d,\"shards\":%d,\"envs\":%d,\"async\":%s,\"threads\":%d,"
       "\"warmup_steps\":%lld,\"learning_steps\":%.0f,\"updates\":%.0f,\"env_steps_per_s\":%.1f,\"updates_per_s\":%.1f,"
       "\"training_time_s\":%.3f,\"learning_time_s\":%.3f,\"split_env\":%.4f,\"split_act\":%.4f,\"split_update\":%.4f,"
       "\"split_store\":%.4f,\"split_other\":%.4f,\"loop_overhead\":%.4f,\"update_only_per_s\":%.1f,"
       "\"env_only_steps_per_s\":%.1f,\"final_eval_return\":%.2f,%s}\n",
-      o.env.c_str(), o.algo.c_str(), o.hidden.c_str(), o.batch, resolved_shards(c.agent), o.envs, o.threads, static_cast<long long>(o.warmup),
+      o.env.c_str(), o.algo.c_str(), o.hidden.c_str(), o.batch, resolved_shards(c.agent), o.envs, o.async ? "true" : "false", o.threads, static_cast<long long>(o.warmup),
       learn_steps, learn_updates, learn_steps / total, learn_updates / total, l.total - l.eval, total, env / total,
       act / total, update / total, store / total, other / total, (total - env - update) / total, update_only, env_only,
       t.last_eval().mean, bench_context_json().c_str());
@@ -137,6 +165,7 @@ void add_train_bench_command(CLI::App& bench) {
   cmd->add_option("--envs", o->envs, "envs in the pool")->capture_default_str()->check(CLI::Range(1, 4096));
   cmd->add_option("--threads", o->threads, "threads (pool and learner)")->capture_default_str()->check(CLI::Range(1, 1024));
   cmd->add_option("--updates-per-step", o->updates_per_step, "update-to-data ratio")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
+  cmd->add_flag("--async", o->async, "the asynchronous training pool (run.async_envs; --envs even, batch envs / 2)");
   cmd->add_option("--repeats", o->repeats, "runs (lines)")->capture_default_str()->check(CLI::Range(1, 1000));
   cmd->add_option("--seed", o->seed, "seed")->capture_default_str();
   cmd->callback([o] {

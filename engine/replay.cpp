@@ -63,15 +63,16 @@ void ReplayBuffer::add_one(const float* obs, const float* action, float reward, 
 }
 
 int ReplayBuffer::add(std::span<const float> obs_before, std::span<const float> actions, const Batch& b,
-                      std::span<const std::uint8_t> sources) {
+                      std::span<const std::uint8_t> sources, int rows) {
   int stored = 0;
-  for (int i = 0; i < b.n_env; ++i) {
+  const int n = rows < 0 ? b.n_env : std::min(rows, b.n_env);
+  for (int i = 0; i < n; ++i) {
     // an unsound step is never a training sample
     if (b.unstable[i]) continue;
     const float* next = b.done(i) ? b.final_obs.data() + static_cast<size_t>(i) * obs_dim_
                                   : b.obs.data() + static_cast<size_t>(i) * obs_dim_;
     add_one(obs_before.data() + static_cast<size_t>(i) * obs_dim_, actions.data() + static_cast<size_t>(i) * act_dim_,
-            b.reward[i], next, b.terminated[i], b.truncated[i], i, b.episode_id[i],
+            b.reward[i], next, b.terminated[i], b.truncated[i], b.env_id[static_cast<size_t>(i)], b.episode_id[i],
             sources.empty() ? ReplaySource::kPolicy : static_cast<ReplaySource>(sources[static_cast<size_t>(i)]));
     ++stored;
   }

@@ -52,9 +52,10 @@ class ReplayBuffer {
   // store one pool step: obs_before (n_env x obs_dim) are the observations the actions
   // (n_env x act_dim) were taken in; the batch is the pool's output of that step.
   // sources (n_env, ReplaySource codes) says which policy acted in each env; empty = kPolicy.
-  // Returns the number of rows stored (unstable rows are skipped).
+  // rows >= 0: only the batch's first `rows` rows. Each transition's env is the row's env_id (i
+  // for a synchronous step). Returns the number of rows stored (unstable rows are skipped).
   int add(std::span<const float> obs_before, std::span<const float> actions, const Batch& batch,
-          std::span<const std::uint8_t> sources = {});
+          std::span<const std::uint8_t> sources = {}, int rows = -1);
   // store one transition
   void add_one(const float* obs, const float* action, float reward, const float* next_obs, bool terminated,
                bool truncated, std::int32_t env_index, std::int64_t episode_id,

@@ -378,6 +378,10 @@ void maybe_fault(const char* point) {
 }
 
 void write_checkpoint(const std::string& path, Trainer& t, const std::string& config_text, const std::vector<LogRow>& rows) {
+  // the asynchronous pool's envs in flight (or stepped and not yet taken) belong to no saved state
+  if (t.in_flight() > 0)
+    throw Error("checkpoint " + path + ": " + std::to_string(t.in_flight()) +
+                " envs of the asynchronous pool are still being stepped asynchronously (Trainer::drain() first)");
   ++g_checkpoints_written;
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   const TaskInfo& ti = t.task_info();

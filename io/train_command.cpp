@@ -198,6 +198,8 @@ struct RunDriver {
       const bool by_steps = next_ckpt > 0 && trainer.env_steps() >= next_ckpt;
       const bool by_time = outputs.checkpoint_minutes > 0 && Clock::now() - last_ckpt_time >= period;
       if ((by_steps || by_time) && !trainer.done()) {
+        trainer.drain();  // (the asynchronous pool: every env back in the loop's hands first)
+        write_rows(trainer);
         checkpoints->publish(trainer, config_text, rows);
         last_ckpt_time = Clock::now();
         while (next_ckpt > 0 && next_ckpt <= trainer.env_steps()) next_ckpt += every;
@@ -206,6 +208,7 @@ struct RunDriver {
       line.update(trainer.env_steps(), sps,
                   trainer.has_eval() ? std::optional<double>(trainer.last_eval().mean) : std::nullopt);
     }
+    trainer.drain();
     line.finish();
     write_rows(trainer);
     save_agent(trainer.agent(), file("policy.h5"), config_text, tc.env);

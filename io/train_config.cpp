@@ -24,6 +24,9 @@ std::vector<ConfigKey> train_schema() {
       config_int("run.threads", d.env_threads, 1, 1024, "threads of the env pools (TBB arena); results do not depend on it"),
       config_int("run.learner_threads", d.learner_threads, 1, 1024, "threads of the learning kernels; results do not depend on it"),
       config_int("run.log_interval", d.log_interval, 1, kBig, "env steps between rows of progress.csv / curves.h5"),
+      config_bool("run.async_envs", d.async_envs,
+                  "step the training envs with the asynchronous pool (batch env.envs / 2; env stepping overlaps acting and "
+                  "learning). NOT reproducible: which envs finish first depends on timing; the default (false) is"),
       // the algorithm: the keys every agent shares; each algorithm's own keys follow in its section
       config_enum("algo.name", a.algo, algorithm_names(), "off-policy algorithm: " + algorithm_choices_text()),
       config_int_list("algo.hidden", std::vector<std::int64_t>(a.hidden.begin(), a.hidden.end()), 1, 65536, "hidden layer widths of actor and critics"),
@@ -97,6 +100,7 @@ TrainerConfig trainer_config(const Config& c) {
   t.env_threads = static_cast<int>(c.get_int("run.threads"));
   t.learner_threads = static_cast<int>(c.get_int("run.learner_threads"));
   t.log_interval = c.get_int("run.log_interval");
+  t.async_envs = c.get_bool("run.async_envs");
   t.learning_starts = c.get_int("train.learning_starts");
   t.updates_per_step = c.get_real("train.updates_per_step");
   t.buffer_capacity = c.get_int("train.buffer_size");

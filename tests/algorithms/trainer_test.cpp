@@ -254,3 +254,71 @@ TEST_CASE("the replay buffer records which policy acted: random warm-up, then th
     }
   }
 }
+
+TEST_CASE("the asynchronous pool in training (run.async_envs): exact budget, every env's chain of transitions unbroken, drain") {
+  TrainerConfig c = small("Hopper-v4", "sac");
+  c.n_env = 6;
+  c.env_threads = 2;
+  c.async_envs = true;
+  c.total_steps = 500;  // not a multiple of the batch of 3: the last one is clamped
+  c.learning_starts = 200;
+  Trainer t(c, short_task("Hopper-v4"));
+  CHECK(t.pool().asynchronous());
+  CHECK(t.pool().batch_size() == 3);
+  while (t.env_steps() < 300) t.step();
+  // drained, the loop state is complete: it round-trips, and every slot can be saved
+  t.drain();
+  CHECK(t.env_steps() % 3 == 0);
+  t.set_loop_state(t.loop_state());
+  for (int e = 0; e < c.n_env; ++e) CHECK_NOTHROW(t.pool().save_slot(e));
+  while (!t.done()) t.step();
+  t.drain();
+  CHECK(t.env_steps() == 500);
+  const ReplayBuffer& rb = t.replay();
+  REQUIRE(rb.size() == 500);  // nothing unstable here, nothing past the budget
+  // one update per env step from the batch that crosses learning_starts (198 -> 201) on, as the
+  // synchronous loop counts them
+  CHECK(t.updates() == 500 - 198);
+  // per env, in storing order: each transition starts where the env's last one ended (the next
+  // episode's first observation after a done one), with the episode id counting on
+  const int od = rb.obs_dim();
+  std::map<int, std::vector<std::int64_t>> rows_of;
+  for (std::int64_t r = 0; r < rb.size(); ++r) rows_of[rb.env_index()[static_cast<size_t>(r)]].push_back(r);
+  CHECK(rows_of.size() == static_cast<size_t>(c.n_env));
+  int dones = 0;
+  for (const auto& [env, rows] : rows_of) {
+    CAPTURE(env);
+    CHECK(rows.size() >= 40);
+    for (size_t k = 0; k + 1 < rows.size(); ++k) {
+      const auto a = static_cast<size_t>(rows[k]), b = static_cast<size_t>(rows[k + 1]);
+      const bool done = rb.terminated()[a] || rb.truncated()[a];
+      CHECK(rb.episode_id()[b] == rb.episode_id()[a] + (done ? 1 : 0));
+      if (done) {
+        ++dones;
+        continue;
+      }
+      bool same = true;
+      for (int i = 0; i < od; ++i) same = same && rb.next_obs()[a * od + i] == rb.obs()[b * od + i];
+      CHECK(same);
+    }
+  }
+  CHECK(dones > 0);  // (40-step episodes: the resets are exercised)
+  // the warm-up's random actions: every action sent before step 200, at most a batch later
+  std::int64_t random = 0;
+  for (std::int64_t r = 0; r < rb.size(); ++r) random += rb.source()[static_cast<size_t>(r)] == static_cast<std::uint8_t>(ReplaySource::kRandom);
+  CHECK(random >= 200);
+  CHECK(random <= 200 + c.n_env);
+}
+
+TEST_CASE("run.async_envs needs an even number of envs: a clear error otherwise") {
+  TrainerConfig c = small("Hopper-v4", "sac");
+  c.async_envs = true;
+  c.n_env = 3;
+  std::string what;
+  try {
+    Trainer t(c, short_task("Hopper-v4"));
+  } catch (const Error& e) {
+    what = e.what();
+  }
+  CHECK(what.find("needs an even number of envs >= 2 (env.envs = 3)") != std::string::npos);
+}

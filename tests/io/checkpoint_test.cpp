@@ -142,6 +142,34 @@ TEST_CASE("save, load into a fresh trainer, continue: the same state as the run 
   }
 }
 
+TEST_CASE("run.async_envs: a drained run's checkpoint loads into a fresh trainer exactly, and the run continues to its budget") {
+  TrainerConfig c = small("Hopper-v4", "sac");
+  c.n_env = 4;
+  c.env_threads = 2;
+  c.async_envs = true;
+  Trainer first(c, make_task("Hopper-v4"));
+  auto rows = run_to(first, 300);
+  first.drain();  // what the driver does before every checkpoint
+  const std::string mid = scratch("async_mid.h5").string();
+  write_checkpoint(mid, first, kConfig, rows);
+  Trainer second(c, make_task("Hopper-v4"));
+  const auto restored = read_checkpoint(mid, second, kConfig);
+  CHECK(restored.size() == rows.size());
+  CHECK(second.env_steps() == first.env_steps());
+  const std::string again = scratch("async_again.h5").string();
+  write_checkpoint(again, second, kConfig, restored);
+  CHECK(checkpoint_digest(again) == checkpoint_digest(mid));
+  run_to(second, c.total_steps);
+  second.drain();
+  CHECK(second.env_steps() == c.total_steps);
+  CHECK(second.replay().size() == std::min(c.total_steps, c.buffer_capacity));
+  // envs in flight cannot be saved: the error names the cause instead of writing a torn state
+  Trainer busy(c, make_task("Hopper-v4"));
+  busy.step();
+  const std::string busy_error = error_of([&] { write_checkpoint(scratch("async_busy.h5").string(), busy, kConfig, {}); });
+  CHECK_MESSAGE(contains(busy_error, "2 envs of the asynchronous pool are still being stepped asynchronously"), busy_error);
+}
+
 TEST_CASE("the digest covers the future-determining state only, and any change to it") {
   const std::string& good = good_checkpoint();
   const std::string wall = tampered("wall.h5", [](h5::File& f) {
