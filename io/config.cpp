@@ -498,6 +498,12 @@ const std::vector<std::int64_t>& Config::get_int_list(std::string_view key) cons
   return std::get<std::vector<std::int64_t>>(entries_[static_cast<std::size_t>(&k - keys_.data())].value);
 }
 
+const ConfigValue& Config::value(std::string_view key) const {
+  for (std::size_t i = 0; i < keys_.size(); ++i)
+    if (keys_[i].name == key) return entries_[i].value;
+  throw Error("config key '" + std::string(key) + "' is not declared in the schema");
+}
+
 ConfigOrigin Config::origin(std::string_view key) const {
   for (std::size_t i = 0; i < keys_.size(); ++i)
     if (keys_[i].name == key) return entries_[i].origin;

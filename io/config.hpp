@@ -49,6 +49,7 @@ class Config {
   const std::string& get_string(std::string_view key) const;  // string and enum keys
   const std::vector<std::int64_t>& get_int_list(std::string_view key) const;
   ConfigOrigin origin(std::string_view key) const;
+  const ConfigValue& value(std::string_view key) const;  // any type; throws for an undeclared key
   bool has(std::string_view key) const;
 
   // the resolved configuration as TOML: grouped by section in schema order, each key preceded

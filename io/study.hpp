@@ -80,6 +80,13 @@ struct RunStatus {
   long holder = 0;         // pid holding the run's lock (busy)
 };
 RunStatus run_status(const StudyRun& r, std::int64_t budget);
+// where a started run's config.toml differs from the configuration the study would start it with
+// now (a default changed between builds, the study file was edited): "key = X in the run, Y now"
+// per key its results depend on (every key but thread counts, checkpointing, I/O and replay
+// snapshots; of the algorithms' sections only its own algorithm's). Empty when it has no
+// config.toml yet or nothing differs. A key the run's file lacks (it predates the key) reads as
+// its default, as `curio resume` reads it.
+std::vector<std::string> run_config_drift(const StudyRun& r, std::int64_t budget);
 const char* state_name(RunState s);
 
 // aggregate the finished runs into <out>/study.h5 and <out>/results.md; returns the Markdown

@@ -40,6 +40,7 @@ struct StudyOptions {
   std::string shard;        // "i/N"
   std::string out;          // overrides the study file's directory
   bool no_plots = false;
+  bool allow_stale = false;  // run / aggregate runs whose configuration differs from the study's now
 };
 
 volatile std::sig_atomic_t g_study_stop = 0;
@@ -113,10 +114,13 @@ void print_status(const StudySpec& s, const std::vector<StudyRun>& runs) {
   for (const auto& r : runs) {
     const RunStatus st = run_status(r, s.steps);
     ++counts[static_cast<int>(st.state)];
+    const std::vector<std::string> drift = run_config_drift(r, s.steps);
+    std::string note = st.state == RunState::kBusy ? " (pid " + std::to_string(st.holder) + ")" : "";
+    if (!drift.empty())
+      note += " STALE: " + drift.front() + (drift.size() > 1 ? " (+" + std::to_string(drift.size() - 1) + " more)" : "");
     std::printf("  %-28s %-16s s%-4lld %-8s %9lld / %lld%s\n", r.env.c_str(), r.variant.c_str(),
                 static_cast<long long>(r.seed), state_name(st.state), static_cast<long long>(st.steps),
-                static_cast<long long>(s.steps),
-                st.state == RunState::kBusy ? (" (pid " + std::to_string(st.holder) + ")").c_str() : "");
+                static_cast<long long>(s.steps), note.c_str());
   }
   std::printf("done %d, partial %d, new %d, busy %d\n", counts[2], counts[1], counts[0], counts[3]);
 }
@@ -248,6 +252,27 @@ void run_plots(const StudySpec& s) {
   else std::printf("  plots: %s/*.png\n", s.out.c_str());
 }
 
+// runs started with another configuration than the study asks for now are not mixed in silently:
+// an error naming each and its keys, or (allow) a warning
+void check_drift(const StudySpec& s, const std::vector<StudyRun>& runs, bool allow, const char* doing) {
+  std::string text;
+  int n = 0;
+  for (const auto& r : runs) {
+    const std::vector<std::string> drift = run_config_drift(r, s.steps);
+    if (drift.empty()) continue;
+    ++n;
+    text += "\n  " + r.dir + ":";
+    for (const auto& d : drift) text += "\n    " + d;
+  }
+  if (n == 0) return;
+  const std::string what = std::to_string(n) + " run(s) of study " + s.name + " were started with another configuration than the study " +
+                           "asks for now (a default changed between builds, or the study file was edited)" + text;
+  if (!allow)
+    throw Error(what + "\nnot " + doing + " them: move those run directories away to rerun them, or pass --allow-stale to " +
+                doing + " them as they are");
+  std::fprintf(stderr, "curio study: warning: %s\n", what.c_str());
+}
+
 void run_study(const StudyOptions& o) {
   StudySpec s = load_study(o.file);
   if (!o.out.empty()) s.out = fs::path(o.out).lexically_normal().string();
@@ -258,6 +283,7 @@ void run_study(const StudyOptions& o) {
     return;
   }
   fs::create_directories(s.out);
+  if (!o.report_only) check_drift(s, runs, o.allow_stale, "continuing");
   int failed = 0;
   if (!o.report_only && study_mpi_active()) {
     failed = run_mpi(s, runs, o.threads_per_run);
@@ -274,6 +300,7 @@ void run_study(const StudyOptions& o) {
   int done = 0;
   for (const auto& r : all) done += run_status(r, s.steps).state == RunState::kDone;
   if (done > 0) {
+    check_drift(s, all, o.allow_stale, "aggregating");
     write_study_report(s);
     std::printf("study %s: %d of %zu runs finished\n  report: %s/results.md\n  data: %s/study.h5\n", s.name.c_str(), done,
                 all.size(), s.out.c_str(), s.out.c_str());
@@ -296,6 +323,9 @@ void add_study_command(CLI::App& app) {
   cmd->add_flag("--report", o->report_only, "only aggregate the finished runs (no runs started)");
   cmd->add_option("--shard", o->shard, "i/N: run only every N-th run, starting at i (schedulers without MPI)");
   cmd->add_flag("--no-plots", o->no_plots, "skip scripts/plot_study.py");
+  cmd->add_flag("--allow-stale", o->allow_stale,
+                "continue and aggregate runs whose config.toml differs from what the study would start them with now "
+                "(by default an error naming each run and key; --status marks them STALE)");
   cmd->add_option("--out", o->out, "study directory (default: the study file's directory / its name)");
   cmd->callback([o] { run_study(*o); });
 }

@@ -191,6 +191,49 @@ TEST_CASE("study files are checked: unknown keys, tasks, algorithms and duplicat
   fs::remove_all(d);
 }
 
+TEST_CASE("a run started with another configuration than the study asks for now is named, not mixed in silently") {
+  const fs::path d = fresh_dir("stale");
+  const fs::path file = d / "stale.toml";
+  std::ofstream(file) << "[study]\nname = \"stale\"\nenvs = [\"Pendulum-v1\"]\nalgos = [\"sac\"]\nseeds = 1\nsteps = 300\n"
+                      << "set = [\"algo.hidden=[16,16]\", \"algo.batch_size=16\", \"train.learning_starts=100\", "
+                         "\"eval.interval=300\", \"eval.episodes=1\", \"env.params=max_episode_steps=100\"]\n";
+  const std::string study = cmd("study " + file.string() + " --out " + (d / "out").string() + " --no-plots");
+  REQUIRE(run_command(study).code == 0);
+  const fs::path config = d / "out" / "Pendulum-v1" / "sac" / "s0" / "config.toml";
+  const std::string original = read_text(config);
+  const auto rewrite = [&](const std::string& from, const std::string& to) {
+    std::string text = original;
+    const size_t at = text.find(from);
+    REQUIRE(at != std::string::npos);
+    text.replace(at, from.size(), to);
+    std::ofstream(config) << text;
+  };
+  // keys its results do not depend on: thread counts, checkpointing, another algorithm's section
+  for (const auto& [from, to] : std::map<std::string, std::string>{{"\nthreads = 1\n", "\nthreads = 2\n"},
+                                                                   {"\nkeep = 3\n", "\nkeep = 5\n"},
+                                                                   {"\npolicy_noise = 0.2\n", "\npolicy_noise = 0.3\n"}}) {
+    CAPTURE(from);
+    rewrite(from, to);
+    const auto r = run_command(study + " --report");
+    CHECK(r.code == 0);
+    CHECK(!curio::test::contains(run_command(study + " --status").out, "STALE"));
+  }
+  // one it does depend on (as when a default changes between builds)
+  rewrite("\ngamma = 0.99\n", "\ngamma = 0.98\n");
+  const std::string named = "algo.gamma = 0.98 in the run, 0.99 now";
+  CHECK(curio::test::contains(run_command(study + " --status").out, "STALE: " + named));
+  for (const char* mode : {"", " --report"}) {
+    const auto r = run_command(study + mode);
+    CHECK(r.code != 0);
+    CHECK(curio::test::contains(r.out, named));
+    CHECK(curio::test::contains(r.out, "--allow-stale"));
+  }
+  const auto allowed = run_command(study + " --report --allow-stale");
+  CHECK(allowed.code == 0);
+  CHECK(curio::test::contains(allowed.out, "warning"));
+  fs::remove_all(d);
+}
+
 TEST_CASE("one process per run directory: a second curio resume on a running run stops at once, naming the holder") {
   const fs::path d = fresh_dir("lock");
   const fs::path run = d / "run";
