@@ -38,10 +38,11 @@ if(NOT CURIO_SANITIZE AND NOT CURIO_TSAN)
   curio_add_test(envs_v5_alloc_test SOURCES envs/v5_alloc_test.cpp LABELS alloc LIBS curio::envs)
 endif()
 curio_add_test(algorithms_trainer_test SOURCES algorithms/trainer_test.cpp LABELS unit LIBS curio::algorithms curio::envs)
-# its thread-count case alone, so that the tsan preset runs every algorithm's kernels on 1 and 2
-# threads without the whole smoke suite
+# its thread-count case and the asynchronous pool's training loop alone, so that the tsan preset
+# runs every algorithm's kernels on 1 and 2 threads, and the loop beside the pool's workers,
+# without the whole smoke suite
 add_test(NAME algorithms_trainer_threads_test
-         COMMAND algorithms_trainer_test "--test-case=a run is a function of its seed*")
+         COMMAND algorithms_trainer_test "--test-case=a run is a function of its seed*,the asynchronous pool in training*")
 set_tests_properties(algorithms_trainer_threads_test PROPERTIES LABELS threads)
 curio_add_test(algorithms_agents_test SOURCES algorithms/agents_test.cpp algorithms/statistics_test.cpp LABELS unit LIBS curio::algorithms)
 if(NOT CURIO_SANITIZE AND NOT CURIO_TSAN)
