@@ -298,17 +298,17 @@ TEST_CASE("asynchronous pool: each env's trajectory equals the synchronous pool'
 }
 
 TEST_CASE("asynchronous pool: envs whose home worker is busy are stolen by the idle one, same trajectories") {
-  // 6 envs on 2 workers, batch 2; only the even envs are sent again, so after the reset's ready
-  // envs are drained every env in flight has worker 0 as its home (env mod 2): worker 1 steps only
-  // what it steals
+  // 6 envs on 2 workers, batch 2; only envs 0-2 are sent again, so after the reset's ready envs
+  // are drained every env in flight has worker 0 as its home (env * 2 / 6 = 0): worker 1 steps
+  // only what it steals
   auto task = make_task("Hopper-v4", {"max_episode_steps=17"});
   const int n_env = 6, steps = 50;
   const PerEnv ref = sync_trace(task, n_env, steps);
   for (bool one_by_one : {false, true}) {
     CAPTURE(one_by_one);
-    const PerEnv got = async_trace(task, n_env, 2, 2, steps, [](int env) { return env % 2 == 0; }, one_by_one);
-    for (int i = 0; i < n_env; i += 2) CHECK(got[i] == ref[i]);
-    for (int i = 1; i < n_env; i += 2) CHECK(got[i] == std::vector<float>(ref[i].begin(), ref[i].begin() + task->info().obs_dim));
+    const PerEnv got = async_trace(task, n_env, 2, 2, steps, [](int env) { return env < 3; }, one_by_one);
+    for (int i = 0; i < 3; ++i) CHECK(got[i] == ref[i]);
+    for (int i = 3; i < n_env; ++i) CHECK(got[i] == std::vector<float>(ref[i].begin(), ref[i].begin() + task->info().obs_dim));
   }
 }
 
