@@ -309,16 +309,21 @@ const Batch& EnvPool::step(std::span<const float> actions) {
     // one thread: no dispatch overhead (it dominates very cheap tasks)
     for (int i = 0; i < n_env(); ++i) step_slot(i, actions.data() + static_cast<size_t>(i) * act_dim);
   } else {
-    // static partitioning: each thread steps the same contiguous block of slots every step, so a
-    // slot's mjData stays in one core's cache (work stealing moved slots between cores and cost
-    // ~8 % at 2 threads on Ant)
+    // TBB's affinity partitioner: each step replays the last step's assignment of slot ranges to
+    // threads (a slot's mjData stays in one core's cache, as a static partition keeps it) and
+    // rebalances where a thread fell behind, whose envs had costlier contacts or resets. The
+    // static partition made every step wait for the slowest block: at 2 threads, 32 envs,
+    // ratio_parallel Ant-v5 0.81-0.83 against 0.95-0.96, Humanoid-v5 0.77-0.95 against
+    // 0.96-1.00, Walker2d-v4 0.82-0.96 against 0.96-0.98 (docs/BENCHMARKS.md). Plain work
+    // stealing without the replay moved slots between cores at random and cost ~8 % on Ant.
+    // Each slot is still stepped by exactly one task per step: results do not depend on it.
     arena_.get().execute([&] {
       tbb::parallel_for(
           tbb::blocked_range<int>(0, n_env()),
           [&](const tbb::blocked_range<int>& r) {
             for (int i = r.begin(); i != r.end(); ++i) step_slot(i, actions.data() + static_cast<size_t>(i) * act_dim);
           },
-          tbb::static_partitioner());
+          *affinity_);
     });
   }
   // count unsound steps outside the parallel region (no shared counter in the hot loop)

@@ -30,6 +30,8 @@
 #include <vector>
 
 #include "engine/batch.hpp"
+#include <tbb/partitioner.h>
+
 #include "engine/parallel.hpp"
 #include "engine/task.hpp"
 
@@ -131,7 +133,9 @@ class EnvPool {
   mutable std::mutex mutex_;
   std::condition_variable work_cv_, ready_cv_;
   bool stop_ = false;
-  bool recv_waiting_ = false;  // recv() sleeps on ready_cv_ until batch_size envs are ready
+  bool recv_waiting_ = false;
+  // the synchronous step's partitioner: it remembers which thread stepped which slots (step())
+  std::unique_ptr<tbb::affinity_partitioner> affinity_ = std::make_unique<tbb::affinity_partitioner>();  // recv() sleeps on ready_cv_ until batch_size envs are ready
   std::vector<std::thread> workers_;  // last: started once everything above exists
 };
 
