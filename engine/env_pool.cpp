@@ -12,12 +12,17 @@
 
 namespace curio {
 
+struct EnvPool::StepPartitioner {
+  tbb::affinity_partitioner affinity;
+};
+
 EnvPool::EnvPool(std::shared_ptr<const Task> task, const EnvPoolOptions& options)
     // never more threads than envs: a single env runs inline, with no TBB worker spinning beside
     // the learner's threads (Pendulum, or a single MuJoCo env)
     : task_(std::move(task)),
       arena_(std::max(1, std::min(options.n_threads, options.n_env))),
-      batch_size_(options.batch_size == 0 ? options.n_env : options.batch_size) {
+      batch_size_(options.batch_size == 0 ? options.n_env : options.batch_size),
+      partitioner_(std::make_unique<StepPartitioner>()) {
   if (!task_) throw Error("EnvPool: no task given");
   if (options.n_env < 1) throw Error("EnvPool: n_env = " + std::to_string(options.n_env) + " must be >= 1");
   if (options.n_threads < 1)
@@ -323,7 +328,7 @@ const Batch& EnvPool::step(std::span<const float> actions) {
           [&](const tbb::blocked_range<int>& r) {
             for (int i = r.begin(); i != r.end(); ++i) step_slot(i, actions.data() + static_cast<size_t>(i) * act_dim);
           },
-          *affinity_);
+          partitioner_->affinity);
     });
   }
   // count unsound steps outside the parallel region (no shared counter in the hot loop)

@@ -30,8 +30,6 @@
 #include <vector>
 
 #include "engine/batch.hpp"
-#include <tbb/partitioner.h>
-
 #include "engine/parallel.hpp"
 #include "engine/task.hpp"
 
@@ -133,9 +131,11 @@ class EnvPool {
   mutable std::mutex mutex_;
   std::condition_variable work_cv_, ready_cv_;
   bool stop_ = false;
-  bool recv_waiting_ = false;
-  // the synchronous step's partitioner: it remembers which thread stepped which slots (step())
-  std::unique_ptr<tbb::affinity_partitioner> affinity_ = std::make_unique<tbb::affinity_partitioner>();  // recv() sleeps on ready_cv_ until batch_size envs are ready
+  bool recv_waiting_ = false;  // recv() sleeps on ready_cv_ until batch_size envs are ready
+  // the synchronous step's TBB affinity partitioner: it remembers which thread stepped which
+  // slots (step(); defined in env_pool.cpp, so that TBB's headers stay there)
+  struct StepPartitioner;
+  std::unique_ptr<StepPartitioner> partitioner_;
   std::vector<std::thread> workers_;  // last: started once everything above exists
 };
 
