@@ -6,6 +6,7 @@
 //             own temperature alpha_phi and the leash (1/beta) KL(pi_phi || pi_theta):
 //               y    = z~ + gamma (1 - d) [ min_i Qbar_psi_i(s', a') - alpha_phi log pi_phi(a'|s') - (1/beta) KL(s') ]
 //               J(phi) = mean [ alpha_phi log pi_phi(a|s) - min_i Q_psi_i(s, a) + (1/beta) KL(s) ]
+//             (cae-td3: sigma_e^2 / beta in place of 1/beta, comment 10)
 //   acting    each env's action from pi_phi with probability eta, else from pi_theta (SAC: a sample
 //             of the policy; TD3: mu_theta(s) + N(0, sigma_e^2), clipped): drawn per step
 //             (cae.mixing = step, the paper) or once per episode (episode); the component that
