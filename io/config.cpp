@@ -194,6 +194,8 @@ std::string describe(const toml::node& node) {
 
 // ---- Config ----------------------------------------------------------------------------------
 
+std::string config_value_toml(const ConfigValue& value) { return value_toml(value); }
+
 Config::Config(std::vector<ConfigKey> schema) : keys_(std::move(schema)) {
   // names: dotted bare keys, unique, never a section of another key
   std::vector<std::string> names;
@@ -337,15 +339,15 @@ toml::table parse_toml(std::string_view text, std::string_view source) {
 
 }  // namespace
 
-void Config::load_file(const std::string& path) {
+void Config::load_file(const std::string& path, bool skip_unknown) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("config file " + path + " cannot be read");
   std::ostringstream text;
   text << in.rdbuf();
-  load_toml(text.str(), path);
+  load_toml(text.str(), path, skip_unknown);
 }
 
-void Config::load_toml(std::string_view text, std::string_view source) {
+void Config::load_toml(std::string_view text, std::string_view source, bool skip_unknown) {
   const toml::table root = parse_toml(text, source);
   const std::string where = "in " + std::string(source);
 
@@ -379,6 +381,8 @@ void Config::load_toml(std::string_view text, std::string_view source) {
         } else {
           throw Error("key " + full + " " + where + ": [" + full + "] is a section, expected a table, got " + describe(node));
         }
+      } else if (skip_unknown) {
+        continue;
       } else if (node.is_table()) {
         // an unknown table: name the section, suggest the closest one
         throw Error("unknown section [" + full + "] " + where + "; did you mean [" + closest(full, sections) +

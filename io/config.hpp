@@ -30,8 +30,10 @@ class Config {
 
   // layer 2: a TOML file, or TOML text with a name for messages. All-or-nothing: on error
   // nothing changes.
-  void load_file(const std::string& path);
-  void load_toml(std::string_view text, std::string_view source);
+  // skip_unknown: keys and sections the schema does not declare are passed over instead of
+  // rejected (a file written by another build; wrong types and ranges are still errors)
+  void load_file(const std::string& path, bool skip_unknown = false);
+  void load_toml(std::string_view text, std::string_view source, bool skip_unknown = false);
   // layer 3: typed values from command-line flags (set_int on a real key is accepted)
   void set_int(std::string_view key, std::int64_t value);
   void set_real(std::string_view key, double value);
@@ -80,5 +82,8 @@ struct ConfigSources {
   std::vector<std::string> sets;                             // "section.key=value" strings
 };
 Config resolve_config(std::vector<ConfigKey> schema, const ConfigSources& sources);
+
+// a value as to_toml() writes it ("0.98", "[128, 128]", "\"step\"")
+std::string config_value_toml(const ConfigValue& value);
 
 }  // namespace curio

@@ -227,26 +227,6 @@ std::int64_t logged_steps(const std::string& dir) {
 
 namespace {
 
-std::string value_text(const ConfigValue& v) {
-  struct Text {
-    std::string operator()(std::int64_t x) const { return std::to_string(x); }
-    std::string operator()(double x) const {  // the shortest of %.15g / %.17g that reads back as x
-      char b[40];
-      std::snprintf(b, sizeof b, "%.15g", x);
-      if (std::strtod(b, nullptr) != x) std::snprintf(b, sizeof b, "%.17g", x);
-      return b;
-    }
-    std::string operator()(bool x) const { return x ? "true" : "false"; }
-    std::string operator()(const std::string& x) const { return "\"" + x + "\""; }
-    std::string operator()(const std::vector<std::int64_t>& x) const {
-      std::string s = "[";
-      for (size_t i = 0; i < x.size(); ++i) s += (i ? ", " : "") + std::to_string(x[i]);
-      return s + "]";
-    }
-  };
-  return std::visit(Text{}, v);
-}
-
 // keys that never change a run's results (docs of train_schema; checkpoint.minutes only moves
 // which steps get checkpoints)
 bool result_neutral(const std::string& key) {
@@ -265,13 +245,13 @@ std::vector<std::string> run_config_drift(const StudyRun& r, std::int64_t budget
   now_src.flags = {{"env.id", r.env}, {"algo.name", r.algo}, {"run.steps", budget}, {"run.seed", r.seed}};
   now_src.sets = r.sets;
   const Config now = resolve_config(train_schema(), now_src);
-  // then: the run's file, read key by key (not through Config, which rejects the keys an older
-  // build had and this one dropped: an old sac run's file names every algorithm's section)
-  toml::table then;
+  // then: the run's file over the defaults; keys an older build had and this one dropped are
+  // passed over (an old sac run's file names every algorithm's section of its day)
+  Config then(train_schema());
   try {
-    then = toml::parse_file(file.string());
-  } catch (const toml::parse_error& e) {
-    return {"config.toml cannot be parsed: " + std::string(e.description())};
+    then.load_file(file.string(), /*skip_unknown=*/true);
+  } catch (const Error& e) {
+    return {std::string("config.toml cannot be read: ") + e.what()};
   }
   // an algorithm's own keys: the sections other algorithms declare are not its results' business
   std::set<std::string> foreign;
@@ -281,34 +261,9 @@ std::vector<std::string> run_config_drift(const StudyRun& r, std::int64_t budget
   std::vector<std::string> out;
   for (const ConfigKey& k : now.schema()) {
     if (result_neutral(k.name) || foreign.count(k.name)) continue;
-    const toml::node_view<toml::node> node = then.at_path(k.name);
-    std::optional<ConfigValue> v;
-    if (!node) {
-      v = k.value;  // the run predates the key: its default, as resume reads it
-    } else if (k.type == ConfigType::kInteger) {
-      if (auto x = node.value<std::int64_t>()) v = *x;
-    } else if (k.type == ConfigType::kReal) {
-      if (auto x = node.value<double>()) v = *x;
-    } else if (k.type == ConfigType::kBool) {
-      if (auto x = node.value<bool>()) v = *x;
-    } else if (k.type == ConfigType::kString || k.type == ConfigType::kEnum) {
-      if (auto x = node.value<std::string>()) v = *x;
-    } else if (const toml::array* a = node.as_array()) {
-      std::vector<std::int64_t> list;
-      bool ok = true;
-      for (const toml::node& e : *a) {
-        const auto x = e.value<std::int64_t>();
-        ok = ok && x.has_value();
-        if (x) list.push_back(*x);
-      }
-      if (ok) v = list;
-    }
-    if (!v) {
-      out.push_back(k.name + " has a value of the wrong type in the run's config.toml");
-      continue;
-    }
-    if (*v == now.value(k.name)) continue;
-    out.push_back(k.name + " = " + value_text(*v) + " in the run, " + value_text(now.value(k.name)) + " now");
+    if (then.value(k.name) == now.value(k.name)) continue;
+    out.push_back(k.name + " = " + config_value_toml(then.value(k.name)) + " in the run, " +
+                  config_value_toml(now.value(k.name)) + " now");
   }
   return out;
 }

@@ -97,6 +97,19 @@ TEST_CASE("config: unknown key and unknown section suggest the closest") {
   CHECK(contains(as_value, "key train in run.toml: [train] is a section"));
 }
 
+TEST_CASE("config: skip_unknown passes over undeclared keys and sections, still checks declared ones") {
+  Config config(example_schema());
+  config.load_toml("[train]\nbatch_sise = 3\ngamma = 0.5\n[gone]\nx = 1\n[algo.sac]\ntau = 0.02\n", "old.toml",
+                   /*skip_unknown=*/true);
+  CHECK(config.get_real("train.gamma") == 0.5);
+  CHECK(config.get_real("algo.sac.tau") == 0.02);
+  CHECK(config.get_int("train.batch_size") == 256);  // the misspelt key changed nothing
+  CHECK(contains(error_of([&] { config.load_toml("[train]\ngamma = \"x\"\nold = 1\n", "old.toml", true); }),
+                 "train.gamma"));
+  CHECK(config_value_toml(config.value("train.gamma")) == "0.5");
+  CHECK(config_value_toml(config.value("net.hidden")) == "[256, 256]");
+}
+
 TEST_CASE("config: wrong types name the key, the file, expected and actual") {
   Config config(example_schema());
   CHECK(contains(error_of([&] { config.load_toml("[train]\nbatch_size = \"big\"\n", "run.toml"); }),
