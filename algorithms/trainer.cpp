@@ -100,11 +100,7 @@ void Trainer::step() {
   {
     Stopwatch sw(timing_.act);
     if (env_steps_ < config_.learning_starts) {
-      std::fill(act_source_.begin(), act_source_.end(), static_cast<std::uint8_t>(ReplaySource::kRandom));
-      for (int i = 0; i < n_env; ++i)
-        for (int j = 0; j < ti.act_dim; ++j)
-          actions_[static_cast<size_t>(i) * ti.act_dim + j] =
-              static_cast<float>(sampler_rng_.uniform(ti.act_low[j], ti.act_high[j]));
+      random_actions(actions_, act_source_, n_env);
     } else {
       for (int i = 0; i < n_env; ++i) act_episode_[static_cast<size_t>(i)] = pool_.episode_id(i);
       agent_->act_training(obs_, n_env, sampler_rng_, actions_, ActStep{act_episode_, act_source_});
@@ -131,17 +127,7 @@ void Trainer::step() {
     visits_.add(obs_, n_env, ti.obs_dim);
     replay_.add(obs_, actions_, *b, act_source_);
     std::copy(b->obs.begin(), b->obs.end(), obs_.begin());
-    for (int i = 0; i < n_env; ++i) {
-      if (!b->done(i) || b->unstable[i]) continue;
-      if (b->terminated[i]) visits_.terminated(env_steps_ + n_env);
-      ++episodes_;
-      recent_returns_.push_back(b->episode_return[i]);
-      recent_lengths_.push_back(b->episode_length[i]);
-      if (recent_returns_.size() > 100) {
-        recent_returns_.pop_front();
-        recent_lengths_.pop_front();
-      }
-    }
+    for (int i = 0; i < n_env; ++i) finished_episode(*b, i, env_steps_ + n_env);
   }
   env_steps_ += n_env;
   finish_iteration(n_env);
@@ -163,10 +149,7 @@ void Trainer::step_async() {
       act_episode_[static_cast<size_t>(r)] = pool_.episode_id(static_cast<int>(e));  // a held env: no worker touches it
     }
     if (warm_up) {
-      std::fill_n(rows_source_.begin(), k, static_cast<std::uint8_t>(ReplaySource::kRandom));
-      for (int r = 0; r < k; ++r)
-        for (int j = 0; j < ti.act_dim; ++j)
-          acts[static_cast<size_t>(r) * ti.act_dim + j] = static_cast<float>(sampler_rng_.uniform(ti.act_low[j], ti.act_high[j]));
+      random_actions(acts, rows_source_, k);
     } else {
       agent_->act_training(std::span<const float>(rows_obs_.data(), static_cast<size_t>(k) * ti.obs_dim), k, sampler_rng_,
                            acts, ActStep{std::span<const std::int64_t>(act_episode_.data(), static_cast<size_t>(k)),
@@ -182,7 +165,6 @@ void Trainer::step_async() {
   {
     Stopwatch sw(timing_.env);
     pool_.send(acts, held_);
-    in_flight_ += k;
     held_.clear();
   }
   // the first envs to finish (the rest step on in the pool's workers while this half is used)
@@ -197,7 +179,6 @@ void Trainer::step_async() {
 int Trainer::absorb(const Batch& b) {
   Stopwatch sw(timing_.store);
   const TaskInfo& ti = task_->info();
-  in_flight_ -= b.n_env;
   const int n = static_cast<int>(std::min<std::int64_t>(b.n_env, config_.total_steps - env_steps_));
   // each row's observation before its step, its action and source, in the batch's row order
   for (int r = 0; r < b.n_env; ++r) {
@@ -218,23 +199,35 @@ int Trainer::absorb(const Batch& b) {
     const auto row = b.obs_row(r);
     std::copy(row.begin(), row.end(), obs_.begin() + static_cast<std::ptrdiff_t>(e) * ti.obs_dim);
     held_.push_back(static_cast<std::int32_t>(e));
-    if (r >= n || !b.done(r) || b.unstable[r]) continue;
-    if (b.terminated[r]) visits_.terminated(env_steps_ + n);
-    ++episodes_;
-    recent_returns_.push_back(b.episode_return[r]);
-    recent_lengths_.push_back(b.episode_length[r]);
-    if (recent_returns_.size() > 100) {
-      recent_returns_.pop_front();
-      recent_lengths_.pop_front();
-    }
+    if (r < n) finished_episode(b, r, env_steps_ + n);
   }
   env_steps_ += n;
   return n;
 }
 
+void Trainer::random_actions(std::span<float> actions, std::span<std::uint8_t> sources, int n) {
+  const TaskInfo& ti = task_->info();
+  std::fill_n(sources.begin(), n, static_cast<std::uint8_t>(ReplaySource::kRandom));
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < ti.act_dim; ++j)
+      actions[static_cast<size_t>(i) * ti.act_dim + j] = static_cast<float>(sampler_rng_.uniform(ti.act_low[j], ti.act_high[j]));
+}
+
+void Trainer::finished_episode(const Batch& b, int row, std::int64_t step) {
+  if (!b.done(row) || b.unstable[row]) return;
+  if (b.terminated[row]) visits_.terminated(step);
+  ++episodes_;
+  recent_returns_.push_back(b.episode_return[row]);
+  recent_lengths_.push_back(b.episode_length[row]);
+  if (recent_returns_.size() > 100) {
+    recent_returns_.pop_front();
+    recent_lengths_.pop_front();
+  }
+}
+
 void Trainer::drain() {
   Stopwatch total(timing_.total);
-  while (in_flight_ > 0) {
+  while (in_flight() > 0) {
     const Batch* b;
     {
       Stopwatch sw(timing_.env);
@@ -299,7 +292,7 @@ void Trainer::set_loop_state(const LoopState& s) {
   require(s.env_steps >= 0 && s.env_steps <= config_.total_steps && (config_.async_envs || s.env_steps % config_.n_env == 0),
           "env_steps " + std::to_string(s.env_steps) + " is not a multiple of n_env in [0, total_steps = " +
               std::to_string(config_.total_steps) + "]");
-  require(in_flight_ == 0, "the asynchronous pool has envs in flight (drain() first)");
+  require(in_flight() == 0, "the asynchronous pool has envs in flight (drain() first)");
   require(s.episodes >= 0, "episodes " + std::to_string(s.episodes) + " is negative");
   require(s.next_log > s.env_steps - config_.n_env && s.next_eval > s.env_steps - config_.n_env,
           "next_log / next_eval lie in the past");

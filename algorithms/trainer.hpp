@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <deque>
 #include <memory>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -95,7 +96,8 @@ class Trainer {
   // the asynchronous form: take every env in flight (module comment); a no-op when none is (and
   // always for the synchronous form). After it the pools can be saved.
   void drain();
-  int in_flight() const { return in_flight_; }  // envs sent and not yet taken back (asynchronous form)
+  // envs sent and not yet taken back (asynchronous form; the loop holds all the others)
+  int in_flight() const { return config_.async_envs ? config_.n_env - static_cast<int>(held_.size()) : 0; }
   bool done() const { return env_steps_ >= config_.total_steps; }
 
   // evaluate the deterministic policy over eval_episodes episodes (one per env of the eval pool)
@@ -131,6 +133,11 @@ class Trainer {
   int absorb(const Batch& b);
   // the updates that the last `stored` env steps made due, then evaluation and log rows
   void finish_iteration(int stored);
+  // uniform random warm-up actions for n rows (sampler stream, row by row), sources kRandom
+  void random_actions(std::span<float> actions, std::span<std::uint8_t> sources, int n);
+  // row `row` of a pool batch, if it ended an episode: the episode counters and recent returns;
+  // step: the env step its termination is logged at (visitation)
+  void finished_episode(const Batch& b, int row, std::int64_t step);
   double wall_seconds() const;
 
   TrainerConfig config_;
@@ -160,10 +167,9 @@ class Trainer {
   LoopTiming timing_;
   double start_time_ = 0;
   double last_env_seconds_ = 0;  // duration of the last pool step (timing only, never results)
-  // the asynchronous form: envs held by the loop (received, not sent), how many are in flight,
+  // the asynchronous form: envs held by the loop (received, not sent; the rest are in flight),
   // and row-gathered copies of what the held envs' rows need (acting; storing a recv())
   std::vector<std::int32_t> held_;
-  int in_flight_ = 0;
   std::vector<float> rows_obs_, rows_actions_;
   std::vector<std::uint8_t> rows_source_;
 };
