@@ -129,7 +129,10 @@ class CaeExplorer {
  public:
   static constexpr int kMetrics = 9;
 
-  CaeExplorer(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed, Leash leash)
+  // shared: the base SAC agent's workspace, to run the explorer's kernel in (module comment 9;
+  // explorer_params gives the base's shapes, only rates and temperature differ), or null for a
+  // workspace of its own (cae-td3)
+  CaeExplorer(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed, Leash leash, nn::SacWorkspace<float>* shared)
       : eta_(c.settings.get_real("cae.eta")),
         eta_end_(c.settings.get_real("cae.eta_end")),
         eta_anneal_(c.settings.get_int("cae.eta_anneal")),
@@ -142,15 +145,15 @@ class CaeExplorer {
         model_(c.settings, task, c.batch_size, resolved_shards(c), seed, c.settings.get_real("cae.reward_decay")),
         rng_(seed, StreamPurpose::kLearner, 7) {
     state_ = nn::sac_init<float>(p_, seed ^ 0x6361655f65787031ULL);  // its own critics (and actor)
-    own_ws_ = nn::SacWorkspace<float>(p_);
-    ws_ = &own_ws_;
-    squash_ = own_ws_.squash;
+    if (!shared) own_ws_ = nn::SacWorkspace<float>(p_);
+    ws_ = shared ? shared : &own_ws_;
+    squash_ = ws_->squash;
     const int B = c.batch_size, A = p_.act_dim;
     noise_ = nn::NoiseAhead<float>(2, A, B);
     z_.assign(static_cast<size_t>(B), 0.f);
     for (auto& t : target_) t = nn::TanhGaussianCache<float>(A, B);
     kl_next_ = nn::Matrix<float>::Zero(1, B);
-    for (const auto& sh : own_ws_.shards) {
+    for (const auto& sh : ws_->shards) {
       theta_pi_.emplace_back(A, sh.cols);
       theta_next_.emplace_back(A, sh.cols);
       kl_pi_.push_back(nn::Matrix<float>::Zero(1, sh.cols));
@@ -175,16 +178,6 @@ class CaeExplorer {
   nn::SacState<float>& state() { return state_; }
   // the leash's 1/beta times f (cae-td3's sigma_e^2: module comment 10)
   void weigh_leash(double f) { inv_beta_ *= f; }
-  // run the explorer's updates in the base SAC agent's workspace (module comment 9): p, the base's
-  // parameters, must give the same shapes as the explorer's
-  void share_workspace(nn::SacWorkspace<float>& base, const nn::SacParams& p) {
-    const bool same = p.obs_dim == p_.obs_dim && p.act_dim == p_.act_dim && p.hidden == p_.hidden &&
-                      p.layer_norm == p_.layer_norm && p.batch_size == p_.batch_size && p.n_shards == p_.n_shards &&
-                      p.action_low == p_.action_low && p.action_high == p_.action_high;
-    if (!same) return;
-    ws_ = &base;
-    own_ws_ = nn::SacWorkspace<float>();
-  }
   void observe(std::span<const float> obs, int n) {
     if (intrinsic_) model_.observe(obs, n);
   }
@@ -334,7 +327,7 @@ class CaeExplorer {
   IntrinsicModel model_;
   Rng rng_;  // the explorer kernel's update noise (drawn ahead in the background by the kernel)
   nn::SacState<float> state_;
-  nn::SacWorkspace<float> own_ws_;   // unless it shares the base's (share_workspace)
+  nn::SacWorkspace<float> own_ws_;   // unless it shares the base's (constructor)
   nn::SacWorkspace<float>* ws_ = nullptr;
   nn::NoiseAhead<float> noise_;      // its update noise drawn ahead (its own, even in a shared workspace)
   nn::SquashSpec<float> squash_;
@@ -369,10 +362,9 @@ class CaeAgent final : public Base {
 
  public:
   CaeAgent(const AgentConfig& c, const TaskInfo& task, std::uint64_t seed)
-      : Base(kSac ? "cae-sac" : "cae-td3", c, task, seed), x_(c, task, seed, leash_of(c)) {
+      : Base(kSac ? "cae-sac" : "cae-td3", c, task, seed), x_(c, task, seed, leash_of(c), base_workspace(*this)) {
     if constexpr (kSac) {
       x_.state().actor = this->state_.actor;  // phi = theta: KL starts at 0
-      x_.share_workspace(this->ws_, this->p_);
     } else {
       // pi_theta = N(mu_theta(s), sigma_e^2 I): the log-std is the same everywhere
       double var = 0;
@@ -437,6 +429,10 @@ class CaeAgent final : public Base {
   }
 
  private:
+  static nn::SacWorkspace<float>* base_workspace(CaeAgent& a) {
+    if constexpr (kSac) return &a.ws_;
+    else return nullptr;
+  }
   static Leash leash_of(const AgentConfig& c) {
     if (!kSac) return Leash::kActionGaussian;
     return c.settings.get_string("cae.kl") == "sample" ? Leash::kSample : Leash::kClosed;
