@@ -175,10 +175,10 @@ void EnvPool::send(std::span<const float> actions, std::span<const std::int32_t>
       std::copy_n(actions.data() + k * act_dim, act_dim, actions_.data() + static_cast<size_t>(env) * act_dim);
       sent_at_[static_cast<size_t>(env)] = now;
       // each env has a home worker, so that its mjData stays in one core's cache; an idle worker
-      // steals (pop_pending). Homes are contiguous blocks of ids (env * workers / n_env), as the
-      // synchronous pool's static partition: neighbouring envs' rows of the batch arrays (reward,
-      // flags, episode ids, latencies: many envs per cache line) are then written by one core,
-      // where env mod workers had the two cores write into the same lines at every step.
+      // steals (pop_pending). Homes are contiguous blocks of ids (env * workers / n_env), so that
+      // neighbouring envs' rows of the batch arrays (reward, flags, episode ids, latencies: many
+      // envs per cache line) are written by one core, where env mod workers had the two cores
+      // write into the same lines at every step.
       // Measured on Walker2d-v4 at 2 threads, 32 envs, batch 16: docs/BENCHMARKS.md, "The
       // asynchronous env pool"
       const auto h = static_cast<size_t>(static_cast<std::int64_t>(env) * static_cast<std::int64_t>(pending_count_.size()) / n_env());

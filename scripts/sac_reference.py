@@ -102,6 +102,19 @@ def compare_values(values, curio, tol, tag=""):
     return worst, bad
 
 
+def polyak(new, old, tau):
+    """target <- tau * network + (1 - tau) * target, layer by layer"""
+    return [[tau * p + (1 - tau) * t for p, t in zip(lp, lt)] for lp, lt in zip(new, old)]
+
+
+def report(worst, bad, what):
+    """print the largest relative difference; exit 1 naming what differs"""
+    print(f"largest relative difference {worst:.3g} over {what}")
+    if bad:
+        print("differ:", "; ".join(bad))
+        sys.exit(1)
+
+
 def policy(actor, obs, noise, scale, bias, lo=-5.0, hi=2.0):
     out, acts = forward(actor, obs)
     a_dim = scale.size
@@ -184,8 +197,8 @@ def main():
     losses["alpha_loss"] = g_log_alpha
     new_log_alpha = Adam(alpha_lr, b1, b2, eps).step([np.array([log_alpha])], [np.array([g_log_alpha])])[0][0]
     # targets
-    new_q1t = [[tau * p + (1 - tau) * t for p, t in zip(lp, lt)] for lp, lt in zip(q1n_, q1t)]
-    new_q2t = [[tau * p + (1 - tau) * t for p, t in zip(lp, lt)] for lp, lt in zip(q2n_, q2t)]
+    new_q1t = polyak(q1n_, q1t, tau)
+    new_q2t = polyak(q2n_, q2t, tau)
 
     # compare with curio
     g1_ = f["after"]
@@ -195,10 +208,7 @@ def main():
     worst, bad = max(worst, w), bad + b
     w, b = compare_values(losses, f["metrics"].attrs, a.tol)
     worst, bad = max(worst, w), bad + b
-    print(f"largest relative difference {worst:.3g} over the 5 networks, log alpha and 4 losses")
-    if bad:
-        print("differ:", "; ".join(bad))
-        sys.exit(1)
+    report(worst, bad, "the 5 networks, log alpha and 4 losses")
 
 
 if __name__ == "__main__":

@@ -18,7 +18,8 @@ import numpy as np
 import h5py
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from sac_reference import Adam, backward, compare_nets, compare_values, forward, layers, unflatten  # noqa: E402
+from sac_reference import (Adam, backward, compare_nets, compare_values, forward, layers, polyak, report,  # noqa: E402
+                           unflatten)
 
 NETS = ("actor", "actor_target", "qf1", "qf2", "qf1_target", "qf2_target")
 
@@ -27,10 +28,6 @@ def mu(actor, obs, scale, bias):
     out, acts = forward(actor, obs)
     t = np.tanh(out)
     return t * scale + bias, t, acts
-
-
-def polyak(new, old, tau):
-    return [[tau * p + (1 - tau) * t for p, t in zip(lp, lt)] for lp, lt in zip(new, old)]
 
 
 def main():
@@ -80,10 +77,7 @@ def main():
         for w, b in (compare_nets(nets, f[f"after{update}"], a.tol, f"update {update}: "),
                      compare_values(losses, f[f"metrics{update}"].attrs, a.tol, f"update {update}: ")):
             worst, bad = max(worst, w), bad + b
-    print(f"largest relative difference {worst:.3g} over the 6 networks and the losses of two updates")
-    if bad:
-        print("differ:", "; ".join(bad))
-        sys.exit(1)
+    report(worst, bad, "the 6 networks and the losses of two updates")
 
 
 if __name__ == "__main__":

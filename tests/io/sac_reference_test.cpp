@@ -52,6 +52,21 @@ void write_nets(h5::File& f, const std::string& group, State& st, std::initializ
 
 // the mini-batch of both cases (5 observations, 3 actions, two terminal samples) and the file that
 // carries it to the reference, with the action bounds' scale and bias (and the bounds themselves)
+// the shapes both reference cases use (SacParams or Td3Params): 5 observations, 3 actions with
+// unequal bounds, 16 x 12 networks, a mini-batch of 32 in `shards` shards
+template <class P>
+P case_shapes(int shards) {
+  P p;
+  p.obs_dim = 5;
+  p.act_dim = 3;
+  p.hidden = {16, 12};
+  p.batch_size = 32;
+  p.n_shards = shards;
+  p.action_low = {-2.0, -1.0, 0.0};
+  p.action_high = {2.0, 1.0, 0.5};
+  return p;
+}
+
 struct Case {
   Matrix<double> obs, actions, rewards, next_obs, dones;
   explicit Case(int B)
@@ -105,14 +120,7 @@ void check_reference(const char* script, const fs::path& path) {
 TEST_CASE("one SAC update equals an independent numpy reference of the same losses and steps") {
   for (int shards : {1, 4}) {
     CAPTURE(shards);
-    SacParams p;
-    p.obs_dim = 5;
-    p.act_dim = 3;
-    p.hidden = {16, 12};
-    p.batch_size = 32;
-    p.n_shards = shards;
-    p.action_low = {-2.0, -1.0, 0.0};
-    p.action_high = {2.0, 1.0, 0.5};
+    SacParams p = case_shapes<SacParams>(shards);
     p.alpha = 0.3;  // log alpha starts at log 0.3
     const int B = p.batch_size;
     SacState<double> st = sac_init<double>(p, 9);
@@ -157,14 +165,7 @@ TEST_CASE("one SAC update equals an independent numpy reference of the same loss
 TEST_CASE("two TD3 updates (actor and targets, then critics only) equal an independent numpy reference") {
   for (int shards : {1, 4}) {
     CAPTURE(shards);
-    Td3Params p;
-    p.obs_dim = 5;
-    p.act_dim = 3;
-    p.hidden = {16, 12};
-    p.batch_size = 32;
-    p.n_shards = shards;
-    p.action_low = {-2.0, -1.0, 0.0};
-    p.action_high = {2.0, 1.0, 0.5};
+    Td3Params p = case_shapes<Td3Params>(shards);
     p.learning_rate = 1e-2;  // large steps, so that a wrong term shows
     const int B = p.batch_size;
     Td3State<double> st = td3_init<double>(p, 9);
