@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 
 #include "engine/error.hpp"
@@ -24,6 +25,19 @@ h5::WriteOptions series_options() {
   options.extendible = true;
   options.chunk_rows = kChunkRows;
   return options;
+}
+
+// the /visitation group with the grid's attributes (its counts dataset is the caller's)
+void write_grid(h5::File& file, const CurveGrid& grid) {
+  h5::Group g = file.create_group("visitation");
+  g.write_int_attr("bins_x", grid.bins_x);
+  g.write_int_attr("bins_y", grid.bins_y);
+  g.write_int_attr("x_index", grid.x_index);
+  g.write_int_attr("y_index", grid.y_index);
+  g.write_real_attr("x_lo", grid.x_lo);
+  g.write_real_attr("x_hi", grid.x_hi);
+  g.write_real_attr("y_lo", grid.y_lo);
+  g.write_real_attr("y_hi", grid.y_hi);
 }
 
 // the visitation grid's attributes and a check of its dataset's shape (none without one)
@@ -89,15 +103,7 @@ CurveWriter CurveWriter::create(const std::string& path, const std::vector<std::
   for (const std::string& name : metrics) writer.file_.create_dataset(name, h5::Dtype::kFloat64, {0}, series_options());
   if (grid) {
     if (grid->bins_x < 1 || grid->bins_y < 1) throw Error("file " + path + ": a visitation grid needs bins >= 1");
-    h5::Group g = writer.file_.create_group("visitation");
-    g.write_int_attr("bins_x", grid->bins_x);
-    g.write_int_attr("bins_y", grid->bins_y);
-    g.write_int_attr("x_index", grid->x_index);
-    g.write_int_attr("y_index", grid->y_index);
-    g.write_real_attr("x_lo", grid->x_lo);
-    g.write_real_attr("x_hi", grid->x_hi);
-    g.write_real_attr("y_lo", grid->y_lo);
-    g.write_real_attr("y_hi", grid->y_hi);
+    write_grid(writer.file_, *grid);
     h5::WriteOptions o = series_options();
     o.chunk_rows = 16;
     writer.file_.create_dataset("visitation/counts", h5::Dtype::kInt64, {0, grid->cells()}, o);
@@ -239,6 +245,42 @@ Curves read_curves(const std::string& path, const h5::FileOptions& options) {
   curves.global_step.resize(rows);
   for (auto& [name, values] : curves.series) values.resize(rows);
   return curves;
+}
+
+void write_curves(const std::string& path, const Curves& curves) {
+  check_metric_names(curves.metrics);
+  const std::size_t rows = curves.global_step.size();
+  for (const std::string& name : curves.metrics) {
+    const auto it = curves.series.find(name);
+    if (it == curves.series.end() || it->second.size() != rows)
+      throw Error("curves for " + path + ": series '" + name + "' is missing or not " + std::to_string(rows) + " rows long");
+  }
+  if (curves.grid && curves.grid_counts.size() != rows * curves.grid->cells())
+    throw Error("curves for " + path + ": the visitation counts are not rows x cells");
+  const std::string tmp = path + ".tmp";
+  {
+    h5::File file = h5::File::create(tmp);
+    h5::RootStamp stamp = curves.stamp;
+    stamp.format = std::string(kCurvesFormat);
+    stamp.schema_version = kCurvesSchemaVersion;
+    h5::stamp_root(file, stamp);
+    file.write_string_list_attr("metrics", curves.metrics);
+    const h5::WriteOptions packed = h5::WriteOptions::compressed(6);
+    file.write<std::int64_t>("global_step", curves.global_step, {rows}, packed);
+    for (const std::string& name : curves.metrics)
+      file.write<double>(name, curves.series.at(name), {rows}, packed);
+    if (const auto& grid = curves.grid) {
+      write_grid(file, *grid);
+      file.write<std::int64_t>("visitation/counts", curves.grid_counts, {rows, grid->cells()}, packed);
+    }
+    file.close();
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp);
+    throw Error("cannot rename " + tmp + " to " + path + ": " + ec.message());
+  }
 }
 
 }  // namespace curio

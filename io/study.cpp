@@ -268,9 +268,37 @@ std::vector<std::string> run_config_drift(const StudyRun& r, std::int64_t budget
   return out;
 }
 
+namespace {
+
+// the budget an archived run finished (archive_study writes the marker)
+std::optional<std::int64_t> archived_steps(const std::string& dir) {
+  const fs::path marker = fs::path(dir) / kArchiveMarker;
+  if (!fs::exists(marker)) return std::nullopt;
+  toml::table t;
+  try {
+    t = toml::parse_file(marker.string());
+  } catch (const toml::parse_error& e) {
+    throw Error("archived run " + dir + ": " + kArchiveMarker + " cannot be read: " + std::string(e.description()));
+  }
+  const auto steps = t["steps"].value<std::int64_t>();
+  if (!steps || *steps < 1) throw Error("archived run " + dir + ": " + kArchiveMarker + " has no steps >= 1");
+  return steps;
+}
+
+}  // namespace
+
 RunStatus run_status(const StudyRun& r, std::int64_t budget) {
   RunStatus st;
   if (!fs::exists(r.dir)) return st;
+  if (const auto steps = archived_steps(r.dir)) {
+    if (*steps != budget)
+      throw Error("archived run " + r.dir + " finished " + std::to_string(*steps) + " steps, the study's budget is " +
+                  std::to_string(budget) + " (an archive of another budget: move it away)");
+    st.state = RunState::kDone;
+    st.steps = budget;
+    st.archived = true;
+    return st;
+  }
   st.steps = logged_steps(r.dir);
   if (const auto holder = run_lock_holder(r.dir)) {
     st.state = RunState::kBusy;
@@ -289,6 +317,33 @@ RunStatus run_status(const StudyRun& r, std::int64_t budget) {
     st.state = fs::exists(fs::path(r.dir) / "config.toml") ? RunState::kPartial : RunState::kNew;
   }
   return st;
+}
+
+int archive_study(const StudySpec& s, const std::string& dest) {
+  int added = 0;
+  for (const StudyRun& r : study_runs(s)) {
+    const RunStatus st = run_status(r, s.steps);
+    if (st.state != RunState::kDone || st.archived) continue;
+    const fs::path to = fs::path(dest) / fs::relative(r.dir, s.out);
+    if (archived_steps(to.string())) continue;  // archived before: a finished run does not change
+    fs::create_directories(to);
+    fs::copy_file(fs::path(r.dir) / "config.toml", to / "config.toml", fs::copy_options::overwrite_existing);
+    write_curves((to / "curves.h5").string(), read_curves((fs::path(r.dir) / "curves.h5").string()));
+    // the marker last: a directory without it is not a finished run
+    const fs::path tmp = to / (std::string(kArchiveMarker) + ".tmp");
+    {
+      std::ofstream out(tmp);
+      out << "# written by `curio study --archive`: this run finished; its config.toml and curves.h5 are here,\n"
+          << "# its checkpoints and policy.h5 are not (io/study.hpp)\n"
+          << "steps = " << s.steps << "\n"
+          << "from = " << toml::value<std::string>(fs::absolute(r.dir).string()) << "\n"
+          << "archived_utc = \"" << h5::utc_now_iso8601() << "\"\n";
+      if (!out.flush()) throw Error("cannot write " + tmp.string());
+    }
+    fs::rename(tmp, to / kArchiveMarker);
+    ++added;
+  }
+  return added;
 }
 
 }  // namespace curio

@@ -78,6 +78,7 @@ struct RunStatus {
   RunState state = RunState::kNew;
   std::int64_t steps = 0;  // env steps logged so far (progress.csv)
   long holder = 0;         // pid holding the run's lock (busy)
+  bool archived = false;   // done, as an archived copy (no checkpoints)
 };
 RunStatus run_status(const StudyRun& r, std::int64_t budget);
 // where a started run's config.toml differs from the configuration the study would start it with
@@ -88,6 +89,18 @@ RunStatus run_status(const StudyRun& r, std::int64_t budget);
 // its default, as `curio resume` reads it.
 std::vector<std::string> run_config_drift(const StudyRun& r, std::int64_t budget);
 const char* state_name(RunState s);
+
+// The archive of a study's finished runs (`curio study FILE --archive DIR`): for each finished
+// run, DIR/<env>/<variant>/s<seed>/ gets its config.toml, a compact copy of its curves.h5
+// (write_curves) and, last, `archived.toml` naming the budget it finished. No checkpoints, no
+// policy.h5: tens of kilobytes a run, small enough to commit, so a study spread over machines
+// whose disks do not survive keeps what it finished. A run directory holding archived.toml is a
+// finished run to run_status (at its budget; another budget is an error naming both), so
+// `--report --out DIR` aggregates the archive itself and a study continued in a copy of it
+// (`cp -r DIR WORK; curio study FILE --out WORK`) runs only what is missing. Runs already in
+// the archive are left as they are; returns how many runs were added.
+inline constexpr const char* kArchiveMarker = "archived.toml";
+int archive_study(const StudySpec& s, const std::string& dest);
 
 // aggregate the finished runs into <out>/study.h5 and <out>/results.md; returns the Markdown
 std::string write_study_report(const StudySpec& s);

@@ -41,6 +41,7 @@ struct StudyOptions {
   std::string out;          // overrides the study file's directory
   bool no_plots = false;
   bool allow_stale = false;  // run / aggregate runs whose configuration differs from the study's now
+  std::string archive;       // copy the finished runs here (compact, no checkpoints) and exit
 };
 
 volatile std::sig_atomic_t g_study_stop = 0;
@@ -116,6 +117,7 @@ void print_status(const StudySpec& s, const std::vector<StudyRun>& runs) {
     ++counts[static_cast<int>(st.state)];
     const std::vector<std::string> drift = run_config_drift(r, s.steps);
     std::string note = st.state == RunState::kBusy ? " (pid " + std::to_string(st.holder) + ")" : "";
+    if (st.archived) note += " (archived)";
     if (!drift.empty())
       note += " STALE: " + drift.front() + (drift.size() > 1 ? " (+" + std::to_string(drift.size() - 1) + " more)" : "");
     std::printf("  %-28s %-16s s%-4lld %-8s %9lld / %lld%s\n", r.env.c_str(), r.variant.c_str(),
@@ -282,6 +284,13 @@ void run_study(const StudyOptions& o) {
     if (study_mpi_rank() == 0) print_status(s, runs);
     return;
   }
+  if (!o.archive.empty()) {
+    if (study_mpi_rank() != 0) return;
+    check_drift(s, all, o.allow_stale, "archiving");
+    const int added = archive_study(s, o.archive);
+    std::printf("study %s: %d finished run(s) added to the archive %s\n", s.name.c_str(), added, o.archive.c_str());
+    return;
+  }
   fs::create_directories(s.out);
   if (!o.report_only) check_drift(s, runs, o.allow_stale, "continuing");
   int failed = 0;
@@ -326,6 +335,9 @@ void add_study_command(CLI::App& app) {
   cmd->add_flag("--allow-stale", o->allow_stale,
                 "continue and aggregate runs whose config.toml differs from what the study would start them with now "
                 "(by default an error naming each run and key; --status marks them STALE)");
+  cmd->add_option("--archive", o->archive,
+                 "copy every finished run (config.toml and a compact curves.h5, no checkpoints) to this directory and "
+                 "exit; --report --out DIR aggregates an archive, and a study continued in a copy of it runs only what is missing");
   cmd->add_option("--out", o->out, "study directory (default: the study file's directory / its name)");
   cmd->callback([o] { run_study(*o); });
 }

@@ -1,6 +1,7 @@
 // `curio study` end to end: a killed study resumes without re-running its finished runs, and the
 // aggregates do not depend on how many runs went at once; study files are checked; one process
-// per run directory.
+// per run directory; an archive of finished runs aggregates as the runs do and a study continued
+// from it runs only what is missing.
 #include <doctest/doctest.h>
 
 #include "support/io_support.hpp"
@@ -14,9 +15,12 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <set>
+#include <cmath>
 #include <string>
 #include <thread>
 
+#include "io/curves.hpp"
 #include "io/hdf5.hpp"
 #include "io/run_lock.hpp"
 #include "io/study.hpp"
@@ -258,5 +262,71 @@ TEST_CASE("one process per run directory: a second curio resume on a running run
   CHECK(!curio::run_lock_holder(run.string()).has_value());
   const auto again = run_command(cmd("resume " + run.string() + " --threads 1 & sleep 1; kill -TERM $!; wait $!"));
   CHECK(!curio::test::contains(again.out, "is in use"));
+  fs::remove_all(d);
+}
+
+TEST_CASE("an archive holds a study's finished runs in little space; it aggregates as they do, and a copy of it continues") {
+  const fs::path d = fresh_dir("archive");
+  // a tiny grid with a visitation grid (MountainCar) in its curves; first with seed 0 only
+  const auto write = [&](const fs::path& file, const std::string& seeds, int steps) {
+    std::ofstream(file) << "[study]\nname = \"arch\"\nenvs = [\"MountainCarContinuous-v0\"]\nalgos = [\"sac\", \"td3\"]\n"
+                        << "seeds = " << seeds << "\nsteps = " << steps << "\n"
+                        << "set = [\"algo.hidden=[16,16]\", \"algo.batch_size=16\", \"train.learning_starts=100\", "
+                           "\"eval.interval=200\", \"eval.episodes=1\", \"env.params=max_episode_steps=100\", "
+                           "\"run.log_interval=100\"]\n[report]\nlast_k = 2\nbootstrap = 500\n";
+  };
+  write(d / "one.toml", "[0]", 400);
+  write(d / "two.toml", "[0, 1]", 400);
+  const auto study = [&](const std::string& file, const fs::path& out, const std::string& more = "") {
+    return run_command(cmd("study " + (d / file).string() + " --out " + out.string() + " --jobs 2 --no-plots" + more));
+  };
+  REQUIRE(study("one.toml", d / "first").code == 0);
+  auto r = study("one.toml", d / "first", " --archive " + (d / "archive").string());
+  INFO(r.out);
+  REQUIRE(r.code == 0);
+  CHECK(curio::test::contains(r.out, "2 finished run(s) added"));
+  // what an archived run holds, and its curves equal the run's
+  const fs::path run = d / "first" / "MountainCarContinuous-v0" / "sac" / "s0";
+  const fs::path kept = d / "archive" / "MountainCarContinuous-v0" / "sac" / "s0";
+  std::set<std::string> names;
+  for (const auto& e : fs::directory_iterator(kept)) names.insert(e.path().filename().string());
+  CHECK(names == std::set<std::string>{"archived.toml", "config.toml", "curves.h5"});
+  CHECK(fs::file_size(kept / "curves.h5") * 4 < fs::file_size(run / "curves.h5"));
+  const curio::Curves a = curio::read_curves((run / "curves.h5").string());
+  const curio::Curves b = curio::read_curves((kept / "curves.h5").string());
+  CHECK(a.global_step == b.global_step);
+  CHECK(a.metrics == b.metrics);
+  for (const auto& [name, v] : a.series) {
+    CAPTURE(name);
+    REQUIRE(b.series.count(name) == 1);
+    const std::vector<double>& w = b.series.at(name);
+    REQUIRE(v.size() == w.size());
+    for (size_t i = 0; i < v.size(); ++i) CHECK((v[i] == w[i] || (std::isnan(v[i]) && std::isnan(w[i]))));
+  }
+  REQUIRE(a.grid.has_value());
+  REQUIRE(b.grid.has_value());
+  CHECK(a.grid->bins_x == b.grid->bins_x);
+  CHECK(a.grid->x_hi == b.grid->x_hi);
+  CHECK(a.grid_counts == b.grid_counts);
+  CHECK(a.stamp.config == b.stamp.config);
+  // archiving again adds nothing; the archive is finished runs to --status and --report
+  CHECK(curio::test::contains(study("one.toml", d / "first", " --archive " + (d / "archive").string()).out, "0 finished run(s) added"));
+  CHECK(curio::test::contains(study("one.toml", d / "archive", " --status").out, "(archived)"));
+  REQUIRE(study("one.toml", d / "archive", " --report").code == 0);
+  CHECK(aggregates(d / "archive" / "study.h5") == aggregates(d / "first" / "study.h5"));
+  // the two-seed study continued in a copy of the archive runs only seed 1, and aggregates as the
+  // same study run from scratch
+  fs::copy(d / "archive", d / "work", fs::copy_options::recursive);
+  r = study("two.toml", d / "work");
+  REQUIRE(r.code == 0);
+  CHECK(!fs::exists(d / "work" / "MountainCarContinuous-v0" / "sac" / "s0" / "checkpoints"));
+  CHECK(fs::exists(d / "work" / "MountainCarContinuous-v0" / "sac" / "s1" / "checkpoints"));
+  REQUIRE(study("two.toml", d / "scratch").code == 0);
+  CHECK(aggregates(d / "work" / "study.h5") == aggregates(d / "scratch" / "study.h5"));
+  // an archive of another budget is named, not taken as finished
+  write(d / "longer.toml", "[0]", 600);
+  r = study("longer.toml", d / "archive", " --status");
+  CHECK(r.code != 0);
+  CHECK(curio::test::contains(r.out, "finished 400 steps, the study's budget is 600"));
   fs::remove_all(d);
 }
