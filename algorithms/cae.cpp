@@ -67,6 +67,7 @@
 //     units of the action range, whatever the noise, as cae-sac's leash does while its sigma_theta
 //     is near 1: one cae.beta means the same for both. (cae-td3 MountainCar seed 0 with the
 //     unweighed leash: KL -> 0.01, coverage stuck at 0.457, never reached the goal in 100k.)
+//     explore/leash_weight logs the weight in use (1/beta, cae-td3 sigma_e^2/beta).
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -127,7 +128,7 @@ nn::SacParams explorer_params(const AgentConfig& c, const TaskInfo& task) {
 // the explorer, its intrinsic model, the mixture and the leash: everything CAE adds to a base agent
 class CaeExplorer {
  public:
-  static constexpr int kMetrics = 9;
+  static constexpr int kMetrics = 10;
 
   // shared: the base SAC agent's workspace, to run the explorer's kernel in (module comment 9;
   // explorer_params gives the base's shapes, only rates and temperature differ), or null for a
@@ -262,7 +263,8 @@ class CaeExplorer {
   static void add_metric_names(std::vector<Metric>& out) {
     for (const char* name : {"explore/kl", "explore/explorer_entropy", "explore/explorer_fraction",
                              "explore/intrinsic_reward", "explore/intrinsic_reward_scaled", "explore/explorer_qf1_values",
-                             "explore/explorer_qf_loss", "explore/explorer_actor_loss", "explore/explorer_alpha"})
+                             "explore/explorer_qf_loss", "explore/explorer_actor_loss", "explore/explorer_alpha",
+                             "explore/leash_weight"})
       out.push_back({name, 0});
   }
   void write_metrics(std::vector<Metric>& out, size_t first) {
@@ -277,7 +279,8 @@ class CaeExplorer {
                                 m_.qf1_values,
                                 m_.qf_loss,
                                 m_.actor_loss + m_.actor_extra,
-                                m_.alpha};
+                                m_.alpha,
+                                inv_beta_};
     for (int i = 0; i < kMetrics; ++i) out[first + static_cast<size_t>(i)].value = v[i];
   }
 

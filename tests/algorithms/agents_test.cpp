@@ -304,6 +304,27 @@ TEST_CASE("cae-sac and cae-td3: the mixture draws the explorer with probability 
   }
 }
 
+TEST_CASE("the leash's weight: 1/beta for cae-sac, sigma_e^2/beta for cae-td3 (sigma_e = td3.exploration_noise x scale)") {
+  const TaskInfo task = small_task();  // actions in [-2, 1]: scale 1.5 in every dimension
+  for (double beta : {1.0, 10.0})
+    for (double noise : {0.1, 0.3}) {
+      CAPTURE(beta);
+      CAPTURE(noise);
+      for (const std::string algo : {"cae-sac", "cae-td3"}) {
+        CAPTURE(algo);
+        AgentConfig c = small_config(algo);
+        c.settings.set("cae.beta", beta);
+        c.settings.set("td3.exploration_noise", noise);
+        auto agent = make_agent(c, task, 3);
+        Rng learner(1, StreamPurpose::kLearner, 0);
+        agent->update(random_batch(task, c.batch_size, 4), learner);
+        const double sigma = static_cast<double>(static_cast<float>(noise * 1.5));
+        const double want = algo == "cae-sac" ? 1 / beta : sigma * sigma / beta;
+        CHECK(metric_value(*agent, "explore/leash_weight") == doctest::Approx(want).epsilon(1e-6));
+      }
+    }
+}
+
 TEST_CASE("cae-sac and cae-td3 with eta = 0: the target policy and its training are SAC's / TD3's, bit for bit") {
   const TaskInfo task = small_task();
   for (const auto& [algo, base, n_base] : {std::tuple{"cae-sac", "sac", 8}, std::tuple{"cae-td3", "td3", 6}}) {
