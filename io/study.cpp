@@ -319,30 +319,32 @@ RunStatus run_status(const StudyRun& r, std::int64_t budget) {
   return st;
 }
 
+bool archive_run(const StudySpec& s, const StudyRun& r, const std::string& dest) {
+  const RunStatus st = run_status(r, s.steps);
+  if (st.state != RunState::kDone || st.archived) return false;
+  const fs::path to = fs::path(dest) / fs::relative(r.dir, s.out);
+  if (archived_steps(to.string())) return false;  // archived before: a finished run does not change
+  fs::create_directories(to);
+  fs::copy_file(fs::path(r.dir) / "config.toml", to / "config.toml", fs::copy_options::overwrite_existing);
+  write_curves((to / "curves.h5").string(), read_curves((fs::path(r.dir) / "curves.h5").string()));
+  // the marker last: a directory without it is not a finished run
+  const fs::path tmp = to / (std::string(kArchiveMarker) + ".tmp");
+  {
+    std::ofstream out(tmp);
+    out << "# written by `curio study --archive`: this run finished; its config.toml and curves.h5 are here,\n"
+        << "# its checkpoints and policy.h5 are not (io/study.hpp)\n"
+        << "steps = " << s.steps << "\n"
+        << "from = " << toml::value<std::string>(fs::absolute(r.dir).string()) << "\n"
+        << "archived_utc = \"" << h5::utc_now_iso8601() << "\"\n";
+    if (!out.flush()) throw Error("cannot write " + tmp.string());
+  }
+  fs::rename(tmp, to / kArchiveMarker);
+  return true;
+}
+
 int archive_study(const StudySpec& s, const std::string& dest) {
   int added = 0;
-  for (const StudyRun& r : study_runs(s)) {
-    const RunStatus st = run_status(r, s.steps);
-    if (st.state != RunState::kDone || st.archived) continue;
-    const fs::path to = fs::path(dest) / fs::relative(r.dir, s.out);
-    if (archived_steps(to.string())) continue;  // archived before: a finished run does not change
-    fs::create_directories(to);
-    fs::copy_file(fs::path(r.dir) / "config.toml", to / "config.toml", fs::copy_options::overwrite_existing);
-    write_curves((to / "curves.h5").string(), read_curves((fs::path(r.dir) / "curves.h5").string()));
-    // the marker last: a directory without it is not a finished run
-    const fs::path tmp = to / (std::string(kArchiveMarker) + ".tmp");
-    {
-      std::ofstream out(tmp);
-      out << "# written by `curio study --archive`: this run finished; its config.toml and curves.h5 are here,\n"
-          << "# its checkpoints and policy.h5 are not (io/study.hpp)\n"
-          << "steps = " << s.steps << "\n"
-          << "from = " << toml::value<std::string>(fs::absolute(r.dir).string()) << "\n"
-          << "archived_utc = \"" << h5::utc_now_iso8601() << "\"\n";
-      if (!out.flush()) throw Error("cannot write " + tmp.string());
-    }
-    fs::rename(tmp, to / kArchiveMarker);
-    ++added;
-  }
+  for (const StudyRun& r : study_runs(s)) added += archive_run(s, r, dest);
   return added;
 }
 

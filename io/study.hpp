@@ -90,7 +90,8 @@ RunStatus run_status(const StudyRun& r, std::int64_t budget);
 std::vector<std::string> run_config_drift(const StudyRun& r, std::int64_t budget);
 const char* state_name(RunState s);
 
-// The archive of a study's finished runs (`curio study FILE --archive DIR`): for each finished
+// The archive of a study's finished runs (`curio study FILE --archive DIR`, which adds each run
+// as it finishes and every run finished before): for each finished
 // run, DIR/<env>/<variant>/s<seed>/ gets its config.toml, a compact copy of its curves.h5
 // (write_curves) and, last, `archived.toml` naming the budget it finished. No checkpoints, no
 // policy.h5: tens of kilobytes a run, small enough to commit, so a study spread over machines
@@ -98,8 +99,10 @@ const char* state_name(RunState s);
 // finished run to run_status (at its budget; another budget is an error naming both), so
 // `--report --out DIR` aggregates the archive itself and a study continued in a copy of it
 // (`cp -r DIR WORK; curio study FILE --out WORK`) runs only what is missing. Runs already in
-// the archive are left as they are; returns how many runs were added.
+// the archive are left as they are. archive_run: one run, true when it was added; archive_study:
+// every run of the study, returns how many were added.
 inline constexpr const char* kArchiveMarker = "archived.toml";
+bool archive_run(const StudySpec& s, const StudyRun& r, const std::string& dest);
 int archive_study(const StudySpec& s, const std::string& dest);
 
 // aggregate the finished runs into <out>/study.h5 and <out>/results.md; returns the Markdown

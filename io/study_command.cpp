@@ -128,7 +128,7 @@ void print_status(const StudySpec& s, const std::vector<StudyRun>& runs) {
 }
 
 // run every unfinished run of `runs`, `jobs` at a time; returns the number that failed
-int run_local(const StudySpec& s, const std::vector<StudyRun>& runs, int jobs, int threads) {
+int run_local(const StudySpec& s, const std::vector<StudyRun>& runs, int jobs, int threads, const std::string& archive) {
   const std::string exe = self_exe();
   std::vector<size_t> pending;
   std::int64_t total = 0;
@@ -173,6 +173,13 @@ int run_local(const StudySpec& s, const std::vector<StudyRun>& runs, int jobs, i
       const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0 && run_status(r, s.steps).state == RunState::kDone;
       if (ok) {
         ++finished;
+        // a run that cannot be archived (a full disk) is named; the study goes on
+        if (!archive.empty()) try {
+            archive_run(s, r, archive);
+          } catch (const std::exception& e) {
+            std::fprintf(stderr, "%scurio study: archiving %s to %s failed: %s\n", tty ? "\n" : "", r.dir.c_str(),
+                         archive.c_str(), e.what());
+          }
       } else if (!g_study_stop) {
         ++failed;
         std::fprintf(stderr, "%scurio study: run %s failed (%s %d); see %s\n", tty ? "\n" : "", r.dir.c_str(),
@@ -284,27 +291,30 @@ void run_study(const StudyOptions& o) {
     if (study_mpi_rank() == 0) print_status(s, runs);
     return;
   }
-  if (!o.archive.empty()) {
-    if (study_mpi_rank() != 0) return;
-    check_drift(s, all, o.allow_stale, "archiving");
-    const int added = archive_study(s, o.archive);
-    std::printf("study %s: %d finished run(s) added to the archive %s\n", s.name.c_str(), added, o.archive.c_str());
-    return;
-  }
   fs::create_directories(s.out);
   if (!o.report_only) check_drift(s, runs, o.allow_stale, "continuing");
+  // the archive first takes what finished before, then (run_local) each run as it finishes
+  const auto archive = [&](bool quiet_if_none) {
+    if (o.archive.empty() || study_mpi_rank() != 0) return;
+    check_drift(s, all, o.allow_stale, "archiving");
+    const int added = archive_study(s, o.archive);
+    if (added > 0 || !quiet_if_none)
+      std::printf("study %s: %d finished run(s) added to the archive %s\n", s.name.c_str(), added, o.archive.c_str());
+  };
+  archive(false);
   int failed = 0;
   if (!o.report_only && study_mpi_active()) {
     failed = run_mpi(s, runs, o.threads_per_run);
     if (study_mpi_rank() != 0) return;  // rank 0 writes the report
   } else if (!o.report_only) {
     const int jobs = o.jobs > 0 ? o.jobs : std::max(1, hardware_threads() / o.threads_per_run);
-    failed = run_local(s, runs, jobs, o.threads_per_run);
+    failed = run_local(s, runs, jobs, o.threads_per_run, o.archive);
     if (g_study_stop) {
       std::fprintf(stderr, "curio study: stopped by signal; the runs checkpointed; run the same command to continue\n");
       std::exit(128 + g_study_stop);
     }
   }
+  if (!o.report_only) archive(true);  // the runs MPI ranks finished
   // the report covers every finished run of the whole study (all shards)
   int done = 0;
   for (const auto& r : all) done += run_status(r, s.steps).state == RunState::kDone;
@@ -336,8 +346,9 @@ void add_study_command(CLI::App& app) {
                 "continue and aggregate runs whose config.toml differs from what the study would start them with now "
                 "(by default an error naming each run and key; --status marks them STALE)");
   cmd->add_option("--archive", o->archive,
-                 "copy every finished run (config.toml and a compact curves.h5, no checkpoints) to this directory and "
-                 "exit; --report --out DIR aggregates an archive, and a study continued in a copy of it runs only what is missing");
+                 "also copy every finished run (config.toml and a compact curves.h5, no checkpoints) to this directory, "
+                 "each as it finishes (with --report: only those finished); --report --out DIR aggregates an archive, and "
+                 "a study continued in a copy of it runs only what is missing");
   cmd->add_option("--out", o->out, "study directory (default: the study file's directory / its name)");
   cmd->callback([o] { run_study(*o); });
 }

@@ -323,6 +323,15 @@ TEST_CASE("an archive holds a study's finished runs in little space; it aggregat
   CHECK(fs::exists(d / "work" / "MountainCarContinuous-v0" / "sac" / "s1" / "checkpoints"));
   REQUIRE(study("two.toml", d / "scratch").code == 0);
   CHECK(aggregates(d / "work" / "study.h5") == aggregates(d / "scratch" / "study.h5"));
+  // a study run with --archive archives each run as it finishes
+  r = study("two.toml", d / "fresh", " --archive " + (d / "live").string());
+  REQUIRE(r.code == 0);
+  CHECK(curio::test::contains(r.out, "0 finished run(s) added"));  // none before it started
+  int live = 0;
+  for (const auto& e : fs::recursive_directory_iterator(d / "live")) live += e.path().filename() == "archived.toml";
+  CHECK(live == 4);
+  REQUIRE(study("two.toml", d / "live", " --report").code == 0);
+  CHECK(aggregates(d / "live" / "study.h5") == aggregates(d / "scratch" / "study.h5"));
   // an archive of another budget is named, not taken as finished
   write(d / "longer.toml", "[0]", 600);
   r = study("longer.toml", d / "archive", " --status");
