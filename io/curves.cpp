@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "engine/error.hpp"
+#include "io/atomic_file.hpp"
 
 namespace curio {
 namespace {
@@ -258,8 +259,10 @@ void write_curves(const std::string& path, const Curves& curves) {
   if (curves.grid && curves.grid_counts.size() != rows * curves.grid->cells())
     throw Error("curves for " + path + ": the visitation counts are not rows x cells");
   const std::string tmp = path + ".tmp";
-  {
-    h5::File file = h5::File::create(tmp);
+  try {
+    h5::FileOptions scratch;
+    scratch.scratch = true;  // freed and closed if a full disk fails it (hdf5.hpp)
+    h5::File file = h5::File::create(tmp, scratch);
     h5::RootStamp stamp = curves.stamp;
     stamp.format = std::string(kCurvesFormat);
     stamp.schema_version = kCurvesSchemaVersion;
@@ -274,13 +277,13 @@ void write_curves(const std::string& path, const Curves& curves) {
       file.write<std::int64_t>("visitation/counts", curves.grid_counts, {rows, grid->cells()}, packed);
     }
     file.close();
+  } catch (...) {
+    // nothing half-written stays behind (a full disk): the handles closed with `file`
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    throw;
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp);
-    throw Error("cannot rename " + tmp + " to " + path + ": " + ec.message());
-  }
+  publish_file(tmp, path);
 }
 
 }  // namespace curio

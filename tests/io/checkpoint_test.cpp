@@ -338,25 +338,7 @@ TEST_CASE("bad checkpoint files are rejected with the file and the problem named
   }
 }
 
-namespace {
-// RLIMIT_FSIZE for the scope of one test (SIGXFSZ ignored, so a write past it fails with EFBIG
-// like a full disk does with ENOSPC, instead of killing the process): faults without root
-struct FileSizeLimit {
-  rlimit old{};
-  void (*old_handler)(int);
-  explicit FileSizeLimit(rlim_t bytes) {
-    old_handler = std::signal(SIGXFSZ, SIG_IGN);
-    getrlimit(RLIMIT_FSIZE, &old);
-    rlimit lim = old;
-    lim.rlim_cur = bytes;
-    setrlimit(RLIMIT_FSIZE, &lim);
-  }
-  ~FileSizeLimit() {
-    setrlimit(RLIMIT_FSIZE, &old);
-    std::signal(SIGXFSZ, old_handler);
-  }
-};
-}  // namespace
+using curio::test::FileSizeLimit;
 
 // sac-bonus with a 256 x 256 intrinsic model: a checkpoint of about 0.8 MB, past the limits below
 TrainerConfig large_checkpoint() {

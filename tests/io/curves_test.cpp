@@ -16,6 +16,7 @@
 
 #include "support/io_support.hpp"
 #include "engine/error.hpp"
+#include "io/checkpoint.hpp"
 #include "io/curves.hpp"
 
 using namespace curio;
@@ -180,6 +181,65 @@ TEST_CASE("curves: rejections name the file and the metric") {
   }
   CHECK(contains(error_of([&] { (void)read_curves(other); }), "format is 'curio.checkpoint', expected 'curio.curves'"));
   CHECK(contains(error_of([&] { (void)CurveWriter::open(tmp.file("missing.h5"), kMetrics); }), "does not exist"));
+}
+
+TEST_CASE("curves: write_curves writes a finished file compactly; it reads back equal, and a failed write leaves nothing") {
+  const TempDir tmp;
+  const std::string live = tmp.file("live.h5"), packed = tmp.file("packed.h5");
+  CurveGrid grid;
+  grid.bins_x = 50;
+  grid.bins_y = 40;
+  grid.x_hi = 1.0;
+  grid.y_lo = -0.5;
+  {
+    CurveWriter writer = CurveWriter::create(live, kMetrics, test_stamp(), {}, grid);
+    std::vector<std::int64_t> counts(grid.cells(), 0);
+    for (int k = 1; k <= 60; ++k) {
+      counts[static_cast<size_t>(k * 7) % counts.size()] += k;
+      CurveRow row{{"eval/return_mean", 0.5 * k}, {"train/alpha", 1.0 / k}};
+      if (k % 2) row.erase("eval/return_mean");  // NaN rows too
+      writer.append(1000 * k, row, counts);
+    }
+    writer.close();
+  }
+  const Curves a = read_curves(live);
+  write_curves(packed, a);
+  const Curves b = read_curves(packed);
+  CHECK(b.global_step == a.global_step);
+  CHECK(b.metrics == a.metrics);
+  CHECK(b.stamp.config == a.stamp.config);
+  CHECK(b.stamp.created_utc == a.stamp.created_utc);
+  for (const auto& [name, v] : a.series) {
+    CAPTURE(name);
+    const std::vector<double>& w = b.series.at(name);
+    REQUIRE(w.size() == v.size());
+    for (size_t i = 0; i < v.size(); ++i) CHECK((w[i] == v[i] || (std::isnan(w[i]) && std::isnan(v[i]))));
+  }
+  REQUIRE(b.grid.has_value());
+  CHECK(b.grid->bins_y == 40);
+  CHECK(b.grid->y_lo == -0.5);
+  CHECK(b.grid_counts == a.grid_counts);
+  // no chunk of mostly empty rows: a tenth of the appended file or less
+  CHECK(std::filesystem::file_size(packed) * 10 < std::filesystem::file_size(live));
+  CHECK(!std::filesystem::exists(packed + ".tmp"));
+  // inconsistent input is named and writes nothing
+  Curves bad = a;
+  bad.series.at("train/alpha").pop_back();
+  const std::string refused = tmp.file("refused.h5");
+  CHECK(contains(error_of([&] { write_curves(refused, bad); }), "series 'train/alpha' is missing or not 60 rows long"));
+  CHECK(!std::filesystem::exists(refused));
+  // a write that fails part-way (past a file size limit, as on a full disk) is named and leaves
+  // neither the file nor its temporary (past a file size limit HDF5 1.10 keeps the handle of the
+  // file whose metadata it could not write: checkpoint_test.cpp's tmpfs test counts handles)
+  const std::string cut = tmp.file("cut.h5");
+  std::string err;
+  {
+    const curio::test::FileSizeLimit guard(4000);
+    err = error_of([&] { write_curves(cut, a); });
+  }
+  CHECK(storage_problem(err) == "file size limit exceeded");
+  CHECK(!std::filesystem::exists(cut));
+  CHECK(!std::filesystem::exists(cut + ".tmp"));
 }
 
 TEST_CASE("curves: h5py reads the series back (when /usr/bin/python3 has h5py)") {

@@ -323,6 +323,18 @@ TEST_CASE("an archive holds a study's finished runs in little space; it aggregat
   CHECK(fs::exists(d / "work" / "MountainCarContinuous-v0" / "sac" / "s1" / "checkpoints"));
   REQUIRE(study("two.toml", d / "scratch").code == 0);
   CHECK(aggregates(d / "work" / "study.h5") == aggregates(d / "scratch" / "study.h5"));
+  // an archive that cannot be written (past a file size limit, as on a full disk) says so in one
+  // line and leaves no half-archived run
+  r = run_command("trap '' XFSZ; ulimit -f 8; " + cmd("study " + (d / "one.toml").string() + " --out " + (d / "first").string() +
+                                                      " --report --no-plots --archive " + (d / "full").string()));
+  CHECK(r.code != 0);
+  CHECK(curio::test::contains(r.out, "could not be archived to"));
+  CHECK(curio::test::contains(r.out, "file size limit exceeded"));
+  CHECK(curio::test::contains(r.out, "the run is intact"));
+  for (const auto& e : fs::recursive_directory_iterator(d / "full")) {
+    CHECK_MESSAGE(e.path().filename() != "archived.toml", e.path().string());
+    CHECK_MESSAGE(e.path().extension() != ".tmp", e.path().string());
+  }
   // a study run with --archive archives each run as it finishes
   r = study("two.toml", d / "fresh", " --archive " + (d / "live").string());
   REQUIRE(r.code == 0);

@@ -1,10 +1,12 @@
 #pragma once
 // Helpers shared by the io tests: a temporary directory removed afterwards, the message of a
-// curio::Error a call throws, substring search, and running a shell command.
+// curio::Error a call throws, substring search, running a shell command, and a file size limit.
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -12,6 +14,26 @@
 #include "engine/error.hpp"
 
 namespace curio::test {
+
+// RLIMIT_FSIZE for the scope of one test (SIGXFSZ ignored, so a write past it fails with EFBIG
+// like a full disk does with ENOSPC, instead of killing the process): faults without root
+struct FileSizeLimit {
+  rlimit old{};
+  void (*old_handler)(int);
+  explicit FileSizeLimit(rlim_t bytes) {
+    old_handler = std::signal(SIGXFSZ, SIG_IGN);
+    getrlimit(RLIMIT_FSIZE, &old);
+    rlimit lim = old;
+    lim.rlim_cur = bytes;
+    setrlimit(RLIMIT_FSIZE, &lim);
+  }
+  ~FileSizeLimit() {
+    setrlimit(RLIMIT_FSIZE, &old);
+    std::signal(SIGXFSZ, old_handler);
+  }
+  FileSizeLimit(const FileSizeLimit&) = delete;
+  FileSizeLimit& operator=(const FileSizeLimit&) = delete;
+};
 
 // a fresh directory under the system's temporary directory, removed with everything in it
 struct TempDir {
