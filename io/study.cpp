@@ -371,6 +371,19 @@ bool archive_run(const StudySpec& s, const StudyRun& r, const std::string& dest)
   return true;
 }
 
+int import_archive(const StudySpec& s, const std::string& dest) {
+  int copied = 0;
+  for (const StudyRun& r : study_runs(s)) {
+    const fs::path from = fs::path(dest) / fs::relative(r.dir, s.out);
+    if (fs::exists(r.dir) || !archived_steps(from.string())) continue;
+    fs::create_directories(r.dir);
+    for (const char* name : {"config.toml", "curves.h5"}) fs::copy_file(from / name, fs::path(r.dir) / name);
+    fs::copy_file(from / kArchiveMarker, fs::path(r.dir) / kArchiveMarker);  // last: then it is a finished run
+    ++copied;
+  }
+  return copied;
+}
+
 int archive_study(const StudySpec& s, const std::string& dest) {
   int added = 0;
   for (const StudyRun& r : study_runs(s)) added += archive_run(s, r, dest);

@@ -97,12 +97,16 @@ const char* state_name(RunState s);
 // policy.h5: tens of kilobytes a run, small enough to commit, so a study spread over machines
 // whose disks do not survive keeps what it finished. A run directory holding archived.toml is a
 // finished run to run_status (at its budget; another budget is an error naming both), so
-// `--report --out DIR` aggregates the archive itself and a study continued in a copy of it
-// (`cp -r DIR WORK; curio study FILE --out WORK`) runs only what is missing. Runs already in
+// `--report --out DIR` aggregates the archive itself and a study continued from it (its runs
+// copied in by import_archive, or `cp -r DIR WORK`) runs only what is missing. Runs already in
 // the archive are left as they are. archive_run: one run, true when it was added; archive_study:
 // every run of the study, returns how many were added.
 inline constexpr const char* kArchiveMarker = "archived.toml";
 bool archive_run(const StudySpec& s, const StudyRun& r, const std::string& dest);
+// the other way: every run archived in `dest` whose directory under s.out does not exist yet is
+// copied there (as an archived run); returns how many. `curio study --archive DIR` starts with it,
+// so a study continues on a fresh machine from its archive alone.
+int import_archive(const StudySpec& s, const std::string& dest);
 int archive_study(const StudySpec& s, const std::string& dest);
 
 // aggregate the finished runs into <out>/study.h5 and <out>/results.md; returns the Markdown

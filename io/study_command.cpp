@@ -292,6 +292,11 @@ void run_study(const StudyOptions& o) {
     return;
   }
   fs::create_directories(s.out);
+  // the archive's finished runs that this directory lacks (a fresh machine) come in first
+  if (!o.archive.empty() && study_mpi_rank() == 0) {
+    if (const int n = import_archive(s, o.archive); n > 0)
+      std::printf("study %s: %d finished run(s) taken from the archive %s\n", s.name.c_str(), n, o.archive.c_str());
+  }
   if (!o.report_only) check_drift(s, runs, o.allow_stale, "continuing");
   // the archive first takes what finished before, then (run_local) each run as it finishes
   const auto archive = [&](bool quiet_if_none) {
@@ -346,9 +351,9 @@ void add_study_command(CLI::App& app) {
                 "continue and aggregate runs whose config.toml differs from what the study would start them with now "
                 "(by default an error naming each run and key; --status marks them STALE)");
   cmd->add_option("--archive", o->archive,
-                 "also copy every finished run (config.toml and a compact curves.h5, no checkpoints) to this directory, "
-                 "each as it finishes (with --report: only those finished); --report --out DIR aggregates an archive, and "
-                 "a study continued in a copy of it runs only what is missing");
+                 "keep the finished runs in this directory too (config.toml and a compact curves.h5, no checkpoints): runs "
+                 "archived there and missing from --out are taken from it first, then every finished run is added, each as "
+                 "it finishes (with --report: only those finished); --report --out DIR aggregates an archive itself");
   cmd->add_option("--out", o->out, "study directory (default: the study file's directory / its name)");
   cmd->callback([o] { run_study(*o); });
 }

@@ -323,6 +323,16 @@ TEST_CASE("an archive holds a study's finished runs in little space; it aggregat
   CHECK(fs::exists(d / "work" / "MountainCarContinuous-v0" / "sac" / "s1" / "checkpoints"));
   REQUIRE(study("two.toml", d / "scratch").code == 0);
   CHECK(aggregates(d / "work" / "study.h5") == aggregates(d / "scratch" / "study.h5"));
+  // --archive alone continues on a fresh directory: the archived runs are taken from it, only
+  // seed 1 runs, and the new runs join the archive
+  fs::copy(d / "archive", d / "archive2", fs::copy_options::recursive);
+  r = study("two.toml", d / "fresh2", " --archive " + (d / "archive2").string());
+  REQUIRE(r.code == 0);
+  CHECK(curio::test::contains(r.out, "2 finished run(s) taken from the archive"));
+  CHECK(!fs::exists(d / "fresh2" / "MountainCarContinuous-v0" / "sac" / "s0" / "checkpoints"));
+  CHECK(fs::exists(d / "fresh2" / "MountainCarContinuous-v0" / "sac" / "s1" / "checkpoints"));
+  CHECK(fs::exists(d / "archive2" / "MountainCarContinuous-v0" / "td3" / "s1" / "archived.toml"));
+  CHECK(aggregates(d / "fresh2" / "study.h5") == aggregates(d / "scratch" / "study.h5"));
   // an archive that cannot be written (past a file size limit, as on a full disk) says so in one
   // line and leaves no half-archived run
   r = run_command("trap '' XFSZ; ulimit -f 8; " + cmd("study " + (d / "one.toml").string() + " --out " + (d / "first").string() +
