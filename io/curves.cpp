@@ -1,6 +1,8 @@
 // curves.h5 writer and reader (see curves.hpp for the layout).
 #include "io/curves.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -258,7 +260,8 @@ void write_curves(const std::string& path, const Curves& curves) {
   }
   if (curves.grid && curves.grid_counts.size() != rows * curves.grid->cells())
     throw Error("curves for " + path + ": the visitation counts are not rows x cells");
-  const std::string tmp = path + ".tmp";
+  // a name of this process's own: two processes archiving one run (shards) write the same bytes
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   try {
     h5::FileOptions scratch;
     scratch.scratch = true;  // freed and closed if a full disk fails it (hdf5.hpp)

@@ -101,7 +101,7 @@ Curves read_curves(const std::string& path, const h5::FileOptions& options = {})
 // a finished curves file written in one go (`curio study --archive`): the same layout and root
 // stamp, each dataset fixed-size and compressed (shuffle + gzip), so a run's curves take tens of
 // kilobytes instead of a megabyte of mostly empty chunks; read_curves and h5py read it as any
-// other. Written to `path`.tmp and published over `path` (io/atomic_file.hpp); a failed write
+// other. Written to `path`.tmp.<pid> and published over `path` (io/atomic_file.hpp); a failed write
 // leaves neither.
 void write_curves(const std::string& path, const Curves& curves);
 

@@ -2,6 +2,7 @@
 #include "io/study.hpp"
 
 #include <toml++/toml.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -328,7 +329,7 @@ bool archive_run(const StudySpec& s, const StudyRun& r, const std::string& dest)
   if (st.state != RunState::kDone || st.archived) return false;
   const fs::path to = fs::path(dest) / fs::relative(r.dir, s.out);
   if (archived_steps(to.string())) return false;  // archived before: a finished run does not change
-  const fs::path tmp = to / (std::string(kArchiveMarker) + ".tmp");
+  const fs::path tmp = to / (std::string(kArchiveMarker) + ".tmp." + std::to_string(::getpid()));
   try {
     fs::create_directories(to);
     // the configuration through stdio, whose errno names a full disk (fs::copy_file reports EIO)

@@ -221,7 +221,8 @@ TEST_CASE("curves: write_curves writes a finished file compactly; it reads back 
   CHECK(b.grid_counts == a.grid_counts);
   // no chunk of mostly empty rows: a tenth of the appended file or less
   CHECK(std::filesystem::file_size(packed) * 10 < std::filesystem::file_size(live));
-  CHECK(!std::filesystem::exists(packed + ".tmp"));
+  for (const auto& e : std::filesystem::directory_iterator(tmp.dir))
+    CHECK_MESSAGE(e.path().string().find(".tmp") == std::string::npos, e.path().string());
   // inconsistent input is named and writes nothing
   Curves bad = a;
   bad.series.at("train/alpha").pop_back();
@@ -239,7 +240,8 @@ TEST_CASE("curves: write_curves writes a finished file compactly; it reads back 
   }
   CHECK(storage_problem(err) == "file size limit exceeded");
   CHECK(!std::filesystem::exists(cut));
-  CHECK(!std::filesystem::exists(cut + ".tmp"));
+  for (const auto& e : std::filesystem::directory_iterator(tmp.dir))
+    CHECK_MESSAGE(e.path().string().find("cut.h5") == std::string::npos, e.path().string());
 }
 
 TEST_CASE("curves: h5py reads the series back (when /usr/bin/python3 has h5py)") {

@@ -343,7 +343,7 @@ TEST_CASE("an archive holds a study's finished runs in little space; it aggregat
   CHECK(curio::test::contains(r.out, "the run is intact"));
   for (const auto& e : fs::recursive_directory_iterator(d / "full")) {
     CHECK_MESSAGE(e.path().filename() != "archived.toml", e.path().string());
-    CHECK_MESSAGE(e.path().extension() != ".tmp", e.path().string());
+    CHECK_MESSAGE(e.path().string().find(".tmp") == std::string::npos, e.path().string());
   }
   // a study run with --archive archives each run as it finishes
   r = study("two.toml", d / "fresh", " --archive " + (d / "live").string());
