@@ -292,6 +292,11 @@ void run_study(const StudyOptions& o) {
     return;
   }
   fs::create_directories(s.out);
+  if (!o.archive.empty()) {
+    std::error_code ec;
+    if (fs::equivalent(o.archive, s.out, ec))
+      throw Error("--archive " + o.archive + " is the study directory itself; name another directory");
+  }
   // the archive's finished runs that this directory lacks (a fresh machine) come in first
   if (!o.archive.empty() && study_mpi_rank() == 0) {
     if (const int n = import_archive(s, o.archive); n > 0)

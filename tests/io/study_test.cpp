@@ -354,6 +354,10 @@ TEST_CASE("an archive holds a study's finished runs in little space; it aggregat
   CHECK(live == 4);
   REQUIRE(study("two.toml", d / "live", " --report").code == 0);
   CHECK(aggregates(d / "live" / "study.h5") == aggregates(d / "scratch" / "study.h5"));
+  // the study directory is not its own archive
+  r = study("one.toml", d / "first", " --report --archive " + (d / "first").string());
+  CHECK(r.code != 0);
+  CHECK(curio::test::contains(r.out, "is the study directory itself"));
   // an archive of another budget is named, not taken as finished
   write(d / "longer.toml", "[0]", 600);
   r = study("longer.toml", d / "archive", " --status");
