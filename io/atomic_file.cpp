@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 
@@ -40,6 +41,22 @@ void publish_file(const std::string& tmp, const std::string& path) {
     throw Error("cannot rename " + tmp + " to " + path + ": " + ec.message());
   }
   fsync_path(parent_dir(path), true);
+}
+
+void publish_text(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  std::FILE* out = std::fopen(tmp.c_str(), "w");
+  if (!out) throw Error("cannot write " + tmp + ": " + std::strerror(errno));
+  const bool wrote = std::fwrite(text.data(), 1, text.size(), out) == text.size() && std::fflush(out) == 0;
+  const int err = errno;
+  const bool closed = std::fclose(out) == 0;
+  if (!wrote || !closed) {
+    const int why = wrote ? errno : err;
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    throw Error("cannot write " + tmp + ": " + std::strerror(why));
+  }
+  publish_file(tmp, path);
 }
 
 }  // namespace curio

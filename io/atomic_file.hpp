@@ -14,5 +14,8 @@ std::string parent_dir(const std::string& path);
 // fsync tmp, rename it over path and fsync the directory; on failure tmp is removed and
 // curio::Error names both paths. tmp must be closed and in path's directory.
 void publish_file(const std::string& tmp, const std::string& path);
+// write `text` to path.tmp.<pid> and publish it over path; a failed write (its errno named, so a
+// full disk reads as one: storage_problem) leaves neither file
+void publish_text(const std::string& path, const std::string& text);
 
 }  // namespace curio

@@ -633,6 +633,15 @@ std::string storage_problem(const std::string& text) {
   return "";
 }
 
+std::string free_space_note(const std::string& dir) {
+  std::error_code ec;
+  const auto space = fs::space(dir, ec);
+  if (ec) return "";
+  char text[64];
+  std::snprintf(text, sizeof text, " (%.1f MiB free)", static_cast<double>(space.available) / (1024.0 * 1024.0));
+  return text;
+}
+
 std::string CheckpointDir::publish(Trainer& t, const std::string& config_text, const std::vector<LogRow>& rows) {
   char name[64];
   std::snprintf(name, sizeof name, "ckpt-%012lld.h5", static_cast<long long>(t.env_steps()));

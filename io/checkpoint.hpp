@@ -77,6 +77,8 @@ class CheckpointDir {
 // from the error text of HDF5 (errno = N), the C library or the filesystem library; empty when
 // the failure is of another kind
 std::string storage_problem(const std::string& error_text);
+// " (X MiB free)" for the file system holding `dir`, empty when it cannot be asked
+std::string free_space_note(const std::string& dir);
 
 // test hook: CURIO_FAULT="kill-in-checkpoint:K" raises SIGKILL in the middle of writing the K-th
 // checkpoint of this process (after the replay is written, before the seal); "kill-after-publish:K"

@@ -2,12 +2,9 @@
 #include "io/study.hpp"
 
 #include <toml++/toml.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -24,6 +21,7 @@
 #include "envs/registry.hpp"
 #include "io/curves.hpp"
 #include "io/hdf5.hpp"
+#include "io/atomic_file.hpp"
 #include "io/checkpoint.hpp"
 #include "io/config.hpp"
 #include "io/run_lock.hpp"
@@ -329,44 +327,27 @@ bool archive_run(const StudySpec& s, const StudyRun& r, const std::string& dest)
   if (st.state != RunState::kDone || st.archived) return false;
   const fs::path to = fs::path(dest) / fs::relative(r.dir, s.out);
   if (archived_steps(to.string())) return false;  // archived before: a finished run does not change
-  const fs::path tmp = to / (std::string(kArchiveMarker) + ".tmp." + std::to_string(::getpid()));
   try {
     fs::create_directories(to);
-    // the configuration through stdio, whose errno names a full disk (fs::copy_file reports EIO)
     {
       std::ifstream in(fs::path(r.dir) / "config.toml");
-      const std::string text((std::istreambuf_iterator<char>(in)), {});
-      if (!in.good() && !in.eof()) throw Error("cannot read " + (fs::path(r.dir) / "config.toml").string());
-      const std::string out_path = (to / "config.toml").string();
-      std::FILE* out = std::fopen(out_path.c_str(), "w");
-      if (!out) throw Error("cannot write " + out_path + ": " + std::strerror(errno));
-      const bool wrote = std::fwrite(text.data(), 1, text.size(), out) == text.size() && std::fflush(out) == 0;
-      const int err = errno;
-      if (std::fclose(out) != 0 || !wrote) throw Error("cannot write " + out_path + ": " + std::strerror(wrote ? errno : err));
+      if (!in) throw Error("cannot read " + (fs::path(r.dir) / "config.toml").string());
+      publish_text((to / "config.toml").string(), std::string((std::istreambuf_iterator<char>(in)), {}));
     }
     write_curves((to / "curves.h5").string(), read_curves((fs::path(r.dir) / "curves.h5").string()));
     // the marker last: a directory without it is not a finished run
-    {
-      std::ofstream out(tmp);
-      out << "# written by `curio study --archive`: this run finished; its config.toml and curves.h5 are here,\n"
-          << "# its checkpoints and policy.h5 are not (io/study.hpp)\n"
-          << "steps = " << s.steps << "\n"
-          << "from = " << toml::value<std::string>(fs::absolute(r.dir).string()) << "\n"
-          << "archived_utc = \"" << h5::utc_now_iso8601() << "\"\n";
-      if (!out.flush()) throw Error("cannot write " + tmp.string() + ": " + std::strerror(errno));
-    }
-    fs::rename(tmp, to / kArchiveMarker);
+    std::ostringstream marker;
+    marker << "# written by `curio study --archive`: this run finished; its config.toml and curves.h5 are here,\n"
+           << "# its checkpoints and policy.h5 are not (io/study.hpp)\n"
+           << "steps = " << s.steps << "\n"
+           << "from = " << toml::value<std::string>(fs::absolute(r.dir).string()) << "\n"
+           << "archived_utc = \"" << h5::utc_now_iso8601() << "\"\n";
+    publish_text((to / kArchiveMarker).string(), marker.str());
   } catch (const std::exception& e) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
     const std::string problem = storage_problem(e.what());
     if (problem.empty()) throw Error("run " + r.dir + " could not be archived to " + to.string() + ": " + e.what());
     // one readable line (the run itself is untouched)
-    std::error_code ec;
-    const auto space = fs::space(dest, ec);
-    char free_text[64] = "";
-    if (!ec) std::snprintf(free_text, sizeof free_text, " (%.1f MiB free)", static_cast<double>(space.available) / (1024.0 * 1024.0));
-    throw Error("run " + r.dir + " could not be archived to " + to.string() + ": " + problem + free_text +
+    throw Error("run " + r.dir + " could not be archived to " + to.string() + ": " + problem + free_space_note(dest) +
                 "; the run is intact, and the same command with --archive adds it once the problem is fixed");
   }
   return true;

@@ -41,7 +41,7 @@ struct StudyOptions {
   std::string out;          // overrides the study file's directory
   bool no_plots = false;
   bool allow_stale = false;  // run / aggregate runs whose configuration differs from the study's now
-  std::string archive;       // copy the finished runs here (compact, no checkpoints) and exit
+  std::string archive;       // keep the finished runs here too (compact, no checkpoints), and take missing ones from it
 };
 
 volatile std::sig_atomic_t g_study_stop = 0;

@@ -167,10 +167,7 @@ struct RunDriver {
       const std::string text = e.what();
       if (problem.empty() || text.starts_with("checkpoint ")) throw;  // checkpoints say it themselves
       std::string file = text.starts_with("file ") ? text.substr(5, text.find(':') - 5) : std::string("a file of the run");
-      std::error_code ec;
-      const auto space = std::filesystem::space(dir, ec);
-      char free_text[64] = "";
-      if (!ec) std::snprintf(free_text, sizeof free_text, " (%.1f MiB free)", static_cast<double>(space.available) / (1024.0 * 1024.0));
+      const std::string free_text = free_space_note(dir.string());
       const std::vector<std::string> intact = CheckpointDir(dir.string(), outputs.checkpoint_keep).candidates();
       throw Error("could not write " + file + ": " + problem + free_text +
                   (intact.empty() ? std::string("; the run has no checkpoint yet")
