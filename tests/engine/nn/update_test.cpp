@@ -184,6 +184,58 @@ TEST_CASE("CAE explorer: SAC's actor loss plus the KL leash (closed form and sam
   }
 }
 
+TEST_CASE("reward_hook: the TD target uses the rewritten rewards, per shard, at the kernel's own pi(.|s') (CAE's folded leash)") {
+  // cae-sac's explorer critic target is z~ + gamma (1 - d) [min Q' - alpha log pi' - (1/beta) KL(s')]:
+  // the leash's part is folded into the reward by the hook, from the kernel's head at s'. The same
+  // update with that term subtracted from the rewards beforehand must give the same state.
+  for (int n_shards : {1, 2, 3}) {
+    CAPTURE(n_shards);
+    SacParams p = small_sac(n_shards);
+    const Data<double> data(p.obs_dim, p.act_dim, p.batch_size, 21);
+    const SacState<double> init = sac_init<double>(p, 5);
+    SacWorkspace<double> ws(p);
+    // the term, from the actor at the start of the update (the critic step comes first)
+    const double k = 0.3 * p.gamma;
+    MlpCache<double> cache(init.actor.layout(), p.batch_size);
+    mlp_forward(init.actor, view(data.next_obs), cache);
+    TanhGaussianCache<double> next(p.act_dim, p.batch_size);
+    tanh_gaussian_stats(ws.squash, cview(cache.output()), next);
+    Data<double> folded = data;
+    for (int c = 0; c < p.batch_size; ++c)
+      folded.rewards(0, c) -= k * (1 - data.dones(0, c)) * next.mean.col(c).sum();
+    SacState<double> a = init;
+    SacMetrics ma;
+    sac_update(p, a, ws, folded.sac(), ma);
+
+    std::vector<int> seen(static_cast<size_t>(p.batch_size), 0);
+    std::function<void(int, int, int, TanhGaussianCache<double>&, MatView<double>)> hook =
+        [&](int, int col0, int cols, TanhGaussianCache<double>& head, MatView<double> r) {
+          for (int c = 0; c < cols; ++c) {
+            r(0, c) -= k * (1 - data.dones(0, col0 + c)) * head.mean.col(c).sum();
+            ++seen[static_cast<size_t>(col0 + c)];
+          }
+        };
+    SacBatch<double> hb = data.sac();
+    hb.reward_hook = &hook;
+    SacState<double> b = init;
+    SacMetrics mb;
+    sac_update(p, b, ws, hb, mb);
+    for (int c = 0; c < p.batch_size; ++c) CHECK(seen[static_cast<size_t>(c)] == 1);  // every column once
+    CHECK(mb.qf1_loss == doctest::Approx(ma.qf1_loss).epsilon(1e-12));
+    const auto da = dump(a), db = dump(b);
+    for (const auto& [name, va] : da) {
+      CAPTURE(name);
+      const auto& vb = db.at(name);
+      REQUIRE(va.size() == vb.size());
+      for (size_t i = 0; i < va.size(); ++i) CHECK(vb[i] == doctest::Approx(va[i]).epsilon(1e-12));
+    }
+    // and the term matters: without the hook the critics end elsewhere
+    SacState<double> c0 = init;
+    SacMetrics m0;
+    sac_update(p, c0, ws, data.sac(), m0);
+    CHECK(std::abs(m0.qf1_loss - mb.qf1_loss) > 1e-6);
+  }
+}
 TEST_CASE("TD3 update: critic and actor gradients match finite differences (double)") {
   Td3Params p;
   p.obs_dim = 3;
