@@ -25,6 +25,7 @@ endfunction()
 curio_add_test(engine_rng_test SOURCES engine/rng_test.cpp LABELS unit LIBS curio::engine)
 curio_add_test(engine_params_test SOURCES engine/params_test.cpp LABELS unit LIBS curio::engine)
 curio_add_test(engine_replay_test SOURCES engine/replay_test.cpp LABELS unit LIBS curio::envs)
+curio_add_test(engine_mujoco_support_test SOURCES engine/mujoco_support_test.cpp LABELS unit LIBS curio::envs)
 curio_add_test(engine_env_pool_test SOURCES engine/env_pool_test.cpp LABELS "unit;threads" LIBS curio::envs)
 if(NOT CURIO_SANITIZE AND NOT CURIO_TSAN)
   curio_add_test(engine_env_pool_alloc_test SOURCES engine/env_pool_alloc_test.cpp LABELS alloc LIBS curio::envs)
@@ -81,3 +82,17 @@ endif()
 # io: configuration, HDF5 wrappers, curves.h5, progress.csv
 curio_add_test(io_files_test SOURCES io/config_test.cpp io/hdf5_test.cpp io/curves_test.cpp io/progress_test.cpp io/replay_file_test.cpp LABELS unit LIBS curio::io)
 curio_add_test(engine_nn_gemm_test SOURCES engine/nn/gemm_test.cpp LABELS unit LIBS curio::nn)
+# sgemm built for the instruction sets -march=native does not pick here, so that every build
+# tests every kernel: AVX2 + FMA (-march=haswell; its cases are skipped on a CPU without them)
+# and the portable vectors (-march=x86-64). Each links its own copy of gemm.cpp, not curio::nn.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  foreach(variant IN ITEMS avx2 portable)
+    add_library(curio_gemm_${variant} OBJECT ${PROJECT_SOURCE_DIR}/engine/nn/gemm.cpp)
+    target_link_libraries(curio_gemm_${variant} PRIVATE curio::engine curio_nn_config)
+    curio_target_defaults(curio_gemm_${variant})  # its -march=native is overridden by the later one
+    target_compile_options(curio_gemm_${variant} PRIVATE $<IF:$<STREQUAL:${variant},avx2>,-march=haswell,-march=x86-64>)
+    curio_add_test(engine_nn_gemm_${variant}_test SOURCES engine/nn/gemm_test.cpp
+                   $<TARGET_OBJECTS:curio_gemm_${variant}> LABELS unit LIBS curio::engine curio_nn_config)
+  endforeach()
+  target_compile_definitions(engine_nn_gemm_avx2_test PRIVATE CURIO_GEMM_NEEDS_AVX2=1)
+endif()

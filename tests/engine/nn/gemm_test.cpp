@@ -1,5 +1,7 @@
-// sgemm (engine/nn/gemm.hpp) against a double-precision reference: every transposition case,
-// beta 0 and 1 (and a general alpha/beta), edge sizes around the 32 x 8 tile, the MLP shapes.
+// sgemm (engine/nn/gemm.hpp) against a double-precision reference, for each vector unit it is built
+// for (tests/CMakeLists.txt: native, AVX2, portable): every transposition case,
+// beta 0 and 1 (and a general alpha/beta), edge sizes around the tiles (32 x 8, 16 x 6, 8 x 4),
+// the MLP shapes.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -69,9 +71,20 @@ void check(bool ta, bool tb, Index m, Index n, Index k, float alpha, float beta,
 
 const bool kCases[3][2] = {{false, false}, {true, false}, {false, true}};
 
+// the AVX2 build of the kernel (tests/CMakeLists.txt) runs only where the CPU has AVX2 and FMA
+bool skip_here() {
+#ifdef CURIO_GEMM_NEEDS_AVX2
+  __builtin_cpu_init();
+  return !(__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"));
+#else
+  return false;
+#endif
+}
+const bool kSkip = skip_here();
+
 }  // namespace
 
-TEST_CASE("sgemm matches a double reference on small and odd sizes") {
+TEST_CASE("sgemm matches a double reference on small and odd sizes" * doctest::skip(kSkip)) {
   const Index sizes[] = {1, 2, 3, 7, 8, 9, 15, 16, 17, 23, 31, 32, 33, 47, 48, 49, 65};
   std::uint64_t seed = 1;
   for (const auto& tc : kCases)
@@ -83,7 +96,7 @@ TEST_CASE("sgemm matches a double reference on small and odd sizes") {
         }
 }
 
-TEST_CASE("sgemm matches a double reference on the MLP shapes") {
+TEST_CASE("sgemm matches a double reference on the MLP shapes" * doctest::skip(kSkip)) {
   // (out, in) of the SAC layers, batch columns 128 and 256: forward W x, backward W^T dz, dz x^T
   const Index layers[][2] = {{256, 23}, {256, 17}, {256, 256}, {1, 256}, {12, 256}};
   std::uint64_t seed = 1000;
@@ -98,7 +111,7 @@ TEST_CASE("sgemm matches a double reference on the MLP shapes") {
     }
 }
 
-TEST_CASE("sgemm: general alpha and beta, both transposed, large k and the Eigen fallback") {
+TEST_CASE("sgemm: general alpha and beta, both transposed, large k and the Eigen fallback" * doctest::skip(kSkip)) {
   std::uint64_t seed = 5000;
   for (const auto& tc : kCases) check(tc[0], tc[1], 37, 29, 41, -0.5f, 0.25f, 2, seed++);
   check(true, true, 37, 29, 41, 2.0f, 1.0f, 1, seed++);
@@ -116,7 +129,7 @@ TEST_CASE("sgemm: general alpha and beta, both transposed, large k and the Eigen
     }
 }
 
-TEST_CASE("sgemm is deterministic and a subset of the columns gives the same bits") {
+TEST_CASE("sgemm is deterministic and a subset of the columns gives the same bits" * doctest::skip(kSkip)) {
   const auto a = random_floats(256 * 256, 1), b = random_floats(256 * 256, 2);
   for (const auto& tc : kCases)
     for (Index m : {Index(1), Index(23), Index(256)}) {
