@@ -14,5 +14,7 @@ void add_bench_commands(CLI::App& app);
 std::string bench_context_json();
 // seconds on a monotonic clock
 double now_seconds();
+// this process's resident memory in KiB (/proc/self/statm), or -1 where it cannot be read
+double resident_kib();
 
 }  // namespace curio

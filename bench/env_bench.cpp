@@ -14,6 +14,10 @@
 //                        each busy core can run slower than a lone one, which `ratio` charges to
 //                        the pool
 //   ratio_parallel       = physics_steps_per_s / raw_parallel_physics_steps_per_s (= ratio at 1 thread)
+//   pool_kib_per_env     = resident memory the pool added (construction, reset, 10 steps) / envs
+//   raw_mjdata_kib_per_env: the same for min(envs, 256) plain mj_makeData instances stepped 10
+//                        controls each (MuJoCo tasks; null for native ones): what the pool's mjData
+//                        would hold without SharedModel::make_data's release of zero pages
 // With --batch-size B (< envs) each round also runs the asynchronous pool (recv B envs, send
 // them their next actions) between the synchronous pool and the baseline, and the line adds its
 // rate, its ratio and the percentiles of its per-env step latency (send to end of step).
@@ -110,6 +114,27 @@ double raw_physics_rate(const Task& task, const std::vector<float>& table, int n
   return static_cast<double>(steps) / (t - t0);
 }
 
+// resident KiB per mjData of n plain mj_makeData instances, each stepped `controls` times with
+// the table's actions (-1 for native tasks)
+double raw_mjdata_kib_per_env(const Task& task, const std::vector<float>& table, int n_rows, int n, int controls) {
+  const mjModel* m = task.model();
+  if (!m || n < 1) return -1;
+  const double before = resident_kib();
+  std::vector<MjDataPtr> data;
+  data.reserve(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    data.emplace_back(mj_makeData(m));
+    mjData* d = data.back().get();
+    for (int c = 0; c < controls; ++c) {
+      const float* a = table.data() + static_cast<size_t>((i + c) % n_rows) * task.info().act_dim;
+      for (int j = 0; j < m->nu; ++j) d->ctrl[j] = a[j];
+      for (int k = 0; k < task.info().frame_skip; ++k) mj_step(m, d);
+    }
+  }
+  const double after = resident_kib();
+  return before < 0 || after < 0 ? -1 : (after - before) / n;
+}
+
 // the same loop on `threads` cores at once, one mjData each: the physical limit of that many busy
 // cores of this machine (a shared VM's cores can each run slower when all are busy); summed rate
 double raw_parallel_rate(const Task& task, const std::vector<float>& table, int n_rows, double seconds, int episode_length,
@@ -151,11 +176,19 @@ void run_one(const EnvBenchOptions& o, int requested_threads) {
                 batch_actions.data() + static_cast<size_t>(r) * ti.act_dim);
 
   for (int rep = 0; rep < o.repeats; ++rep) {
+    const double rss_before = resident_kib();
     EnvPool pool(task, {.n_env = n_env, .n_threads = threads, .seed = o.seed});
     pool.reset();
     // warm up (first touches, TBB workers)
     for (int i = 0; i < 10; ++i)
       pool.step({batch_actions.data() + static_cast<size_t>(i % kRows) * ti.act_dim, static_cast<size_t>(n_env) * ti.act_dim});
+    const double rss_pool = resident_kib();
+    const double pool_kib = rss_before < 0 || rss_pool < 0 ? -1 : (rss_pool - rss_before) / n_env;
+    // at most 256 plain instances (3.2 MB each for the MuJoCo tasks): the per-env figure does
+    // not depend on their number, and --envs 4096 would otherwise allocate 13 GB here
+    const double raw_kib = raw_mjdata_kib_per_env(*task, table, kRows, std::min(n_env, 256), 10);
+    char raw_kib_json[32] = "null";
+    if (raw_kib >= 0) std::snprintf(raw_kib_json, sizeof raw_kib_json, "%.1f", raw_kib);
     // the asynchronous pool, when asked for: same envs, same seed, same action table
     std::unique_ptr<EnvPool> apool;
     std::vector<float> async_actions;
@@ -257,10 +290,11 @@ void run_one(const EnvBenchOptions& o, int requested_threads) {
         "{\"bench\":\"env\",\"env\":\"%s\",\"envs\":%d,\"threads\":%d,\"seconds\":%.3f,\"rounds\":%d,\"env_steps_per_s\":%.1f,"
         "\"physics_steps_per_s\":%.1f,\"raw_physics_steps_per_s\":%.1f,\"ratio\":%.4f,"
         "\"raw_parallel_physics_steps_per_s\":%.1f,\"ratio_parallel\":%.4f,\"frame_skip\":%d,"
-        "\"unstable_steps\":%lld,\"mean_episode_length\":%d,%s%s}\n",
+        "\"unstable_steps\":%lld,\"mean_episode_length\":%d,\"pool_kib_per_env\":%.1f,\"raw_mjdata_kib_per_env\":%s,%s%s}\n",
         ti.id.c_str(), n_env, threads, pool_time, o.rounds, env_rate, physics_rate, raw, physics_rate / (threads * raw),
         raw_parallel, physics_rate / raw_parallel,
-        ti.frame_skip, static_cast<long long>(pool.unstable_count()), episode_length, async_json.c_str(),
+        ti.frame_skip, static_cast<long long>(pool.unstable_count()), episode_length, pool_kib,
+        raw_kib_json, async_json.c_str(),
         bench_context_json().c_str());
     std::fflush(stdout);
   }

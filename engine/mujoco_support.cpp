@@ -1,5 +1,11 @@
 #include "engine/mujoco_support.hpp"
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#include <unistd.h>
+#endif
+
+#include <cstdint>
 #include <cstring>
 #include <mutex>
 
@@ -68,6 +74,10 @@ MjDataPtr SharedModel::make_data() const {
   mjData* d = mj_makeData(model_.get());
   std::string mj_err = take_mujoco_error();
   if (!d) throw Error("model " + name_ + ": mj_makeData failed" + (mj_err.empty() ? "" : ": " + mj_err));
+  // the buffer's njmax-sized constraint arrays are zeros nothing reads before writing; the stack
+  // is not touched by mj_makeData (its pages are not resident, and are skipped)
+  release_zero_pages(d->buffer, static_cast<std::size_t>(d->nbuffer));
+  release_zero_pages(d->stack, sizeof(mjtNum) * static_cast<std::size_t>(d->nstack));
   return MjDataPtr(d);
 }
 
@@ -116,6 +126,32 @@ void mj_state_load(const mjModel* m, mjData* d, std::span<const double> in) {
   }
   CURIO_MJ_STATE_FIELDS(X)
 #undef X
+}
+
+std::size_t release_zero_pages(void* p, std::size_t n) {
+#if defined(__linux__)
+  static const std::uintptr_t page = static_cast<std::uintptr_t>(sysconf(_SC_PAGESIZE));
+  const auto begin = reinterpret_cast<std::uintptr_t>(p);
+  const std::uintptr_t first = (begin + page - 1) / page * page, last = (begin + n) / page * page;
+  if (n == 0 || first >= last) return 0;
+  std::size_t released = 0;
+  for (std::uintptr_t a = first; a < last; a += page) {
+    void* pg = reinterpret_cast<void*>(a);
+    unsigned char resident = 0;
+    // a page that is not resident costs nothing, and reading it would map it
+    if (mincore(pg, page, &resident) != 0 || !(resident & 1)) continue;
+    const auto* w = static_cast<const std::uint64_t*>(pg);
+    bool zero = true;
+    for (std::size_t i = 0; i < page / sizeof(std::uint64_t) && zero; ++i) zero = w[i] == 0;
+    if (!zero) continue;
+    if (madvise(pg, page, MADV_DONTNEED) == 0) ++released;
+  }
+  return released;
+#else
+  (void)p;
+  (void)n;
+  return 0;
+#endif
 }
 
 void mj_reset_state(const mjModel* m, mjData* d) {

@@ -35,6 +35,8 @@ class SharedModel {
   static std::shared_ptr<const SharedModel> from_xml(std::string_view name, std::string_view xml);
   const mjModel* get() const { return model_.get(); }
   const std::string& name() const { return name_; }
+  // mj_makeData, then the pages of its buffer that hold only zeros handed back to the kernel
+  // (release_zero_pages): the same bytes, about 50 KB resident instead of 3.2 MB per env
   MjDataPtr make_data() const;
 
  private:
@@ -72,5 +74,23 @@ void mj_state_load(const mjModel* m, mjData* d, std::span<const double> in);
 // stack (mj_resetData's memset dominated the step time of cheap tasks with frequent resets;
 // tests/engine/env_pool_test.cpp proves the trajectories equal mj_resetData's bit for bit)
 void mj_reset_state(const mjModel* m, mjData* d);
+
+// Hand every resident page of [p, p + n) whose bytes are all zero back to the kernel
+// (madvise MADV_DONTNEED): on Linux a private anonymous page then reads as zeros again, and is
+// given a fresh zeroed page only when written, so the bytes of the range do not change while its
+// resident memory shrinks. Pages only partly inside the range, pages not resident and pages with
+// any non-zero byte are left alone. Returns the number of pages released (0 where the platform
+// lacks these semantics: everything but Linux).
+//   Why: MuJoCo 2.2 sizes mjData's constraint arrays by njmax (500 rows by default) and
+//   mj_makeData zero-fills its whole buffer, 3.2-3.4 MB for the MuJoCo tasks, of which a step
+//   writes the first nefc rows (tens): without this a pool of 4096 envs holds 13 GB of zeros.
+// A page that maps the kernel's shared zero page (released, then read) counts as released again.
+// Only for memory from malloc (or any private anonymous mapping); never for file mappings.
+//   Not done: marking the range MADV_NOHUGEPAGE. mjData's blocks come from the heap (MuJoCo's
+//   model compiler frees large blocks, which raises glibc's mmap threshold), and flagging part
+//   of the heap splits its VMA: measured 2 VMAs per env, so a pool of some 30000 envs would
+//   exhaust vm.max_map_count. Where transparent huge pages are "always" (this machine has
+//   "madvise"), khugepaged may over time fold released pages back into huge pages.
+std::size_t release_zero_pages(void* p, std::size_t n);
 
 }  // namespace curio
