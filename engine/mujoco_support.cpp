@@ -5,6 +5,7 @@
 #include <unistd.h>
 #endif
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <mutex>
@@ -135,17 +136,37 @@ std::size_t release_zero_pages(void* p, std::size_t n) {
   const std::uintptr_t first = (begin + page - 1) / page * page, last = (begin + n) / page * page;
   if (n == 0 || first >= last) return 0;
   std::size_t released = 0;
-  for (std::uintptr_t a = first; a < last; a += page) {
-    void* pg = reinterpret_cast<void*>(a);
-    unsigned char resident = 0;
-    // a page that is not resident costs nothing, and reading it would map it
-    if (mincore(pg, page, &resident) != 0 || !(resident & 1)) continue;
-    const auto* w = static_cast<const std::uint64_t*>(pg);
-    bool zero = true;
-    for (std::size_t i = 0; i < page / sizeof(std::uint64_t) && zero; ++i) zero = w[i] == 0;
-    if (!zero) continue;
-    if (madvise(pg, page, MADV_DONTNEED) == 0) ++released;
+  std::uintptr_t run = 0, run_end = 0;  // the current run of zero pages: one madvise for all of it
+  const auto flush = [&] {
+    if (run_end > run && madvise(reinterpret_cast<void*>(run), run_end - run, MADV_DONTNEED) == 0)
+      released += (run_end - run) / page;
+    run = run_end = 0;
+  };
+  constexpr std::size_t kChunk = 512;  // pages whose residency one mincore call reports
+  unsigned char resident[kChunk];
+  for (std::uintptr_t c = first; c < last; c += kChunk * page) {
+    const std::uintptr_t c_end = std::min<std::uintptr_t>(last, c + kChunk * page);
+    if (mincore(reinterpret_cast<void*>(c), c_end - c, resident) != 0) {
+      flush();
+      continue;
+    }
+    for (std::uintptr_t a = c; a < c_end; a += page) {
+      // a page that is not resident costs nothing, and reading it would map it
+      bool zero = resident[(a - c) / page] & 1;
+      const auto* w = reinterpret_cast<const std::uint64_t*>(a);
+      for (std::size_t i = 0; i < page / sizeof(std::uint64_t) && zero; ++i) zero = w[i] == 0;
+      if (!zero) {
+        flush();
+      } else {
+        if (run_end != a) {
+          flush();
+          run = a;
+        }
+        run_end = a + page;
+      }
+    }
   }
+  flush();
   return released;
 #else
   (void)p;
