@@ -14,6 +14,7 @@
 //                        each busy core can run slower than a lone one, which `ratio` charges to
 //                        the pool
 //   ratio_parallel       = physics_steps_per_s / raw_parallel_physics_steps_per_s (= ratio at 1 thread)
+//   build_ms_per_env     = the pool's construction time / envs (wall clock, on the pool's threads)
 //   pool_kib_per_env     = resident memory the pool added (construction, reset, 10 steps) / envs
 //   raw_mjdata_kib_per_env: the same for min(envs, 256) plain mj_makeData instances stepped 10
 //                        controls each (MuJoCo tasks; null for native ones): what the pool's mjData
@@ -177,7 +178,9 @@ void run_one(const EnvBenchOptions& o, int requested_threads) {
 
   for (int rep = 0; rep < o.repeats; ++rep) {
     const double rss_before = resident_kib();
+    const double t_build = now_seconds();
     EnvPool pool(task, {.n_env = n_env, .n_threads = threads, .seed = o.seed});
+    const double build_ms_per_env = (now_seconds() - t_build) * 1e3 / n_env;
     pool.reset();
     // warm up (first touches, TBB workers)
     for (int i = 0; i < 10; ++i)
@@ -290,10 +293,10 @@ void run_one(const EnvBenchOptions& o, int requested_threads) {
         "{\"bench\":\"env\",\"env\":\"%s\",\"envs\":%d,\"threads\":%d,\"seconds\":%.3f,\"rounds\":%d,\"env_steps_per_s\":%.1f,"
         "\"physics_steps_per_s\":%.1f,\"raw_physics_steps_per_s\":%.1f,\"ratio\":%.4f,"
         "\"raw_parallel_physics_steps_per_s\":%.1f,\"ratio_parallel\":%.4f,\"frame_skip\":%d,"
-        "\"unstable_steps\":%lld,\"mean_episode_length\":%d,\"pool_kib_per_env\":%.1f,\"raw_mjdata_kib_per_env\":%s,%s%s}\n",
+        "\"unstable_steps\":%lld,\"mean_episode_length\":%d,\"build_ms_per_env\":%.4f,\"pool_kib_per_env\":%.1f,\"raw_mjdata_kib_per_env\":%s,%s%s}\n",
         ti.id.c_str(), n_env, threads, pool_time, o.rounds, env_rate, physics_rate, raw, physics_rate / (threads * raw),
         raw_parallel, physics_rate / raw_parallel,
-        ti.frame_skip, static_cast<long long>(pool.unstable_count()), episode_length, pool_kib,
+        ti.frame_skip, static_cast<long long>(pool.unstable_count()), episode_length, build_ms_per_env, pool_kib,
         raw_kib_json, async_json.c_str(),
         bench_context_json().c_str());
     std::fflush(stdout);

@@ -29,12 +29,28 @@ EnvPool::EnvPool(std::shared_ptr<const Task> task, const EnvPoolOptions& options
     throw Error("EnvPool: n_threads = " + std::to_string(options.n_threads) + " must be >= 1");
   const TaskInfo& ti = task_->info();
   slots_.resize(static_cast<size_t>(options.n_env));
-  for (int i = 0; i < options.n_env; ++i) {
-    Slot& s = slots_[i];
+  // the slots are built on the pool's threads, through the partitioner the steps replay: building
+  // a MuJoCo env is mj_makeData's 3.2 MB zero-fill and its page faults (~3.5 ms each here), which
+  // for 16384 envs took a minute on one thread; and each mjData is first touched by the thread
+  // that will step it. A slot's contents depend only on its index (a test compares 1 and 2 threads)
+  const auto build = [&](int i) {
+    Slot& s = slots_[static_cast<size_t>(i)];
     task_->init_slot(s);
     s.act_clamped.assign(static_cast<size_t>(ti.act_dim), 0.0);
     s.rng = Rng(options.seed, StreamPurpose::kEnvReset, static_cast<std::uint64_t>(i));
     s.episode_id = -1;
+  };
+  if (arena_.threads() == 1) {
+    for (int i = 0; i < options.n_env; ++i) build(i);
+  } else {
+    arena_.get().execute([&] {
+      tbb::parallel_for(
+          tbb::blocked_range<int>(0, options.n_env),
+          [&](const tbb::blocked_range<int>& r) {
+            for (int i = r.begin(); i != r.end(); ++i) build(i);
+          },
+          partitioner_->affinity);
+    });
   }
   batch_.resize(options.n_env, ti.obs_dim);
   slot_unstable_.assign(slots_.size(), 0);
