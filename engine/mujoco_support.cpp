@@ -136,10 +136,20 @@ std::size_t release_zero_pages(void* p, std::size_t n) {
   const std::uintptr_t first = (begin + page - 1) / page * page, last = (begin + n) / page * page;
   if (n == 0 || first >= last) return 0;
   std::size_t released = 0;
-  std::uintptr_t run = 0, run_end = 0;  // the current run of zero pages: one madvise for all of it
+  std::uintptr_t run = 0, run_end = 0;  // the current run of zero pages
+  // One madvise per run, cut one page past every 2 MiB boundary so that no call covers a whole
+  // aligned 2 MiB block. Where transparent huge pages are "always", the buffer may be mapped by
+  // huge pages; a call that covers one whole drops its mapping entirely, and the next write
+  // anywhere in it faults in a fresh 2 MiB page (measured: 374 KiB per Walker2d env instead of
+  // 122). A call that covers part of one splits it into 4 KiB mappings, which stay split.
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
   const auto flush = [&] {
-    if (run_end > run && madvise(reinterpret_cast<void*>(run), run_end - run, MADV_DONTNEED) == 0)
-      released += (run_end - run) / page;
+    for (std::uintptr_t a = run; a < run_end;) {
+      const std::uintptr_t cut = (a - page) / kHuge * kHuge + kHuge + page;  // first cut after a
+      const std::uintptr_t b = std::min(run_end, cut);
+      if (madvise(reinterpret_cast<void*>(a), b - a, MADV_DONTNEED) == 0) released += (b - a) / page;
+      a = b;
+    }
     run = run_end = 0;
   };
   constexpr std::size_t kChunk = 512;  // pages whose residency one mincore call reports

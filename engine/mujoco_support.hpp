@@ -89,8 +89,11 @@ void mj_reset_state(const mjModel* m, mjData* d);
 //   Not done: marking the range MADV_NOHUGEPAGE. mjData's blocks come from the heap (MuJoCo's
 //   model compiler frees large blocks, which raises glibc's mmap threshold), and flagging part
 //   of the heap splits its VMA: measured 2 VMAs per env, so a pool of some 30000 envs would
-//   exhaust vm.max_map_count. Where transparent huge pages are "always" (this machine has
-//   "madvise"), khugepaged may over time fold released pages back into huge pages.
+//   exhaust vm.max_map_count. Where transparent huge pages are "always", the buffer may sit on
+//   huge pages: no single madvise covers a whole aligned 2 MiB block (that would drop the huge
+//   mapping and the next write would fault in a fresh 2 MiB page), so huge pages are split and
+//   stay split (a test). khugepaged may still, over minutes to hours, fold a split block back
+//   into a huge page; set THP to "madvise" (or "never") where that matters.
 std::size_t release_zero_pages(void* p, std::size_t n);
 
 }  // namespace curio

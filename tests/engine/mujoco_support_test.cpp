@@ -77,6 +77,25 @@ TEST_CASE("release_zero_pages drops exactly the resident all-zero pages and keep
   std::free(block);
 }
 
+TEST_CASE("release_zero_pages on huge pages: a later write maps 4 KiB, not a fresh 2 MiB page") {
+  // memory the kernel may back with transparent huge pages (asked for here with MADV_HUGEPAGE, as
+  // any malloc'd block is when the system's mode is "always"); where THP is off the bound holds too
+  constexpr std::size_t kHuge = std::size_t{2} << 20, kBlocks = 4;
+  void* raw = mmap(nullptr, (kBlocks + 1) * kHuge, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  REQUIRE(raw != MAP_FAILED);
+  auto* base = reinterpret_cast<unsigned char*>((reinterpret_cast<std::uintptr_t>(raw) + kHuge - 1) / kHuge * kHuge);
+  const std::size_t n = kBlocks * kHuge;
+  madvise(base, n, MADV_HUGEPAGE);
+  std::memset(base, 0, n);
+  const std::size_t pages = n / kPage;
+  REQUIRE(resident_pages(base, n).first == pages);
+  CHECK(release_zero_pages(base, n) == pages);
+  CHECK(resident_pages(base, n).first == 0);
+  for (std::size_t b = 0; b < kBlocks; ++b) base[b * kHuge + 12345] = 1;  // one write per 2 MiB block
+  CHECK(resident_pages(base, n).first <= kBlocks);
+  munmap(raw, (kBlocks + 1) * kHuge);
+}
+
 TEST_CASE("make_data: the bytes of mj_makeData, a small part of its memory resident, every step the same") {
   for (const char* id : {"Walker2d-v4", "Humanoid-v4", "Ant-v4", "Pusher-v4"}) {
     CAPTURE(id);
