@@ -61,6 +61,12 @@ std::vector<float> action_table(const TaskInfo& ti, int n_rows, std::uint64_t se
   return a;
 }
 
+// one control of a plain mjData: the action row into ctrl, then frame_skip physics steps
+void raw_control(const mjModel* m, mjData* d, const float* a, int frame_skip) {
+  for (int j = 0; j < m->nu; ++j) d->ctrl[j] = a[j];
+  for (int k = 0; k < frame_skip; ++k) mj_step(m, d);
+}
+
 // single-threaded baseline: physics steps per second of one plain stepping loop
 double raw_physics_rate(const Task& task, const std::vector<float>& table, int n_rows, double seconds, int episode_length) {
   const TaskInfo& ti = task.info();
@@ -74,9 +80,7 @@ double raw_physics_rate(const Task& task, const std::vector<float>& table, int n
     double t = t0;
     while (t - t0 < seconds) {
       for (int rep = 0; rep < 64; ++rep) {
-        const float* a = table.data() + static_cast<size_t>(row) * ti.act_dim;
-        for (int j = 0; j < m->nu; ++j) d->ctrl[j] = a[j];
-        for (int k = 0; k < ti.frame_skip; ++k) mj_step(m, d.get());
+        raw_control(m, d.get(), table.data() + static_cast<size_t>(row) * ti.act_dim, ti.frame_skip);
         physics_steps += ti.frame_skip;
         row = (row + 1) % n_rows;
         if (++episode_step >= episode_length) {
@@ -125,12 +129,9 @@ double raw_mjdata_kib_per_env(const Task& task, const std::vector<float>& table,
   data.reserve(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i) {
     data.emplace_back(mj_makeData(m));
-    mjData* d = data.back().get();
-    for (int c = 0; c < controls; ++c) {
-      const float* a = table.data() + static_cast<size_t>((i + c) % n_rows) * task.info().act_dim;
-      for (int j = 0; j < m->nu; ++j) d->ctrl[j] = a[j];
-      for (int k = 0; k < task.info().frame_skip; ++k) mj_step(m, d);
-    }
+    for (int c = 0; c < controls; ++c)
+      raw_control(m, data.back().get(), table.data() + static_cast<size_t>((i + c) % n_rows) * task.info().act_dim,
+                  task.info().frame_skip);
   }
   const double after = resident_kib();
   return before < 0 || after < 0 ? -1 : (after - before) / n;

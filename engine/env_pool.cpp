@@ -16,6 +16,32 @@ struct EnvPool::StepPartitioner {
   tbb::affinity_partitioner affinity;
 };
 
+// One thread: a plain loop, no dispatch overhead (it dominates very cheap tasks). Otherwise
+// TBB's affinity partitioner: each call replays the last call's assignment of slot ranges to
+// threads (a slot's mjData stays in one core's cache, as a static partition keeps it) and
+// rebalances where a thread fell behind, whose envs had costlier contacts or resets. The static
+// partition made every step wait for the slowest block: at 2 threads, 32 envs, ratio_parallel
+// Ant-v5 0.81-0.83 against 0.95-0.96, Humanoid-v5 0.77-0.95 against 0.96-1.00, Walker2d-v4
+// 0.82-0.96 against 0.96-0.98 (docs/BENCHMARKS.md). Plain work stealing without the replay moved
+// slots between cores at random and cost ~8 % on Ant. Each slot is still visited by exactly one
+// task per call: results do not depend on it. The constructor builds the slots through it too, so
+// the first steps replay the threads that first touched each mjData.
+template <class F>
+void EnvPool::for_each_slot(F&& f) {
+  if (arena_.threads() == 1) {
+    for (int i = 0; i < n_env(); ++i) f(i);
+    return;
+  }
+  arena_.get().execute([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, n_env()),
+        [&](const tbb::blocked_range<int>& r) {
+          for (int i = r.begin(); i != r.end(); ++i) f(i);
+        },
+        partitioner_->affinity);
+  });
+}
+
 EnvPool::EnvPool(std::shared_ptr<const Task> task, const EnvPoolOptions& options)
     // never more threads than envs: a single env runs inline, with no TBB worker spinning beside
     // the learner's threads (Pendulum, or a single MuJoCo env)
@@ -29,10 +55,9 @@ EnvPool::EnvPool(std::shared_ptr<const Task> task, const EnvPoolOptions& options
     throw Error("EnvPool: n_threads = " + std::to_string(options.n_threads) + " must be >= 1");
   const TaskInfo& ti = task_->info();
   slots_.resize(static_cast<size_t>(options.n_env));
-  // the slots are built on the pool's threads, through the partitioner the steps replay: building
-  // a MuJoCo env is mj_makeData's 3.2 MB zero-fill and its page faults (~3.5 ms each here), which
-  // for 16384 envs took a minute on one thread; and each mjData is first touched by the thread
-  // that will step it. A slot's contents depend only on its index (a test compares 1 and 2 threads)
+  // the slots are built on the pool's threads: building a MuJoCo env is mj_makeData's 3.2 MB
+  // zero-fill and its page faults (~3.5 ms each here), which for 16384 envs took a minute on one
+  // thread. A slot's contents depend only on its index (a test compares 1, 2 and 7 threads)
   const auto build = [&](int i) {
     Slot& s = slots_[static_cast<size_t>(i)];
     task_->init_slot(s);
@@ -40,18 +65,7 @@ EnvPool::EnvPool(std::shared_ptr<const Task> task, const EnvPoolOptions& options
     s.rng = Rng(options.seed, StreamPurpose::kEnvReset, static_cast<std::uint64_t>(i));
     s.episode_id = -1;
   };
-  if (arena_.threads() == 1) {
-    for (int i = 0; i < options.n_env; ++i) build(i);
-  } else {
-    arena_.get().execute([&] {
-      tbb::parallel_for(
-          tbb::blocked_range<int>(0, options.n_env),
-          [&](const tbb::blocked_range<int>& r) {
-            for (int i = r.begin(); i != r.end(); ++i) build(i);
-          },
-          partitioner_->affinity);
-    });
-  }
+  for_each_slot(build);
   batch_.resize(options.n_env, ti.obs_dim);
   slot_unstable_.assign(slots_.size(), 0);
   if (batch_size_ < 1 || batch_size_ > options.n_env)
@@ -326,27 +340,7 @@ const Batch& EnvPool::step(std::span<const float> actions) {
   if (actions.size() != static_cast<size_t>(n_env()) * act_dim)
     throw Error("EnvPool::step: got " + std::to_string(actions.size()) + " action values, expected n_env x act_dim = " +
                 std::to_string(n_env()) + " x " + std::to_string(act_dim));
-  if (arena_.threads() == 1) {
-    // one thread: no dispatch overhead (it dominates very cheap tasks)
-    for (int i = 0; i < n_env(); ++i) step_slot(i, actions.data() + static_cast<size_t>(i) * act_dim);
-  } else {
-    // TBB's affinity partitioner: each step replays the last step's assignment of slot ranges to
-    // threads (a slot's mjData stays in one core's cache, as a static partition keeps it) and
-    // rebalances where a thread fell behind, whose envs had costlier contacts or resets. The
-    // static partition made every step wait for the slowest block: at 2 threads, 32 envs,
-    // ratio_parallel Ant-v5 0.81-0.83 against 0.95-0.96, Humanoid-v5 0.77-0.95 against
-    // 0.96-1.00, Walker2d-v4 0.82-0.96 against 0.96-0.98 (docs/BENCHMARKS.md). Plain work
-    // stealing without the replay moved slots between cores at random and cost ~8 % on Ant.
-    // Each slot is still stepped by exactly one task per step: results do not depend on it.
-    arena_.get().execute([&] {
-      tbb::parallel_for(
-          tbb::blocked_range<int>(0, n_env()),
-          [&](const tbb::blocked_range<int>& r) {
-            for (int i = r.begin(); i != r.end(); ++i) step_slot(i, actions.data() + static_cast<size_t>(i) * act_dim);
-          },
-          partitioner_->affinity);
-    });
-  }
+  for_each_slot([&](int i) { step_slot(i, actions.data() + static_cast<size_t>(i) * act_dim); });
   // count unsound steps outside the parallel region (no shared counter in the hot loop)
   for (auto& u : slot_unstable_) {
     unstable_count_ += u;

@@ -101,6 +101,9 @@ class EnvPool {
  private:
   void step_slot(int env, const float* action);
   void reset_slot(int env);
+  // f(i) for every slot i: inline on one thread, else through the step partitioner (env_pool.cpp)
+  template <class F>
+  void for_each_slot(F&& f);
   void worker(int w);
   int pop_pending(int w);  // under mutex_, pending_size_ > 0
   void require_sync(const char* what) const;

@@ -36,7 +36,8 @@ class SharedModel {
   const mjModel* get() const { return model_.get(); }
   const std::string& name() const { return name_; }
   // mj_makeData, then the pages of its buffer that hold only zeros handed back to the kernel
-  // (release_zero_pages): the same bytes, about 50 KB resident instead of 3.2 MB per env
+  // (release_zero_pages): the same bytes, a small part resident (curio bench env: a Walker2d env
+  // of the pool holds 122 KiB, a plain mj_makeData 3218 KiB)
   MjDataPtr make_data() const;
 
  private:
