@@ -76,15 +76,17 @@ EnvPool::EnvPool(std::shared_ptr<const Task> task, const EnvPoolOptions& options
     out_.resize(batch_size_, ti.obs_dim);
     actions_.assign(n * ti.act_dim, 0.f);
     state_.assign(n, EnvState::kIdle);
-    const auto workers = static_cast<size_t>(arena_.threads());
-    pending_.assign(workers * n, 0);
-    pending_head_.assign(workers, 0);
-    pending_count_.assign(workers, 0);
+    const auto stepping = static_cast<size_t>(arena_.threads());  // the workers and the caller
+    pending_.assign(stepping * n, 0);
+    pending_head_.assign(stepping, 0);
+    pending_count_.assign(stepping, 0);
     ready_.assign(n, 0);
     sent_at_.assign(n, Clock::time_point{});
     latency_.assign(n, 0.0);
     latency_out_.assign(static_cast<size_t>(batch_size_), 0.0);
-    for (int t = 0; t < arena_.threads(); ++t) workers_.emplace_back([this, t] { worker(t); });
+    // threads() - 1 workers; the caller steps envs too while it waits in recv() (one thread: no
+    // worker, recv() steps every env itself)
+    for (int t = 0; t + 1 < arena_.threads(); ++t) workers_.emplace_back([this, t] { worker(t); });
   }
 }
 
@@ -106,13 +108,14 @@ void EnvPool::require_sync(const char* what) const {
       throw Error(std::string("EnvPool::") + what + ": an env is still being stepped asynchronously; recv() it first");
 }
 
-// the pending ring of worker w: env ids [w * n_env, (w + 1) * n_env) of pending_
+// the pending ring of stepping thread w (a worker, or threads() - 1: the caller in recv()): env ids
+// [w * n_env, (w + 1) * n_env) of pending_
 int EnvPool::pop_pending(int w) {
-  const int n_workers = static_cast<int>(pending_count_.size());
+  const int n_rings = static_cast<int>(pending_count_.size());
   int from = w;
   if (pending_count_[static_cast<size_t>(w)] == 0) {
     // steal from the longest other ring
-    for (int v = 0; v < n_workers; ++v)
+    for (int v = 0; v < n_rings; ++v)
       if (pending_count_[static_cast<size_t>(v)] > pending_count_[static_cast<size_t>(from)]) from = v;
   }
   const auto f = static_cast<size_t>(from);
@@ -123,24 +126,35 @@ int EnvPool::pop_pending(int w) {
   return env;
 }
 
+// under mutex_: env has been stepped; it joins the ready ring. Returns whether recv() sleeps
+// waiting for the batch this env completes (the caller then notifies ready_cv_)
+bool EnvPool::publish_ready(int env) {
+  ready_[static_cast<size_t>((ready_head_ + ready_size_) % n_env())] = env;
+  ++ready_size_;
+  state_[static_cast<size_t>(env)] = EnvState::kReady;
+  // wake recv() only when its batch is complete: a wake-up per finished env costs a context
+  // switch each on a machine whose cores the workers occupy (measured: the async pool at 0.86 of
+  // the synchronous one on Walker2d-v4 at 2 threads with a notify per env)
+  const bool wake = recv_waiting_ && ready_size_ >= batch_size_;
+  if (wake) recv_waiting_ = false;
+  return wake;
+}
+
+// outside mutex_: the env is pending and popped, so its slot and batch_ row are this thread's alone
+void EnvPool::step_pending(int env) {
+  step_slot(env, actions_.data() + static_cast<size_t>(env) * task_->info().act_dim);
+  latency_[static_cast<size_t>(env)] =
+      std::chrono::duration<double>(Clock::now() - sent_at_[static_cast<size_t>(env)]).count();
+}
+
 void EnvPool::worker(int w) {
-  const int act_dim = task_->info().act_dim;
   int env = -1;  // the env this thread has just stepped (-1: none yet)
   for (;;) {
     bool wake = false;
     {
       // one lock per env: publish the env just stepped and take the next pending one
       std::unique_lock<std::mutex> lock(mutex_);
-      if (env >= 0) {
-        ready_[static_cast<size_t>((ready_head_ + ready_size_) % n_env())] = env;
-        ++ready_size_;
-        state_[static_cast<size_t>(env)] = EnvState::kReady;
-        // wake recv() only when its batch is complete: a wake-up per finished env costs a context
-        // switch each on a machine whose cores the workers occupy (measured: the async pool at
-        // 0.86 of the synchronous one on Walker2d-v4 at 2 threads with a notify per env)
-        wake = recv_waiting_ && ready_size_ >= batch_size_;
-        if (wake) recv_waiting_ = false;
-      }
+      if (env >= 0) wake = publish_ready(env);
       if (wake && pending_size_ == 0) {
         lock.unlock();
         ready_cv_.notify_one();
@@ -156,10 +170,7 @@ void EnvPool::worker(int w) {
       env = pop_pending(w);
     }
     if (wake) ready_cv_.notify_one();
-    // this env's slot and batch_ row are this thread's alone until it is ready again
-    step_slot(env, actions_.data() + static_cast<size_t>(env) * act_dim);
-    const auto end = Clock::now();
-    latency_[static_cast<size_t>(env)] = std::chrono::duration<double>(end - sent_at_[static_cast<size_t>(env)]).count();
+    step_pending(env);
   }
 }
 
@@ -204,8 +215,9 @@ void EnvPool::send(std::span<const float> actions, std::span<const std::int32_t>
       const int env = env_ids[k];
       std::copy_n(actions.data() + k * act_dim, act_dim, actions_.data() + static_cast<size_t>(env) * act_dim);
       sent_at_[static_cast<size_t>(env)] = now;
-      // each env has a home worker, so that its mjData stays in one core's cache; an idle worker
-      // steals (pop_pending). Homes are contiguous blocks of ids (env * workers / n_env), so that
+      // each env has a home stepping thread (a worker, or the caller in recv()), so that its mjData
+      // stays in one core's cache; an idle one steals (pop_pending). Homes are contiguous blocks
+      // of ids (env * stepping threads / n_env), so that
       // neighbouring envs' rows of the batch arrays (reward, flags, episode ids, latencies: many
       // envs per cache line) are written by one core, where env mod workers had the two cores
       // write into the same lines at every step.
@@ -231,9 +243,22 @@ const Batch& EnvPool::recv() {
   if (in_flight < batch_size_)
     throw Error("EnvPool::recv: only " + std::to_string(in_flight) + " envs are sent or ready, fewer than batch_size " +
                 std::to_string(batch_size_) + ": it would wait for ever");
+  // the calling thread is the pool's last stepping thread (ring threads() - 1) while it waits:
+  // it steps pending envs itself until batch_size are ready, and sleeps only when every pending
+  // env is already being stepped. n_threads counts it, as the synchronous pool's TBB arena counts
+  // the thread that calls step(): with a worker per core beside a sleeping caller, every recv()
+  // had to preempt a worker to run the caller (two workers and the caller on two cores)
   while (ready_size_ < batch_size_) {
-    recv_waiting_ = true;
-    ready_cv_.wait(lock);
+    if (pending_size_ > 0) {
+      const int env = pop_pending(threads() - 1);
+      lock.unlock();
+      step_pending(env);
+      lock.lock();
+      publish_ready(env);  // the caller is recv's only consumer: no one to wake
+    } else {
+      recv_waiting_ = true;
+      ready_cv_.wait(lock);
+    }
   }
   recv_waiting_ = false;
   const int obs_dim = batch_.obs_dim;

@@ -13,8 +13,9 @@
 // - step() allocates nothing.
 //
 // Asynchronous form (EnvPool's headline mode; options.batch_size < n_env): send(actions, env_ids)
-// hands envs to the pool's worker threads and returns at once; recv() waits for the first
-// batch_size envs to finish and returns them (rows in finishing order, Batch::env_id naming each),
+// hands envs to the pool and returns at once; n_threads - 1 worker threads step them, and so
+// does the caller inside recv(), until the first batch_size envs have finished; recv() returns
+// them (rows in finishing order, Batch::env_id naming each),
 // with the same same-step auto-reset and true final observation as step(). async_reset() resets
 // every env and makes all of them ready for the first recv(). Each env's own trajectory is still
 // a function of its seed and its actions, but which envs a recv() returns depends on timing: a
@@ -37,7 +38,9 @@ namespace curio {
 
 struct EnvPoolOptions {
   int n_env = 1;
-  int n_threads = 1;        // size of the TBB arena (synchronous) or worker threads (asynchronous)
+  // threads that step envs, the caller's included: the TBB arena's size (synchronous); n_threads - 1
+  // worker threads plus the caller while it waits in recv() (asynchronous)
+  int n_threads = 1;
   std::uint64_t seed = 0;
   int batch_size = 0;       // 0 or n_env: synchronous; 1 .. n_env - 1: asynchronous (recv returns this many)
 };
@@ -106,6 +109,8 @@ class EnvPool {
   void for_each_slot(F&& f);
   void worker(int w);
   int pop_pending(int w);  // under mutex_, pending_size_ > 0
+  bool publish_ready(int env);  // under mutex_
+  void step_pending(int env);   // outside mutex_
   void require_sync(const char* what) const;
 
   std::shared_ptr<const Task> task_;
@@ -115,17 +120,18 @@ class EnvPool {
   std::vector<std::uint8_t> slot_unstable_;  // (n_env) scratch, summed after each step
   std::int64_t unstable_count_ = 0;
 
-  // the asynchronous form: batch_ holds each env's latest step (row = env); the workers take env
-  // ids from their `pending_` rings (or steal), step them and put them in the `ready_` ring (all
-  // guarded by mutex_); recv() copies batch_size ready rows into out_
+  // the asynchronous form: batch_ holds each env's latest step (row = env); the stepping threads
+  // (workers, and the caller in recv()) take env ids from their `pending_` rings (or steal), step
+  // them and put them in the `ready_` ring (all guarded by mutex_); recv() copies batch_size ready
+  // rows into out_
   using Clock = std::chrono::steady_clock;
   enum class EnvState : std::uint8_t { kIdle, kPending, kReady };
   int batch_size_;
   Batch out_;
   std::vector<float> actions_;        // (n_env x act_dim) the action each env was sent
   std::vector<EnvState> state_;       // (n_env), guarded by mutex_
-  std::vector<std::int32_t> pending_;  // one ring of capacity n_env per worker (its home envs)
-  std::vector<int> pending_head_, pending_count_;  // per worker
+  std::vector<std::int32_t> pending_;  // one ring of capacity n_env per stepping thread (its home envs)
+  std::vector<int> pending_head_, pending_count_;  // per stepping thread
   std::vector<std::int32_t> ready_;    // ring of capacity n_env
   int pending_size_ = 0, ready_head_ = 0, ready_size_ = 0;  // pending_size_: all workers' rings
   std::vector<Clock::time_point> sent_at_;  // (n_env)

@@ -310,6 +310,37 @@ TEST_CASE("the asynchronous pool in training (run.async_envs): exact budget, eve
   CHECK(random <= 200 + c.n_env);
 }
 
+TEST_CASE("the asynchronous pool in training on one env thread is reproducible: no worker, recv() steps the envs") {
+  // run.threads counts the training loop's thread: at 1 the pool has no worker thread, recv()
+  // steps the envs in the order they were sent, and the run is a function of its seed again
+  const auto run = [](std::uint64_t seed) {
+    TrainerConfig c = small("Hopper-v4", "sac");
+    c.n_env = 6;
+    c.env_threads = 1;
+    c.async_envs = true;
+    c.total_steps = 300;
+    c.learning_starts = 100;
+    c.seed = seed;
+    Trainer t(c, short_task("Hopper-v4"));
+    while (!t.done()) t.step();
+    t.drain();
+    const ReplayBuffer& rb = t.replay();
+    std::vector<float> v(rb.obs().begin(), rb.obs().begin() + rb.size() * rb.obs_dim());
+    v.insert(v.end(), rb.action().begin(), rb.action().begin() + rb.size() * rb.act_dim());
+    v.insert(v.end(), rb.reward().begin(), rb.reward().begin() + rb.size());
+    for (std::int64_t r = 0; r < rb.size(); ++r) v.push_back(static_cast<float>(rb.env_index()[static_cast<size_t>(r)]));
+    // the learner's state through its metrics, compared as bits (a metric may be NaN)
+    std::vector<std::uint64_t> bits;
+    for (const Metric& m : t.agent().metrics()) bits.push_back(std::bit_cast<std::uint64_t>(m.value));
+    return std::make_pair(v, bits);
+  };
+  const auto a = run(3);
+  REQUIRE(a.first.size() > 300);
+  REQUIRE(!a.second.empty());
+  CHECK(a == run(3));
+  CHECK(a.first != run(4).first);
+}
+
 TEST_CASE("run.async_envs needs an even number of envs: a clear error otherwise") {
   TrainerConfig c = small("Hopper-v4", "sac");
   c.async_envs = true;

@@ -1,6 +1,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <functional>
 #include <vector>
@@ -298,9 +299,9 @@ TEST_CASE("asynchronous pool: each env's trajectory equals the synchronous pool'
 }
 
 TEST_CASE("asynchronous pool: envs whose home worker is busy are stolen by the idle one, same trajectories") {
-  // 6 envs on 2 workers, batch 2; only envs 0-2 are sent again, so after the reset's ready envs
-  // are drained every env in flight has worker 0 as its home (env * 2 / 6 = 0): worker 1 steps
-  // only what it steals
+  // 6 envs on 2 stepping threads (one worker, and the caller in recv()), batch 2; only envs 0-2
+  // are sent again, so after the reset's ready envs are drained every env in flight has the
+  // worker as its home (env * 2 / 6 = 0): the caller steps only what it steals
   auto task = make_task("Hopper-v4", {"max_episode_steps=17"});
   const int n_env = 6, steps = 50;
   const PerEnv ref = sync_trace(task, n_env, steps);
@@ -332,6 +333,35 @@ TEST_CASE("asynchronous pool: more workers than cores, every batch size, one sen
     pool.send(std::vector<float>(3, 0.25f), ids);
     CHECK(pool.asynchronous());
   }
+}
+
+TEST_CASE("asynchronous pool on one thread: recv() steps the envs itself, in the order they were sent") {
+  // n_threads counts the caller: one thread means no worker, so nothing steps an env unless
+  // recv() does (a recv that only waited would never return), and which envs it returns is then
+  // a function of the sends alone
+  auto task = make_task("Hopper-v4", {"max_episode_steps=9"});
+  const int n_env = 5, batch = 2;
+  const auto threads_now = [] {
+    int n = 0;
+    for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator("/proc/self/task")) ++n;
+    return n;
+  };
+  const int before = threads_now();
+  EnvPool pool(task, {.n_env = n_env, .n_threads = 1, .seed = 3, .batch_size = batch});
+  CHECK(threads_now() == before);  // no worker thread
+  pool.async_reset();
+  const auto ids_of = [](const Batch& b) { return std::vector<std::int32_t>(b.env_id.begin(), b.env_id.end()); };
+  CHECK(ids_of(pool.recv()) == std::vector<std::int32_t>{0, 1});
+  CHECK(ids_of(pool.recv()) == std::vector<std::int32_t>{2, 3});
+  const std::vector<float> a(static_cast<size_t>(2 * task->info().act_dim), 0.1f);
+  pool.send(a, std::vector<std::int32_t>{3, 1});
+  pool.send(a, std::vector<std::int32_t>{0, 2});
+  // env 4 was ready since the reset; then the sent ones, oldest send first
+  CHECK(ids_of(pool.recv()) == std::vector<std::int32_t>{4, 3});
+  for (double l : pool.recv_latency()) CHECK(l >= 0.0);
+  CHECK(ids_of(pool.recv()) == std::vector<std::int32_t>{1, 0});
+  CHECK(pool.recv_latency()[0] > 0.0);  // stepped after its send
+  CHECK_THROWS_WITH_AS(pool.recv(), doctest::Contains("only 1 envs are sent or ready"), Error);
 }
 
 TEST_CASE("asynchronous pool: recv returns batch_size distinct ready envs; misuse is named") {
