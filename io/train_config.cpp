@@ -21,12 +21,14 @@ std::vector<ConfigKey> train_schema() {
       // the run
       config_int("run.seed", static_cast<std::int64_t>(d.seed), 0, 9.2e18, "seed of every random stream of the run"),
       config_int("run.steps", d.total_steps, 1, kBig, "training budget in env steps (transitions over all envs)"),
-      config_int("run.threads", d.env_threads, 1, 1024, "threads of the env pools (TBB arena); results do not depend on it"),
+      config_int("run.threads", d.env_threads, 1, 1024, "threads that step the env pools, the loop's own included (the asynchronous pool: run.threads - 1 workers "
+                 "and the loop while it waits); results do not depend on it (synchronous pool)"),
       config_int("run.learner_threads", d.learner_threads, 1, 1024, "threads of the learning kernels; results do not depend on it"),
       config_int("run.log_interval", d.log_interval, 1, kBig, "env steps between rows of progress.csv / curves.h5"),
       config_bool("run.async_envs", d.async_envs,
-                  "step the training envs with the asynchronous pool (batch env.envs / 2; env stepping overlaps acting and "
-                  "learning). NOT reproducible: which envs finish first depends on timing; the default (false) is"),
+                  "step the training envs with the asynchronous pool (batch env.envs / 2; its run.threads - 1 workers step "
+                  "envs while the loop acts and learns). NOT reproducible at run.threads >= 2: which envs finish first "
+                  "depends on timing; the default (false) is reproducible on any thread count"),
       // the algorithm: the keys every agent shares; each algorithm's own keys follow in its section
       config_enum("algo.name", a.algo, algorithm_names(), "off-policy algorithm: " + algorithm_choices_text()),
       config_int_list("algo.hidden", std::vector<std::int64_t>(a.hidden.begin(), a.hidden.end()), 1, 65536, "hidden layer widths of actor and critics"),
