@@ -30,7 +30,7 @@ struct VisitationConfig {
 struct VisitationRequest {
   std::string mode = "auto";  // auto: on where the task or x/y + range name a plane; on; off
   int x = -1, y = -1;         // observation indices; -1: the task's plane
-  std::vector<double> range;  // {x_lo, x_hi, y_lo, y_hi}; empty: the task's plane
+  std::vector<double> range{};  // {x_lo, x_hi, y_lo, y_hi}; empty: the task's plane
   int bins = 50;
 };
 // throws curio::Error naming the key when the request cannot be met (mode on without a plane,
