@@ -24,8 +24,8 @@ struct EnvPool::StepPartitioner {
 // Ant-v5 0.81-0.83 against 0.95-0.96, Humanoid-v5 0.77-0.95 against 0.96-1.00, Walker2d-v4
 // 0.82-0.96 against 0.96-0.98 (docs/BENCHMARKS.md). Plain work stealing without the replay moved
 // slots between cores at random and cost ~8 % on Ant. Each slot is still visited by exactly one
-// task per call: results do not depend on it. The constructor builds the slots through it too, so
-// the first steps replay the threads that first touched each mjData.
+// task per call: results do not depend on it. The constructor builds the slots and reset() resets
+// them through it too, so the first steps replay the threads that first touched each mjData.
 template <class F>
 void EnvPool::for_each_slot(F&& f) {
   if (arena_.threads() == 1) {
@@ -295,16 +295,12 @@ void EnvPool::reset_slot(int env) {
 
 const Batch& EnvPool::reset() {
   require_sync("reset");
-  arena_.get().execute([&] {
-    tbb::parallel_for(tbb::blocked_range<int>(0, n_env()), [&](const tbb::blocked_range<int>& r) {
-      for (int i = r.begin(); i != r.end(); ++i) {
-        reset_slot(i);
-        task_->observe(slots_[i], batch_.obs.data() + static_cast<size_t>(i) * batch_.obs_dim);
-        batch_.reward[i] = 0.f;
-        batch_.terminated[i] = batch_.truncated[i] = batch_.unstable[i] = 0;
-        batch_.episode_id[i] = slots_[i].episode_id;
-      }
-    });
+  for_each_slot([&](int i) {
+    reset_slot(i);
+    task_->observe(slots_[i], batch_.obs.data() + static_cast<size_t>(i) * batch_.obs_dim);
+    batch_.reward[i] = 0.f;
+    batch_.terminated[i] = batch_.truncated[i] = batch_.unstable[i] = 0;
+    batch_.episode_id[i] = slots_[i].episode_id;
   });
   return batch_;
 }

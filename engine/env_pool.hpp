@@ -76,8 +76,9 @@ class EnvPool {
   // step the envs env_ids (k of them, each ready: returned by a recv() and not sent since) with
   // actions (k x act_dim, row-major); returns without waiting
   void send(std::span<const float> actions, std::span<const std::int32_t> env_ids);
-  // wait until batch_size envs are ready and return them (batch_size rows; Batch::env_id). One
-  // thread calls send() and recv() (a single consumer: recv's wake-up is for one waiter)
+  // step pending envs on this thread until batch_size envs are ready (waiting only while every
+  // pending env is being stepped by a worker) and return them (batch_size rows; Batch::env_id).
+  // One thread calls send() and recv() (a single consumer: recv's wake-up is for one waiter)
   const Batch& recv();
   // seconds from send() to the end of the step, per row of the last recv() (0 for rows that
   // came from async_reset)
