@@ -127,7 +127,10 @@ void Trainer::step() {
     visits_.add(obs_, n_env, ti.obs_dim);
     replay_.add(obs_, actions_, *b, act_source_);
     std::copy(b->obs.begin(), b->obs.end(), obs_.begin());
-    for (int i = 0; i < n_env; ++i) finished_episode(*b, i, env_steps_ + n_env);
+    for (int i = 0; i < n_env; ++i) {
+      if (b->reward[static_cast<size_t>(i)] > 0) visits_.rewarded(env_steps_ + n_env);
+      finished_episode(*b, i, env_steps_ + n_env);
+    }
   }
   env_steps_ += n_env;
   finish_iteration(n_env);
@@ -199,7 +202,10 @@ int Trainer::absorb(const Batch& b) {
     const auto row = b.obs_row(r);
     std::copy(row.begin(), row.end(), obs_.begin() + static_cast<std::ptrdiff_t>(e) * ti.obs_dim);
     held_.push_back(static_cast<std::int32_t>(e));
-    if (r < n) finished_episode(b, r, env_steps_ + n);
+    if (r < n) {
+      if (b.reward[static_cast<size_t>(r)] > 0) visits_.rewarded(env_steps_ + n);
+      finished_episode(b, r, env_steps_ + n);
+    }
   }
   env_steps_ += n;
   return n;

@@ -13,9 +13,22 @@ VisitationConfig resolve_visitation(const VisitationRequest& r, const TaskInfo& 
   VisitationConfig c;
   c.bins = r.bins;
   c.termination_is_goal = task.termination_is_goal;
+  c.positive_reward_is_goal = task.positive_reward_is_goal;
   if (r.mode == "off") return c;
   const TaskInfo::VisitPlane& p = task.visit_plane;
   const bool own_plane = r.x >= 0 || r.y >= 0;
+  if (!own_plane && p.derive) {  // the task's computed plane (with its ranges, or the request's)
+    c.x = c.y = -1;
+    c.derive = p.derive;
+    c.x_name = p.x_name;
+    c.y_name = p.y_name;
+    if (!r.range.empty() && r.range.size() != 4) throw Error("visitation.range needs four numbers x_lo, x_hi, y_lo, y_hi");
+    const bool own_range = !r.range.empty();
+    c.x_lo = own_range ? r.range[0] : p.x_lo, c.x_hi = own_range ? r.range[1] : p.x_hi;
+    c.y_lo = own_range ? r.range[2] : p.y_lo, c.y_hi = own_range ? r.range[3] : p.y_hi;
+    c.enabled = true;
+    return c;
+  }
   c.x = r.x >= 0 ? r.x : p.x;
   c.y = r.y >= 0 ? r.y : p.y;
   if (c.x < 0 || c.y < 0) {
@@ -52,7 +65,15 @@ void Visitation::add(std::span<const float> obs, int n, int obs_dim) {
   if (!c_.enabled) return;
   const double sx = c_.bins / (c_.x_hi - c_.x_lo), sy = c_.bins / (c_.y_hi - c_.y_lo);
   for (int i = 0; i < n; ++i) {
-    const double x = obs[static_cast<size_t>(i) * obs_dim + c_.x], y = obs[static_cast<size_t>(i) * obs_dim + c_.y];
+    const float* row = obs.data() + static_cast<size_t>(i) * obs_dim;
+    double xy[2];
+    if (c_.derive) {
+      c_.derive(row, xy);
+    } else {
+      xy[0] = row[c_.x];
+      xy[1] = row[c_.y];
+    }
+    const double x = xy[0], y = xy[1];
     if (x > s_.max_x) s_.max_x = x;
     // a value on the upper bound belongs to the last cell
     const double fx = (x - c_.x_lo) * sx, fy = (y - c_.y_lo) * sy;
@@ -67,6 +88,10 @@ void Visitation::add(std::span<const float> obs, int n, int obs_dim) {
 
 void Visitation::terminated(std::int64_t step) {
   if (c_.enabled && c_.termination_is_goal && s_.first_goal_step < 0) s_.first_goal_step = step;
+}
+
+void Visitation::rewarded(std::int64_t step) {
+  if (c_.enabled && c_.positive_reward_is_goal && s_.first_goal_step < 0) s_.first_goal_step = step;
 }
 
 double Visitation::coverage() const {

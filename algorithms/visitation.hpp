@@ -1,12 +1,14 @@
 #pragma once
-// State visitation of the behaviour policy: a 2-D histogram of two observation dimensions of every
+// State visitation of the behaviour policy: a 2-D histogram of two observation dimensions (or of
+// the task's plane computed from the observation: TaskInfo::VisitPlane::derive) of every
 // behaviour state added to the replay buffer (the paper's missing figure; docs/method.md §5), with the
 // summary numbers logged under explore/:
 //   coverage         fraction of the bins x bins cells visited at least once
 //   entropy          -sum p log p of the normalised histogram (nats; log(bins^2) when uniform)
 //   max_position     the largest x seen (MountainCar's position)
 //   first_goal_step  the env step of the first training episode that reached the goal, for
-//                    tasks whose termination is the goal (NaN before it, and for other tasks)
+//                    tasks whose termination is the goal, and of the first training step with a
+//                    positive reward for the sparse-reward tasks (NaN before it, and for other tasks)
 // Cells: x and y each cut into `bins` equal intervals of [lo, hi]; a state outside the ranges is
 // counted in `outside` only. counts[ix * bins + iy], so counts read as a (bins_x, bins_y) array.
 #include <cstdint>
@@ -20,10 +22,14 @@ namespace curio {
 
 struct VisitationConfig {
   bool enabled = false;
-  int x = 0, y = 1;  // observation indices
+  int x = 0, y = 1;  // observation indices (-1 with derive)
   double x_lo = 0, x_hi = 1, y_lo = 0, y_hi = 1;
+  void (*derive)(const float* obs, double* xy) = nullptr;  // the task's computed plane, or null
+  const char* x_name = "";  // the computed plane's axis names
+  const char* y_name = "";
   int bins = 50;
   bool termination_is_goal = false;
+  bool positive_reward_is_goal = false;
 };
 
 // what a run asks for (the visitation.* keys), resolved against the task by resolve_visitation
@@ -56,6 +62,8 @@ class Visitation {
   void add(std::span<const float> obs, int n, int obs_dim);
   // a training env terminated at env step `step` (the first such step is the first goal)
   void terminated(std::int64_t step);
+  // a training env was given a positive reward at env step `step` (the first goal on sparse tasks)
+  void rewarded(std::int64_t step);
 
   double coverage() const;
   double entropy() const;

@@ -40,6 +40,10 @@ int MjTask::site_id(const char* name) const {
   return id;
 }
 
+void MjTask::initialize_episode(mjData* d, Rng& rng) const {
+  if (reset_noise_scale() != 0.0) reset_model(d, rng);
+}
+
 void MjTask::init_slot(Slot& slot) const { slot.data = model_->make_data(); }
 
 void MjTask::reset(Slot& slot) const {
@@ -47,7 +51,7 @@ void MjTask::reset(Slot& slot) const {
   mjData* d = slot.data.get();
   // qpos = qpos0, qvel = 0, warnings cleared (equivalent to mj_resetData for the future)
   mj_reset_state(m, d);
-  if (reset_noise_scale() != 0.0) reset_model(d, slot.rng);
+  initialize_episode(d, slot.rng);
   mj_forward(m, d);
   record_carry(d, slot.carry);
   for (int i = 0; i < mjNWARNING; ++i) slot.warnings_seen[i] = d->warning[i].number;
@@ -58,11 +62,35 @@ StepOutcome MjTask::step(Slot& slot, const float* raw) const {
   mjData* d = slot.data.get();
   // the simulation sees the clamped action; MuJoCo would clamp too (every motor is ctrllimited)
   for (int i = 0; i < m->nu; ++i) d->ctrl[i] = slot.act_clamped[i];
-  for (int k = 0; k < info_.frame_skip; ++k) mj_step(m, d);
-  // contact forces (cfrc_ext) and cacc/cfrc_int are filled only by this call
-  if (rne_post_constraint_) mj_rnePostConstraint(m, d);
   const std::array<double, kCarryDim> before = slot.carry;
-  StepOutcome out = reward(d, before, raw);
+  const int group = info_.frame_skip / action_repeat_;
+  StepOutcome out;
+  // frames refreshed at the new qpos (refresh_kinematics_): mj_step leaves xpos, xmat, site_xpos
+  // and geom_xpos at the state its last stage started from. For Euler, as dm_control does, the
+  // step is split so that the refresh is the next step's own first half: mj_step2 finishes the
+  // step whose mj_step1 ran last (a reset's or load's mj_forward counts as one), and mj_step1 at
+  // the end computes the position and velocity stages at the new state (no stage reads ctrl), so
+  // the trajectory is a plain mj_step loop's and nothing is computed twice. RK4's mj_step has no
+  // such split: its frames are refreshed with mj_kinematics.
+  const bool split = refresh_kinematics_ && m->opt.integrator == mjINT_EULER;
+  for (int r = 0; r < action_repeat_; ++r) {
+    if (split) {
+      mj_step2(m, d);
+      for (int k = 1; k < group; ++k) mj_step(m, d);
+      mj_step1(m, d);
+    } else {
+      for (int k = 0; k < group; ++k) mj_step(m, d);
+      if (refresh_kinematics_) mj_kinematics(m, d);
+    }
+    // contact forces (cfrc_ext) and cacc/cfrc_int are filled only by this call
+    if (rne_post_constraint_) mj_rnePostConstraint(m, d);
+    const StepOutcome o = reward(d, before, raw);
+    out.reward += o.reward;
+    if (o.terminated) {
+      out.terminated = true;
+      break;
+    }
+  }
   record_carry(d, slot.carry);
   return out;
 }

@@ -28,12 +28,20 @@ struct TaskInfo {
   double dt = 0;                 // seconds per env step
   int frame_skip = 1;            // physics steps per env step (1 for native tasks)
   // the plane of the state-visitation histogram by default: two observation indices and their
-  // ranges (x < 0: none; training's visitation.* keys choose one for any task)
+  // ranges, or a point computed from the observation (`derive`, with x = y = -1: an angle unwrapped
+  // from its cos / sin entries, a fingertip from joint angles); neither: none (training's
+  // visitation.* keys choose one for any task)
   struct VisitPlane {
     int x = -1, y = -1;
     double x_lo = 0, x_hi = 0, y_lo = 0, y_hi = 0;
+    void (*derive)(const float* obs, double* xy) = nullptr;  // obs (obs_dim) -> xy (2)
+    const char* x_name = "";  // axis names of the plane (documentation and plots)
+    const char* y_name = "";
   } visit_plane;
   bool termination_is_goal = false;  // terminating means reaching the goal (MountainCar)
+  // the reward is positive only in the goal region (the DeepMind Control sparse tasks): the first
+  // training step with a positive reward is the first goal
+  bool positive_reward_is_goal = false;
 };
 
 // small per-slot task state carried between steps and saved in the state record:
@@ -82,9 +90,11 @@ class Task {
   ParamSet params_;
 };
 
-// Base of every MuJoCo task: implements reset (mj_resetData → noise hook → mj_forward) and step
+// Base of every MuJoCo task: implements reset (mj_resetData → episode hook → mj_forward) and step
 // (ctrl ← clamped action → mj_step × frame_skip → mj_rnePostConstraint once if needed → reward hook).
-// Derived classes supply the hooks only.
+// Derived classes supply the hooks only. With an action repeat of k (DeepMind Control tasks), the
+// frame_skip physics steps are cut into k equal groups, each followed by a refresh of the
+// kinematics (refresh_kinematics_) and the reward hook; the step's reward is the sum of the k.
 class MjTask : public Task {
  public:
   const mjModel* model() const override { return model_->get(); }
@@ -97,10 +107,13 @@ class MjTask : public Task {
   // loads the model, fills info_ (dims from the model and `obs_dim`, bounds from actuator_ctrlrange)
   MjTask(std::string id, std::string_view xml, int obs_dim, int frame_skip, int max_episode_steps,
          bool rne_post_constraint);
+  // draw the episode's start (called after mj_resetData, so qpos / qvel hold qpos0 and 0); by
+  // default reset_model when the `reset_noise_scale` parameter is not 0
+  virtual void initialize_episode(mjData* d, Rng& rng) const;
   // add reset noise to d->qpos / d->qvel (called after mj_resetData, so they hold qpos0 and 0);
   // not called when the `reset_noise_scale` parameter is 0: then the episode starts exactly at
   // the model's qpos0 / qvel0, the deterministic centre of the initial-state distribution
-  virtual void reset_model(mjData* d, Rng& rng) const = 0;
+  virtual void reset_model(mjData* d, Rng& rng) const {}
   // record the quantities the next step's reward reads "before" the step (called after reset's
   // mj_forward and after every step, before `observe`)
   virtual void record_carry(const mjData* d, std::array<double, kCarryDim>& carry) const {}
@@ -115,6 +128,8 @@ class MjTask : public Task {
 
   std::shared_ptr<const SharedModel> model_;
   bool rne_post_constraint_ = false;
+  int action_repeat_ = 1;            // reward groups per step (divides frame_skip)
+  bool refresh_kinematics_ = false;  // frames at the new qpos after each group (task.cpp: how)
 };
 
 // sum of squares of the raw action (control costs)

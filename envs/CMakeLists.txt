@@ -13,9 +13,16 @@ set(CURIO_TASK_SOURCES
   reacher.cpp
   swimmer.cpp
   pusher.cpp
+  dmc.cpp
+  dmc_pendulum.cpp
+  dmc_cartpole.cpp
+  dmc_acrobot.cpp
+  dmc_ball_in_cup.cpp
+  dmc_reacher.cpp
 )
 # MJCF models compiled into the binary (assets/<name>.xml -> curio::assets::<name>_xml())
-set(CURIO_ASSETS half_cheetah hopper walker2d ant humanoid inverted_pendulum inverted_double_pendulum reacher swimmer pusher)
+set(CURIO_ASSETS half_cheetah hopper walker2d ant humanoid inverted_pendulum inverted_double_pendulum reacher swimmer pusher
+  dmc_pendulum dmc_cartpole dmc_acrobot dmc_ball_in_cup dmc_reacher)
 
 set(asset_sources)
 foreach(asset IN LISTS CURIO_ASSETS)

@@ -13,4 +13,10 @@ std::string_view inverted_double_pendulum_xml();
 std::string_view reacher_xml();
 std::string_view swimmer_xml();
 std::string_view pusher_xml();
+// the DeepMind Control Suite domains
+std::string_view dmc_pendulum_xml();
+std::string_view dmc_cartpole_xml();
+std::string_view dmc_acrobot_xml();
+std::string_view dmc_ball_in_cup_xml();
+std::string_view dmc_reacher_xml();
 }  // namespace curio::assets

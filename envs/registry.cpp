@@ -76,6 +76,15 @@ const std::vector<TaskEntry>& task_registry() {
         {"Pusher-v5", pusher_v5_params, make_pusher_v5, 0.0},
         {"MountainCarContinuous-v0", mountain_car_params, make_mountain_car, 90.0},
         {"Pendulum-v1", pendulum_params, make_pendulum},
+        // the DeepMind Control Suite tasks, EnvPool's ids (no registered thresholds)
+        {"PendulumSwingup-v1", dmc_pendulum_swingup_params, make_dmc_pendulum_swingup},
+        {"CartpoleSwingup-v1", dmc_cartpole_swingup_params, make_dmc_cartpole_swingup},
+        {"CartpoleSwingupSparse-v1", dmc_cartpole_swingup_sparse_params, make_dmc_cartpole_swingup_sparse},
+        {"AcrobotSwingup-v1", dmc_acrobot_swingup_params, make_dmc_acrobot_swingup},
+        {"AcrobotSwingupSparse-v1", dmc_acrobot_swingup_sparse_params, make_dmc_acrobot_swingup_sparse},
+        {"BallInCupCatch-v1", dmc_ball_in_cup_catch_params, make_dmc_ball_in_cup_catch},
+        {"ReacherEasy-v1", dmc_reacher_easy_params, make_dmc_reacher_easy},
+        {"ReacherHard-v1", dmc_reacher_hard_params, make_dmc_reacher_hard},
     };
   }();
   return entries;

@@ -23,7 +23,7 @@ struct ReferenceReturn {
 };
 
 struct TaskEntry {
-  std::string_view id;                                   // Gymnasium's spelling
+  std::string_view id;                                   // Gymnasium's spelling (EnvPool's for DMC)
   ParamSet (*defaults)();                                // the task's documented parameters
   std::shared_ptr<const Task> (*make)(const ParamSet&);  // build with resolved parameters
   // Gymnasium's registered reward_threshold (an episode return that counts as solved); NaN: none
@@ -91,5 +91,22 @@ ParamSet swimmer_v5_params();
 std::shared_ptr<const Task> make_swimmer_v5(const ParamSet&);
 ParamSet pusher_v5_params();
 std::shared_ptr<const Task> make_pusher_v5(const ParamSet&);
+// the DeepMind Control Suite tasks, one file per domain (envs/dmc_<domain>.cpp; docs/tasks.md §14)
+ParamSet dmc_pendulum_swingup_params();
+std::shared_ptr<const Task> make_dmc_pendulum_swingup(const ParamSet&);
+ParamSet dmc_cartpole_swingup_params();
+std::shared_ptr<const Task> make_dmc_cartpole_swingup(const ParamSet&);
+ParamSet dmc_cartpole_swingup_sparse_params();
+std::shared_ptr<const Task> make_dmc_cartpole_swingup_sparse(const ParamSet&);
+ParamSet dmc_acrobot_swingup_params();
+std::shared_ptr<const Task> make_dmc_acrobot_swingup(const ParamSet&);
+ParamSet dmc_acrobot_swingup_sparse_params();
+std::shared_ptr<const Task> make_dmc_acrobot_swingup_sparse(const ParamSet&);
+ParamSet dmc_ball_in_cup_catch_params();
+std::shared_ptr<const Task> make_dmc_ball_in_cup_catch(const ParamSet&);
+ParamSet dmc_reacher_easy_params();
+std::shared_ptr<const Task> make_dmc_reacher_easy(const ParamSet&);
+ParamSet dmc_reacher_hard_params();
+std::shared_ptr<const Task> make_dmc_reacher_hard(const ParamSet&);
 
 }  // namespace curio

@@ -2,6 +2,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -45,7 +47,36 @@ struct RolloutOptions {
   std::uint64_t seed = 0;
   double reset_noise = -1;  // < 0: the task's default
   std::vector<std::string> params;
+  std::vector<double> qpos, qvel;  // empty: the reset's
 };
+
+// replace the env's qpos / qvel after its reset (then mj_forward, as dm_control's and EnvPool's
+// alignment tests do: EnvPool::load_slot)
+void set_start_state(EnvPool& pool, const RolloutOptions& o) {
+  if (o.qpos.empty() && o.qvel.empty()) return;
+  const TaskInfo& ti = pool.info();
+  const mjModel* m = pool.task().model();
+  if (!m) throw Error("--qpos / --qvel: " + ti.id + " is not a MuJoCo task (it has no qpos or qvel)");
+  const auto check = [&](const std::vector<double>& v, const char* what, int n) {
+    if (v.empty()) return;
+    if (static_cast<int>(v.size()) != n)
+      throw Error(std::string(what) + " has " + std::to_string(v.size()) + " values; " + ti.id + " has " +
+                  std::string(what + 2) + " of size " + std::to_string(n));
+    for (size_t i = 0; i < v.size(); ++i)
+      if (!std::isfinite(v[i]))
+        throw Error(std::string(what) + ": value " + std::to_string(i) + " is not finite (" + std::to_string(v[i]) + ")");
+  };
+  check(o.qpos, "--qpos", m->nq);
+  check(o.qvel, "--qvel", m->nv);
+  SlotRecord r = pool.save_slot(0);
+  size_t offset = 0;
+  for (const auto& [field, size] : mj_state_layout(m)) {
+    const std::vector<double>* v = field == "qpos" ? &o.qpos : field == "qvel" ? &o.qvel : nullptr;
+    if (v && !v->empty()) std::copy(v->begin(), v->end(), r.mj_state.begin() + static_cast<std::ptrdiff_t>(offset));
+    offset += static_cast<size_t>(size);
+  }
+  pool.load_slot(0, r);
+}
 
 void run_rollout(const RolloutOptions& o) {
   std::vector<std::string> overrides = o.params;
@@ -55,6 +86,7 @@ void run_rollout(const RolloutOptions& o) {
   const std::vector<float> actions = read_numeric_csv(o.actions, ti.act_dim, "actions");
   EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = o.seed});
   pool.reset();
+  set_start_state(pool, o);
   // header
   std::string out = "step,reward,terminated,truncated";
   for (int j = 0; j < ti.obs_dim; ++j) out += ",obs" + std::to_string(j);
@@ -98,6 +130,10 @@ void add_io_commands(CLI::App& app) {
                       "reset_noise_scale; 0 starts from the deterministic centre of the initial-state distribution")
       ->check(CLI::Range(0.0, 1e6));
   rollout->add_option("--param", ro->params, "task parameter override name=value (repeatable; see `curio envs --params`)");
+  rollout->add_option("--qpos", ro->qpos, "start from this qpos (nq comma-separated numbers) instead of the reset's")
+      ->delimiter(',');
+  rollout->add_option("--qvel", ro->qvel, "start from this qvel (nv comma-separated numbers) instead of the reset's")
+      ->delimiter(',');
   rollout->callback([ro] { run_rollout(*ro); });
 }
 

@@ -41,6 +41,8 @@ void write_grid(h5::File& file, const CurveGrid& grid) {
   g.write_real_attr("x_hi", grid.x_hi);
   g.write_real_attr("y_lo", grid.y_lo);
   g.write_real_attr("y_hi", grid.y_hi);
+  if (!grid.x_label.empty()) g.write_string_attr("x_label", grid.x_label);
+  if (!grid.y_label.empty()) g.write_string_attr("y_label", grid.y_label);
 }
 
 // the visitation grid's attributes and a check of its dataset's shape (none without one)
@@ -56,6 +58,8 @@ std::optional<CurveGrid> read_grid(const h5::File& file, const std::string& path
   grid.x_hi = g.read_real_attr("x_hi");
   grid.y_lo = g.read_real_attr("y_lo");
   grid.y_hi = g.read_real_attr("y_hi");
+  if (g.has_attr("x_label")) grid.x_label = g.read_string_attr("x_label");
+  if (g.has_attr("y_label")) grid.y_label = g.read_string_attr("y_label");
   if (grid.bins_x < 1 || grid.bins_y < 1) throw Error("file " + path + ": /visitation has bins < 1");
   file.open_dataset("visitation/counts").check(h5::Dtype::kInt64, {h5::kAnyDim, grid.cells()});
   return grid;

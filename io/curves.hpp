@@ -41,8 +41,9 @@ using CurveRow = std::map<std::string, double, std::less<>>;
 // the optional visitation histogram of a curves file: its shape and the plane it covers
 struct CurveGrid {
   int bins_x = 0, bins_y = 0;
-  int x_index = 0, y_index = 0;
+  int x_index = 0, y_index = 0;  // observation indices; -1: the task's plane computed from the observation
   double x_lo = 0, x_hi = 0, y_lo = 0, y_hi = 0;
+  std::string x_label{}, y_label{};  // the axes' names (attributes x_label / y_label; empty: none)
   std::size_t cells() const { return static_cast<std::size_t>(bins_x) * static_cast<std::size_t>(bins_y); }
 };
 

@@ -107,9 +107,11 @@ struct RunDriver {
     stamp.mujoco_version = std::to_string(mj_version());
     stamp.config = config_text;
     std::optional<CurveGrid> grid;
-    if (visitation.enabled)
+    if (visitation.enabled) {
       grid = CurveGrid{visitation.bins, visitation.bins, visitation.x,    visitation.y,
                        visitation.x_lo, visitation.x_hi, visitation.y_lo, visitation.y_hi};
+      if (visitation.derive) grid->x_label = visitation.x_name, grid->y_label = visitation.y_name;
+    }
     curves.emplace(CurveWriter::create(file("curves.h5"), names, stamp, {}, grid));
   }
 

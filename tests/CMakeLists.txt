@@ -35,6 +35,7 @@ curio_add_test(envs_mujoco_test SOURCES envs/half_cheetah_test.cpp envs/registry
 curio_add_test(envs_planar_test SOURCES envs/hopper_test.cpp envs/walker2d_test.cpp envs/swimmer_test.cpp LABELS unit LIBS curio::envs)
 curio_add_test(envs_ant_humanoid_test SOURCES envs/ant_test.cpp envs/humanoid_test.cpp LABELS unit LIBS curio::envs)
 curio_add_test(envs_small_test SOURCES envs/inverted_pendulum_test.cpp envs/inverted_double_pendulum_test.cpp envs/reacher_test.cpp envs/pusher_test.cpp LABELS unit LIBS curio::envs)
+curio_add_test(envs_dmc_test SOURCES envs/dmc_test.cpp LABELS "unit;threads" LIBS curio::envs)
 if(NOT CURIO_SANITIZE AND NOT CURIO_TSAN)
   curio_add_test(envs_v5_alloc_test SOURCES envs/v5_alloc_test.cpp LABELS alloc LIBS curio::envs)
 endif()

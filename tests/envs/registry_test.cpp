@@ -8,6 +8,7 @@
 #include "engine/env_pool.hpp"
 #include "engine/error.hpp"
 #include "envs/registry.hpp"
+#include "envs/task_checks.hpp"
 
 using namespace curio;
 
@@ -59,25 +60,7 @@ TEST_CASE("the v5 tasks: registered after v4's with v4's time limits and thresho
     CHECK(e5.defaults().has("frame_skip"));
     CHECK_FALSE(e4.defaults().has("frame_skip"));
     // the same batches with 1 and 2 threads
-    auto task = make_task(v5, {"max_episode_steps=9"});
-    const TaskInfo& ti = task->info();
-    EnvPool p1(task, {.n_env = 4, .n_threads = 1, .seed = 2}), p2(task, {.n_env = 4, .n_threads = 2, .seed = 2});
-    p1.reset();
-    p2.reset();
-    Rng rng(3, StreamPurpose::kEnvSample, 0);
-    std::vector<float> a(static_cast<size_t>(4) * ti.act_dim);
-    for (int t = 0; t < 20; ++t) {
-      for (size_t k = 0; k < a.size(); ++k) {
-        const size_t j = k % static_cast<size_t>(ti.act_dim);
-        a[k] = static_cast<float>(rng.uniform(ti.act_low[j], ti.act_high[j]));
-      }
-      const Batch& b1 = p1.step(a);
-      const Batch& b2 = p2.step(a);
-      CHECK(b1.obs == b2.obs);
-      CHECK(b1.reward == b2.reward);
-      CHECK(b1.terminated == b2.terminated);
-      CHECK(b1.final_obs == b2.final_obs);
-    }
+    test::check_threads_independent(v5, {"max_episode_steps=9"}, 4, 20);
   }
   CHECK(find_task("Reacher-v5").reward_threshold == -3.75);
   CHECK(std::isnan(find_task("Walker2d-v5").reward_threshold));

@@ -66,6 +66,30 @@ inline void check_state_completeness(const std::string& id, const std::vector<st
   CHECK(pool.save_slot(0) == end1);
 }
 
+// the same seed and actions give the same batches (observations, rewards, flags, final
+// observations) on 1 and 2 threads
+inline void check_threads_independent(const std::string& id, const std::vector<std::string>& overrides, int n_env,
+                                      int n_steps) {
+  CAPTURE(id);
+  auto task = make_task(id, overrides);
+  const TaskInfo& ti = task->info();
+  EnvPool p1(task, {.n_env = n_env, .n_threads = 1, .seed = 2}), p2(task, {.n_env = n_env, .n_threads = 2, .seed = 2});
+  p1.reset();
+  p2.reset();
+  const auto acts = random_actions(ti, n_env * n_steps, 3);
+  const size_t width = static_cast<size_t>(n_env) * ti.act_dim;
+  for (int t = 0; t < n_steps; ++t) {
+    const std::span<const float> a{acts.data() + static_cast<size_t>(t) * width, width};
+    const Batch& b1 = p1.step(a);
+    const Batch& b2 = p2.step(a);
+    CHECK(b1.obs == b2.obs);
+    CHECK(b1.reward == b2.reward);
+    CHECK(b1.terminated == b2.terminated);
+    CHECK(b1.truncated == b2.truncated);
+    CHECK(b1.final_obs == b2.final_obs);
+  }
+}
+
 // with a never-terminating policy region, an episode runs exactly to the time limit
 inline void check_time_limit(const std::string& id, int limit, const std::vector<std::string>& overrides = {}) {
   CAPTURE(id);

@@ -15,7 +15,7 @@ using curio::test::g_counting;
 
 using namespace curio;
 
-TEST_CASE("EnvPool::step allocates nothing for the v5 tasks") {
+TEST_CASE("EnvPool::step allocates nothing for the v5 and the DeepMind Control tasks") {
   // the counter itself works
   g_allocations = 0;
   g_counting = true;
@@ -25,7 +25,7 @@ TEST_CASE("EnvPool::step allocates nothing for the v5 tasks") {
   REQUIRE(g_allocations.load() >= 1);
   for (const auto& e : task_registry()) {
     const std::string id(e.id);
-    if (!id.ends_with("-v5")) continue;
+    if (!id.ends_with("-v5") && !id.ends_with("-v1")) continue;  // the v5 and the DeepMind Control tasks
     CAPTURE(id);
     auto task = make_task(id, {"max_episode_steps=7"});  // resets happen inside the counted window
     const TaskInfo& ti = task->info();

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -62,6 +63,92 @@ TEST_CASE("curio rollout writes one CSV row per step and stops at the end of the
   const auto ls2 = lines(r2.out);
   REQUIRE(ls2.size() == 51);  // header + 50 steps, the last one truncated
   CHECK(ls2.back().find(",0,1,") != std::string::npos);
+}
+
+// the numbers of one CSV row from column `from` on
+std::vector<double> cells(const std::string& line, size_t from) {
+  std::vector<double> v;
+  std::istringstream in(line);
+  size_t k = 0;
+  for (std::string c; std::getline(in, c, ','); ++k)
+    if (k >= from) v.push_back(std::stod(c));
+  return v;
+}
+
+std::string joined(const std::vector<double>& v, size_t from, size_t n) {
+  std::string s;
+  char cell[40];
+  for (size_t i = from; i < from + n; ++i) {
+    std::snprintf(cell, sizeof(cell), "%s%.9g", i > from ? "," : "", v[i]);
+    s += cell;
+  }
+  return s;
+}
+
+TEST_CASE("curio rollout --qpos/--qvel: a state read from one rollout's observation continues it") {
+  // tasks whose observation holds the whole qpos and qvel (HalfCheetah with rootx kept)
+  struct Case {
+    const char* env;
+    std::string extra;
+    size_t nq, nv;
+  };
+  const Case cases[] = {{"BallInCupCatch-v1", "", 4, 4},
+                        {"HalfCheetah-v4", " --param exclude_current_positions_from_observation=0", 9, 9}};
+  for (const Case& c : cases) {
+    CAPTURE(c.env);
+    const size_t act_dim = std::string(c.env) == "HalfCheetah-v4" ? 6 : 2;
+    std::string acts_text;
+    for (int t = 0; t < 20; ++t) {
+      for (size_t j = 0; j < act_dim; ++j)
+        acts_text += (j ? "," : "") + std::to_string(0.8 * std::sin(0.7 * t + 1.3 * static_cast<double>(j)));
+      acts_text += "\n";
+    }
+    std::string tail_text;
+    {
+      std::istringstream in(acts_text);
+      int t = 0;
+      for (std::string l; std::getline(in, l); ++t)
+        if (t >= 10) tail_text += l + "\n";
+    }
+    const std::string all = temp_file("rt_all.csv", acts_text), tail = temp_file("rt_tail.csv", tail_text);
+    const Result a = run("rollout --env " + std::string(c.env) + " --actions " + all + " --seed 4" + c.extra);
+    REQUIRE(a.code == 0);
+    const auto la = lines(a.out);
+    REQUIRE(la.size() == 21);
+    const auto state = cells(la[10], 4);  // the observation after step 9: qpos then qvel
+    const Result b = run("rollout --env " + std::string(c.env) + " --actions " + tail + " --seed 99 --qpos " +
+                         joined(state, 0, c.nq) + " --qvel " + joined(state, c.nq, c.nv) + c.extra);
+    REQUIRE(b.code == 0);
+    const auto lb = lines(b.out);
+    REQUIRE(lb.size() == 11);
+    // the printed state is rounded to float; 10 steps later it still agrees closely
+    for (int t = 0; t < 10; ++t) {
+      CAPTURE(t);
+      const auto ra = cells(la[static_cast<size_t>(11 + t)], 4), rb = cells(lb[static_cast<size_t>(1 + t)], 4);
+      REQUIRE(ra.size() == rb.size());
+      for (size_t i = 0; i < ra.size(); ++i) CHECK(rb[i] == doctest::Approx(ra[i]).epsilon(1e-3).scale(1e-3));
+    }
+  }
+  // wrong lengths, non-finite values and tasks without MuJoCo state are named errors
+  const std::string z = temp_file("rt_zero.csv", "0\n0\n");
+  Result r = run("rollout --env PendulumSwingup-v1 --actions " + z + " --qpos 0.1,0.2");
+  CHECK(r.code == 2);
+  CHECK(r.out.find("--qpos has 2 values; PendulumSwingup-v1 has qpos of size 1") != std::string::npos);
+  r = run("rollout --env PendulumSwingup-v1 --actions " + z + " --qvel nan");
+  CHECK(r.code == 2);
+  CHECK(r.out.find("--qvel: value 0 is not finite") != std::string::npos);
+  r = run("rollout --env Pendulum-v1 --actions " + z + " --qpos 0.1");
+  CHECK(r.code == 2);
+  CHECK(r.out.find("Pendulum-v1 is not a MuJoCo task") != std::string::npos);
+  // the pendulum released from 0.3 rad at rest falls away from upright: reward 0, angle grows
+  r = run("rollout --env PendulumSwingup-v1 --actions " + z + " --qpos 0.3 --qvel 0");
+  REQUIRE(r.code == 0);
+  const auto lp = lines(r.out);
+  REQUIRE(lp.size() == 3);
+  const auto o = cells(lp[1], 4);
+  CHECK(std::atan2(o[1], o[0]) > 0.3);
+  CHECK(o[2] > 0.0);
+  CHECK(cells(lp[1], 1)[0] == 0.0);
 }
 
 TEST_CASE("bad input gets a message naming what was wrong and a non-zero exit") {
