@@ -66,21 +66,25 @@ StepOutcome MjTask::step(Slot& slot, const float* raw) const {
   const int group = info_.frame_skip / action_repeat_;
   StepOutcome out;
   // frames refreshed at the new qpos (refresh_kinematics_): mj_step leaves xpos, xmat, site_xpos
-  // and geom_xpos at the state its last stage started from. For Euler, as dm_control does, the
-  // step is split so that the refresh is the next step's own first half: mj_step2 finishes the
-  // step whose mj_step1 ran last (a reset's or load's mj_forward counts as one), and mj_step1 at
-  // the end computes the position and velocity stages at the new state (no stage reads ctrl), so
-  // the trajectory is a plain mj_step loop's and nothing is computed twice. RK4's mj_step has no
-  // such split: its frames are refreshed with mj_kinematics.
-  const bool split = refresh_kinematics_ && m->opt.integrator == mjINT_EULER;
+  // and geom_xpos at the state its last stage started from. As dm_control does, the step is split
+  // so that the refresh is the next step's own first half: mj_step1 at the end computes the
+  // position and velocity stages at the new state (no stage of them reads ctrl), and the next
+  // step finishes from there (mj_step2 for Euler; for RK4 the acceleration stages and the
+  // integrator, mj_step's own sequence); a reset's or load's mj_forward counts as an mj_step1. So
+  // the trajectory is a plain mj_step loop's and nothing is computed twice.
   for (int r = 0; r < action_repeat_; ++r) {
-    if (split) {
-      mj_step2(m, d);
+    if (refresh_kinematics_) {
+      if (m->opt.integrator == mjINT_RK4) {
+        mj_forwardSkip(m, d, mjSTAGE_VEL, 0);
+        mj_checkAcc(m, d);
+        mj_RungeKutta(m, d, 4);
+      } else {
+        mj_step2(m, d);
+      }
       for (int k = 1; k < group; ++k) mj_step(m, d);
       mj_step1(m, d);
     } else {
       for (int k = 0; k < group; ++k) mj_step(m, d);
-      if (refresh_kinematics_) mj_kinematics(m, d);
     }
     // contact forces (cfrc_ext) and cacc/cfrc_int are filled only by this call
     if (rne_post_constraint_) mj_rnePostConstraint(m, d);
