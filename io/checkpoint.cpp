@@ -648,7 +648,17 @@ std::string CheckpointDir::publish(Trainer& t, const std::string& config_text, c
   const std::string path = (fs::path(dir_) / name).string();
   try {
     fs::create_directories(dir_);
-    if (!fs::exists(path)) write_checkpoint(path, t, config_text, rows);
+    // a checkpoint of this step may exist already (a resume that retrained to it): kept when its
+    // seal verifies, replaced (atomically, by rename) when it is damaged
+    bool intact = false;
+    if (fs::exists(path)) {
+      try {
+        verify_seal(path);
+        intact = true;
+      } catch (const Error&) {
+      }
+    }
+    if (!intact) write_checkpoint(path, t, config_text, rows);
   } catch (const std::exception& e) {
     const std::string problem = storage_problem(e.what());
     if (problem.empty()) throw;

@@ -2,6 +2,7 @@
 #include "io/study.hpp"
 
 #include <toml++/toml.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -104,6 +105,29 @@ bool valid_name(const std::string& s) {
 
 }  // namespace
 
+// every variant's configuration on every task, resolved as its runs will start (spawn_run in
+// study_command.cpp: env, algorithm, budget, seed, then the study's and the variant's `set`), and
+// checked with the run's own schema, task parameters and visitation plane, so that a bad key or
+// value is named before anything is created rather than failing in the runs
+void check_run_configs(const StudySpec& s) {
+  for (const auto& env : s.envs)
+    for (const auto& v : s.variants) {
+      try {
+        ConfigSources src;
+        src.flags = {{"env.id", env}, {"algo.name", v.algo}, {"run.steps", s.steps}, {"run.seed", s.seeds.front()}};
+        src.sets = s.sets;
+        src.sets.insert(src.sets.end(), v.sets.begin(), v.sets.end());
+        const Config cfg = resolve_config(train_schema(), src);
+        const TrainerConfig tc = trainer_config(cfg);
+        (void)run_outputs(cfg);
+        const auto task = make_task(tc.env, env_overrides(cfg));
+        (void)resolve_visitation(tc.visitation, task->info());
+      } catch (const Error& e) {
+        throw Error("study file " + s.file + ": variant '" + v.name + "' on " + env + ": " + e.what());
+      }
+    }
+}
+
 StudySpec load_study(const std::string& path) {
   StudySpec s;
   s.file = path;
@@ -133,14 +157,29 @@ StudySpec load_study(const std::string& path) {
     (void)find_algorithm(a);
     s.variants.push_back({a, a, {}});
   }
+  {
+    std::set<std::string> seen;
+    for (const auto& e : s.envs)
+      if (!seen.insert(e).second) r.fail("envs", "lists " + e + " twice");
+  }
+  constexpr std::int64_t kMaxSeeds = 100000;
   if (const toml::node* n = study->get("seeds"); n && n->is_integer()) {
-    for (std::int64_t k = 0; k < n->as_integer()->get(); ++k) s.seeds.push_back(k);
+    const std::int64_t count = n->as_integer()->get();
+    if (count < 1 || count > kMaxSeeds) r.fail("seeds", "a count must lie in [1, " + std::to_string(kMaxSeeds) + "]");
+    for (std::int64_t k = 0; k < count; ++k) s.seeds.push_back(k);
   } else {
     s.seeds = r.integers("seeds");
   }
   if (s.seeds.empty()) r.fail("seeds", "must be a count or a list of seeds");
-  for (auto seed : s.seeds)
-    if (seed < 0) r.fail("seeds", "must be >= 0");
+  if (static_cast<std::int64_t>(s.seeds.size()) > kMaxSeeds)
+    r.fail("seeds", "lists " + std::to_string(s.seeds.size()) + " seeds; at most " + std::to_string(kMaxSeeds));
+  {
+    std::set<std::int64_t> seen;
+    for (auto seed : s.seeds) {
+      if (seed < 0) r.fail("seeds", "must be >= 0");
+      if (!seen.insert(seed).second) r.fail("seeds", "lists seed " + std::to_string(seed) + " twice");
+    }
+  }
   s.steps = r.integer("steps").value_or(0);
   if (s.steps < 1) r.fail("steps", "must be an integer >= 1");
   s.sets = r.strings("set");
@@ -166,6 +205,9 @@ StudySpec load_study(const std::string& path) {
     const Reader rr{path, *rep, "report"};
     rr.only({"steps", "last_k", "bootstrap", "seed", "baseline", "threshold", "reference_steps"});
     s.report_steps = rr.integers("steps");
+    for (auto k : s.report_steps)
+      if (k < 1 || k > s.steps)
+        rr.fail("steps", std::to_string(k) + " lies outside the study's budget [1, " + std::to_string(s.steps) + "]");
     s.last_k = static_cast<int>(rr.integer("last_k").value_or(3));
     if (s.last_k < 1) rr.fail("last_k", "must be >= 1");
     s.bootstrap = static_cast<int>(rr.integer("bootstrap").value_or(2000));
@@ -178,10 +220,13 @@ StudySpec load_study(const std::string& path) {
     if (const toml::table* th = (*rep)["threshold"].as_table())
       for (const auto& [k, v] : *th) {
         if (!v.is_number()) rr.fail("threshold." + std::string(k.str()), "must be a number");
+        if (std::find(s.envs.begin(), s.envs.end(), std::string(k.str())) == s.envs.end())
+          rr.fail("threshold." + std::string(k.str()), "names no task of the study (envs)");
         s.thresholds[std::string(k.str())] = v.value<double>().value();
       }
   }
   if (s.baseline.empty()) s.baseline = s.variants.front().name;
+  check_run_configs(s);
   return s;
 }
 
@@ -484,7 +529,17 @@ void ensure_group(h5::File& f, const std::string& path) {
 std::string write_study_report(const StudySpec& s) {
   const std::vector<StudyRun> runs = study_runs(s);
   const std::string h5_path = (fs::path(s.out) / "study.h5").string();
-  const std::string tmp = h5_path + ".tmp";
+  // a temporary name of this process (two processes may report one study at once: the last
+  // rename wins, each file whole), removed when the report fails
+  const std::string tmp = h5_path + ".tmp." + std::to_string(::getpid());
+  struct RemoveUnlessPublished {
+    std::string path;
+    bool published = false;
+    ~RemoveUnlessPublished() {
+      std::error_code ec;
+      if (!published) fs::remove(path, ec);
+    }
+  } guard{tmp};
   h5::FileOptions fo;
   fo.scratch = true;
   h5::File f = h5::File::create(tmp, fo);
@@ -693,10 +748,9 @@ std::string write_study_report(const StudySpec& s) {
   }
   f.close();
   fs::rename(tmp, h5_path);
+  guard.published = true;
   const std::string text = md.str();
-  std::ofstream out(fs::path(s.out) / "results.md");
-  out << text;
-  if (!out) throw Error("cannot write " + (fs::path(s.out) / "results.md").string());
+  publish_text((fs::path(s.out) / "results.md").string(), text);
   return text;
 }
 

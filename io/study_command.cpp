@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -155,7 +156,20 @@ int run_local(const StudySpec& s, const std::vector<StudyRun>& runs, int jobs, i
     // start runs while there are free slots (none once stopping)
     while (!g_study_stop && next < pending.size() && static_cast<int>(running.size()) < jobs) {
       const StudyRun& r = runs[pending[next]];
+      // another process (a second `curio study` on this directory) may have taken or finished
+      // the run since the scan above: skip it
       const RunStatus st = run_status(r, s.steps);
+      if (st.state == RunState::kDone) {
+        ++finished;
+        ++next;
+        continue;
+      }
+      if (st.state == RunState::kBusy) {
+        std::fprintf(stderr, "%scurio study: %s is being run by process %ld; skipped\n", tty ? "\n" : "", r.dir.c_str(),
+                     st.holder);
+        ++next;
+        continue;
+      }
       const pid_t pid = spawn_run(exe, r, st.state, s.steps, threads);
       running[pid] = pending[next++];
     }
@@ -170,7 +184,15 @@ int run_local(const StudySpec& s, const std::vector<StudyRun>& runs, int jobs, i
     if (pid > 0 && running.count(pid)) {
       const StudyRun& r = runs[running[pid]];
       running.erase(pid);
-      const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0 && run_status(r, s.steps).state == RunState::kDone;
+      const RunStatus now = run_status(r, s.steps);
+      // a child that found the run held by another process (which took it between the check and
+      // the start) failed, but the run did not: it is skipped, or done if the other one finished it
+      const bool ok = now.state == RunState::kDone;
+      if (!ok && now.state == RunState::kBusy && !g_study_stop) {
+        std::fprintf(stderr, "%scurio study: %s is being run by process %ld; skipped\n", tty ? "\n" : "", r.dir.c_str(),
+                     now.holder);
+        continue;
+      }
       if (ok) {
         ++finished;
         // a run that cannot be archived (a full disk) is named; the study goes on
@@ -249,16 +271,42 @@ int run_mpi(const StudySpec& s, const std::vector<StudyRun>& runs, int threads) 
   return failed;
 }
 
+// run argv[0] with the arguments argv[1..] and its stdout sent to /dev/null, without a shell (no
+// word splitting, no metacharacters: a path with spaces, quotes, ';' or '$()' is one argument);
+// returns its exit status, 128 + the signal that ended it, or 127 when it could not start
+int run_quietly(const std::vector<std::string>& argv) {
+  std::fflush(nullptr);
+  const pid_t pid = fork();
+  if (pid < 0) return 127;
+  if (pid == 0) {
+    if (!std::freopen("/dev/null", "w", stdout)) _exit(125);
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    _exit(127);
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) return 127;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
 void run_plots(const StudySpec& s) {
   const fs::path script = fs::path(CURIO_SOURCE_DIR) / "scripts" / "plot_study.py";
   if (!fs::exists(script) || !fs::exists("/usr/bin/python3")) {
     std::printf("  plots: run /usr/bin/python3 scripts/plot_study.py %s/study.h5 (not found here)\n", s.out.c_str());
     return;
   }
-  const std::string cmd = "/usr/bin/python3 " + script.string() + " " + (fs::path(s.out) / "study.h5").string() + " --runs " +
-                          s.out + " > /dev/null";
-  if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "curio study: plotting failed: %s\n", cmd.c_str());
-  else std::printf("  plots: %s/*.png\n", s.out.c_str());
+  // absolute paths: none starts with '-', so none reads as an option
+  const fs::path out = fs::absolute(s.out);
+  const int code = run_quietly({"/usr/bin/python3", script.string(), "--runs=" + out.string(), "--",
+                                (out / "study.h5").string()});
+  if (code != 0)
+    std::fprintf(stderr, "curio study: plotting failed (exit %d): /usr/bin/python3 %s %s/study.h5\n", code,
+                 script.c_str(), out.c_str());
+  else
+    std::printf("  plots: %s/*.png\n", s.out.c_str());
 }
 
 // runs started with another configuration than the study asks for now are not mixed in silently:

@@ -178,18 +178,30 @@ TEST_CASE("resume skips a damaged latest checkpoint and continues from the one b
   REQUIRE(finish(spawn(a, dir.string() + ".log")) == 0);
   const fs::path last = dir / "checkpoints" / "ckpt-000000001200.h5";
   REQUIRE(fs::exists(last));
+  const std::string info_digest = std::string(CURIO_BINARY) + " info --digest " + last.string();
+  const std::string intact = capture(info_digest);
+  REQUIRE(intact.starts_with("digest: "));
   // damage the newest checkpoint, then resume: the run is complete at 1200 steps, but resume must
-  // first get past the damaged file (reported) to the checkpoint at 900
+  // first get past the damaged file (reported) to the checkpoint at 900, and retraining to 1200
+  // must replace the damaged file, not keep it (LATEST names it)
   {
     std::fstream f(last, std::ios::in | std::ios::out | std::ios::binary);
     f.seekp(static_cast<std::streamoff>(fs::file_size(last) - 100));
     f.write("garbage", 7);
   }
+  REQUIRE_FALSE(capture(info_digest).starts_with("digest: "));
   const std::string out = capture(std::string(CURIO_BINARY) + " resume " + dir.string());
   CHECK(out.find("skipping " + last.string()) != std::string::npos);
   CHECK(out.find("checksum mismatch") != std::string::npos);
   CHECK(out.find("continuing " + dir.string() + " from step 900") != std::string::npos);
   CHECK(std::count(out.begin(), out.end(), '\n') > 2);
+  CHECK(capture(info_digest) == intact);
+  // the same for a checkpoint truncated to 0 bytes
+  fs::resize_file(last, 0);
+  const std::string out2 = capture(std::string(CURIO_BINARY) + " resume " + dir.string());
+  CHECK(out2.find("continuing " + dir.string() + " from step 900") != std::string::npos);
+  CHECK(capture(info_digest) == intact);
+  CHECK(read_text(dir / "checkpoints" / "LATEST") == "ckpt-000000001200.h5\n");
   fs::remove_all(dir);
   fs::remove(dir.string() + ".log");
 }

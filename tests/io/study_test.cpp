@@ -48,6 +48,17 @@ void write_study(const fs::path& file, const std::string& name) {
       << "[report]\nlast_k = 2\nbootstrap = 500\n";
 }
 
+// a study of tiny runs (300 steps, small networks): the tasks, seeds and [report] text given
+void write_tiny_study(const fs::path& file, const std::string& name, const std::string& envs, int seeds,
+                      const std::string& report) {
+  std::ofstream out(file);
+  out << "[study]\nname = \"" << name << "\"\nenvs = [" << envs << "]\nalgos = [\"sac\"]\nseeds = " << seeds
+      << "\nsteps = 300\n"
+      << "set = [\"algo.hidden=[16,16]\", \"algo.batch_size=16\", \"train.learning_starts=100\", \"eval.interval=300\","
+         " \"eval.episodes=2\", \"env.params=max_episode_steps=100\", \"checkpoint.interval=300\"]\n"
+      << "[report]\n" << report;
+}
+
 std::string read_text(const fs::path& p) {
   std::ifstream in(p);
   return std::string(std::istreambuf_iterator<char>(in), {});
@@ -146,13 +157,7 @@ TEST_CASE("a killed study resumes without re-running finished runs; 1 job and 2 
 TEST_CASE("normalised scores: 100 (x - random) / (reference - random) against the registry's Tianshou SAC reference") {
   const fs::path dir = fresh_dir("normalised");
   const fs::path file = dir / "n.toml";
-  {
-    std::ofstream out(file);
-    out << "[study]\nname = \"n\"\nenvs = [\"Hopper-v4\", \"Pendulum-v1\"]\nalgos = [\"sac\"]\nseeds = 2\nsteps = 300\n"
-        << "set = [\"algo.hidden=[16,16]\", \"algo.batch_size=16\", \"train.learning_starts=100\", \"eval.interval=300\","
-           " \"eval.episodes=2\", \"env.params=max_episode_steps=100\", \"checkpoint.interval=300\"]\n"
-        << "[report]\nbootstrap = 500\nreference_steps = 100000\n";
-  }
+  write_tiny_study(file, "n", "\"Hopper-v4\", \"Pendulum-v1\"", 2, "bootstrap = 500\nreference_steps = 100000\n");
   const auto r = run_command(cmd("study " + file.string() + " --no-plots"));
   REQUIRE_MESSAGE(r.code == 0, r.out);
   const curio::h5::File f = curio::h5::File::open_read((dir / "n" / "study.h5").string());
@@ -175,6 +180,33 @@ TEST_CASE("normalised scores: 100 (x - random) / (reference - random) against th
   fs::remove_all(dir);
 }
 
+TEST_CASE("paths with spaces, quotes, ';', '$()' and a leading '-' are passed to the plot step as they are") {
+  const fs::path dir = fresh_dir("paths");
+  const fs::path sub = dir / "a b 'q'";
+  fs::create_directories(sub);
+  const fs::path file = sub / "s.toml";
+  write_tiny_study(file, "p", "\"Pendulum-v1\"", 1, "bootstrap = 500\n");
+  // the shell of this test quotes the arguments (double quotes; '$' escaped); curio must not hand
+  // them to another shell
+  const std::string out_name = "-o;touch PWNED;$(touch PWNED2)";
+  const auto r = run_command("cd \"" + dir.string() + "\" && " + cmd("study \"" + file.string() + "\" --out=\"" +
+                             std::string("-o;touch PWNED;\\$(touch PWNED2)") + "\""));
+  INFO(r.out);
+  CHECK(r.code == 0);
+  CHECK_FALSE(fs::exists(dir / "PWNED"));
+  CHECK_FALSE(fs::exists(dir / "PWNED2"));
+  CHECK_FALSE(fs::exists(sub / "PWNED"));
+  const fs::path out = dir / out_name;
+  REQUIRE(fs::exists(out / "study.h5"));
+  CHECK_FALSE(curio::test::contains(r.out, "plotting failed"));
+  if (run_command("/usr/bin/python3 -c 'import h5py, matplotlib'").code == 0) {
+    bool png = false;
+    for (const auto& e : fs::directory_iterator(out)) png = png || e.path().extension() == ".png";
+    CHECK(png);
+  }
+  fs::remove_all(dir);
+}
+
 TEST_CASE("study files are checked: unknown keys, tasks, algorithms and duplicate variants are named") {
   const fs::path d = fresh_dir("bad");
   const auto error_of_study = [&](const std::string& text) {
@@ -192,6 +224,61 @@ TEST_CASE("study files are checked: unknown keys, tasks, algorithms and duplicat
   CHECK(curio::test::contains(error_of_study(ok + "[[variant]]\nname = \"sac\"\nalgo = \"sac\"\n"), "listed twice"));
   CHECK(curio::test::contains(error_of_study(ok + "[report]\nbootstrap = 10\n"), "report.bootstrap must be >= 100"));
   CHECK(curio::test::contains(error_of_study("[study\n"), "bad.toml"));
+  // duplicate seeds and tasks, seed counts beyond reason
+  const std::string head = "[study]\nname = \"x\"\nenvs = [\"Pendulum-v1\"]\nalgos = [\"sac\"]\nsteps = 10\n";
+  CHECK(curio::test::contains(error_of_study(head + "seeds = [0, 0]\n"), "study.seeds lists seed 0 twice"));
+  CHECK(curio::test::contains(error_of_study(head + "seeds = 100000000000\n"), "study.seeds a count must lie in [1, 100000]"));
+  CHECK(curio::test::contains(
+      error_of_study("[study]\nname = \"x\"\nenvs = [\"Pendulum-v1\", \"Pendulum-v1\"]\nalgos = [\"sac\"]\nseeds = 1\nsteps = 10\n"),
+      "study.envs lists Pendulum-v1 twice"));
+  // report keys that name nothing of the study
+  CHECK(curio::test::contains(error_of_study(ok + "[report]\nsteps = [5, 20]\n"), "20 lies outside the study's budget [1, 10]"));
+  CHECK(curio::test::contains(error_of_study(ok + "[report.threshold]\n\"Hopper-v4\" = 1.0\n"),
+                              "report.threshold.Hopper-v4 names no task of the study"));
+  // every variant's configuration is checked with the run's schema before anything is created
+  const fs::path out = d / "never";
+  const auto must_not_start = [&](const std::string& text, const std::string& message) {
+    std::ofstream(d / "bad.toml") << text;
+    const auto r = run_command(cmd("study " + (d / "bad.toml").string() + " --out " + out.string() + " --no-plots"));
+    CHECK(r.code == 2);
+    CHECK_MESSAGE(curio::test::contains(r.out, message), r.out);
+    CHECK_FALSE(fs::exists(out));
+  };
+  must_not_start(ok + "[[variant]]\nname = \"v\"\nalgo = \"sac\"\nset = [\"sac.nope=1\"]\n", "variant 'v' on Pendulum-v1");
+  must_not_start(ok + "[[variant]]\nname = \"v\"\nalgo = \"sac\"\nset = [\"sac.nope=1\"]\n", "sac.nope");
+  must_not_start(ok + "set = [\"algo.batch_size=0\"]\n", "algo.batch_size");
+  must_not_start(ok + "set = [\"env.params=nope=1\"]\n", "unknown parameter 'nope'");
+  must_not_start("[study]\nname = \"x\"\nenvs = [\"Pendulum-v1\"]\nalgos = [\"sac\"]\nseeds = 1\nsteps = 9000000000000000000\n",
+                 "run.steps");
+  fs::remove_all(d);
+}
+
+TEST_CASE("two curio study processes on one study directory: nothing runs twice, neither reports a failure") {
+  const fs::path d = fresh_dir("concurrent");
+  write_tiny_study(d / "c.toml", "c", "\"Pendulum-v1\"", 4, "bootstrap = 500\n");
+  // both start at once and contend for every run
+  const std::string c = cmd("study " + (d / "c.toml").string() + " --jobs 1 --no-plots");
+  const auto r = run_command("(" + c + " > " + (d / "a.log").string() + " 2>&1; echo $? > " + (d / "a.code").string() +
+                             ") & (" + c + " > " + (d / "b.log").string() + " 2>&1; echo $? > " +
+                             (d / "b.code").string() + ") & wait");
+  REQUIRE(r.code == 0);
+  for (const char* who : {"a", "b"}) {
+    CAPTURE(who);
+    const std::string log = read_text(d / (std::string(who) + ".log"));
+    INFO(log);
+    CHECK(read_text(d / (std::string(who) + ".code")) == "0\n");
+    CHECK_FALSE(curio::test::contains(log, "failed"));
+  }
+  // every run finished once: one training log start per run
+  for (const char* seed : {"0", "1", "2", "3"}) {
+    CAPTURE(seed);
+    const fs::path run = d / "c" / "Pendulum-v1" / "sac" / (std::string("s") + seed);
+    const std::string log = read_text(d / "c" / "logs" / (std::string("Pendulum-v1__sac__s") + seed + ".log"));
+    size_t starts = 0;
+    for (size_t at = log.find("run: "); at != std::string::npos; at = log.find("run: ", at + 1)) ++starts;
+    CHECK(starts == 1);
+    CHECK(fs::exists(run / "checkpoints" / "ckpt-000000000300.h5"));
+  }
   fs::remove_all(d);
 }
 
