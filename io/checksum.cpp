@@ -139,10 +139,15 @@ std::string Sha256::hex_digest() {
 }
 
 FileKind probe_file(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY);
+  // O_NONBLOCK: opening a FIFO for reading would otherwise wait for a writer forever
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK);
   if (fd < 0) throw Error("file " + path + ": cannot open (" + std::strerror(errno) + ")");
   struct stat st {};
   const bool is_dir = ::fstat(fd, &st) == 0 && S_ISDIR(st.st_mode);
+  if (!is_dir && !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    throw Error("file " + path + ": is not a regular file (a FIFO, socket or device)");
+  }
   auto read_at = [&](off_t off, unsigned char* buf, std::size_t n) {
     return ::pread(fd, buf, n, off) == static_cast<ssize_t>(n);
   };

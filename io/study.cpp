@@ -122,6 +122,7 @@ void check_run_configs(const StudySpec& s) {
         (void)run_outputs(cfg);
         const auto task = make_task(tc.env, env_overrides(cfg));
         (void)resolve_visitation(tc.visitation, task->info());
+        check_run_memory(tc, task->info());
       } catch (const Error& e) {
         throw Error("study file " + s.file + ": variant '" + v.name + "' on " + env + ": " + e.what());
       }

@@ -339,6 +339,8 @@ void run_study(const StudyOptions& o) {
     if (study_mpi_rank() == 0) print_status(s, runs);
     return;
   }
+  if (o.report_only && o.archive.empty() && !fs::exists(s.out))
+    throw Error("study " + s.name + ": " + s.out + " does not exist: there are no runs to report");
   fs::create_directories(s.out);
   if (!o.archive.empty()) {
     std::error_code ec;
@@ -382,6 +384,8 @@ void run_study(const StudyOptions& o) {
     std::printf("study %s: %d of %zu runs finished\n  report: %s/results.md\n  data: %s/study.h5\n", s.name.c_str(), done,
                 all.size(), s.out.c_str(), s.out.c_str());
     if (!o.no_plots) run_plots(s);
+  } else if (o.report_only) {
+    throw Error("study " + s.name + ": no run in " + s.out + " has finished; nothing to report");
   }
   if (failed > 0) throw Error(std::to_string(failed) + " run(s) failed; their logs are named above");
 }

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -12,6 +13,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -225,10 +227,21 @@ struct RunDriver {
                    static_cast<long long>(trainer.env_steps()), last.c_str(), dir.c_str());
     std::printf("run: %s\n  curves: %s\n  progress: %s\n  policy: %s\n  checkpoint: %s\n", dir.c_str(),
                 file("curves.h5").c_str(), file("progress.csv").c_str(), file("policy.h5").c_str(), last.c_str());
-    if (trainer.has_eval())
+    if (trainer.has_eval()) {
+      // the step of the last row with an evaluation (a stop by signal comes between two)
+      std::int64_t eval_step = trainer.env_steps();
+      for (auto r = rows.rbegin(); r != rows.rend(); ++r) {
+        const auto v = std::find_if(r->values.begin(), r->values.end(),
+                                    [](const auto& kv) { return kv.first == "eval/return_mean"; });
+        if (v != r->values.end() && std::isfinite(v->second)) {
+          eval_step = r->step;
+          break;
+        }
+      }
       std::printf("  last evaluation at step %lld: return %.2f +- %.2f over %d episodes\n",
-                  static_cast<long long>(trainer.env_steps()), trainer.last_eval().mean, trainer.last_eval().std,
+                  static_cast<long long>(eval_step), trainer.last_eval().mean, trainer.last_eval().std,
                   tc.eval_episodes);
+    }
     std::printf("  time: %.1f s (env %.1f, act %.1f, update %.1f, eval %.1f, other %.1f)\n", t.total, t.env, t.act,
                 t.update, t.eval, t.total - t.env - t.act - t.update - t.eval);
     if (curves) curves->close();
@@ -248,10 +261,13 @@ void run_train(const TrainOptions& o) {
   d.outputs = run_outputs(cfg);
   auto task = make_task(d.tc.env, env_overrides(cfg));  // rejects unknown ids and parameters first
   d.visitation = resolve_visitation(d.tc.visitation, task->info());
+  check_run_memory(d.tc, task->info());  // before anything is allocated or created
 
   // the run directory: refuse to overwrite another run
   namespace fs = std::filesystem;
   d.dir = fs::path(o.out);
+  if (fs::exists(d.dir) && !fs::is_directory(d.dir))
+    throw Error("--out " + o.out + " is not a directory (a file of that name exists); choose another --out");
   if (fs::exists(d.dir / "progress.csv") || fs::exists(d.dir / "curves.h5") || fs::exists(d.dir / "checkpoints"))
     throw Error("run directory " + o.out + " already holds a run (progress.csv / curves.h5 / checkpoints); choose another --out"
                 " or continue it with `curio resume " + o.out + "`");
@@ -260,6 +276,15 @@ void run_train(const TrainOptions& o) {
   if (fs::exists(d.dir / "progress.csv") || fs::exists(d.dir / "checkpoints"))  // started meanwhile
     throw Error("run directory " + o.out + " already holds a run; continue it with `curio resume " + o.out + "`");
   d.config_text = cfg.to_toml();
+  // never overwrite a file curio did not write: a config.toml here is only replaced when it is this
+  // run's own (a start killed before its first row, begun again)
+  const auto existing = [&] {
+    std::ifstream in(d.file("config.toml"), std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  if (fs::exists(d.dir / "config.toml") && existing() != d.config_text)
+    throw Error("--out " + o.out + " holds a config.toml that is not this run's (and no run); curio does not "
+                "overwrite it: choose another --out");
   write_text(d.file("config.toml"), d.config_text);
   Trainer trainer(d.tc, task);
   d.run(trainer);

@@ -1,6 +1,9 @@
 #include "io/train_config.hpp"
 
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 #include "algorithms/registry.hpp"
@@ -159,6 +162,45 @@ TrainerConfig trainer_config(const Config& c) {
     throw Error("configuration: train.buffer_size = " + std::to_string(t.buffer_capacity) +
                 " is smaller than algo.batch_size = " + std::to_string(a.batch_size));
   return t;
+}
+
+double run_memory_bytes(const TrainerConfig& t, const TaskInfo& task) {
+  const double f = sizeof(float);
+  // the replay buffer, allocated whole: obs, next obs, action, reward, flags and source per row
+  const double replay = static_cast<double>(t.buffer_capacity) * ((2.0 * task.obs_dim + task.act_dim + 1) * f + 4);
+  // one critic-shaped network [obs + act, hidden..., 1]: weights, gradients and two Adam moments;
+  // at least five such (actor, two critics, two targets: SAC, the smallest learner)
+  double params = 0, width = 0;
+  int in = task.obs_dim + task.act_dim;
+  for (int h : t.agent.hidden) {
+    params += static_cast<double>(in) * h + h;
+    width += h;
+    in = h;
+  }
+  params += in + 1.0;
+  const double networks = 5 * 4 * params * f;
+  // activations of a mini-batch forward and backward through three networks
+  const double activations = 3 * 2 * static_cast<double>(t.agent.batch_size) * width * f;
+  // envs of the training and evaluation pools (the resident part of a MuJoCo env: curio bench env
+  // measures 120-145 KiB; 256 KiB bounds it)
+  const double envs = static_cast<double>(t.n_env + t.eval_episodes) * 256 * 1024;
+  return replay + networks + activations + envs;
+}
+
+void check_run_memory(const TrainerConfig& t, const TaskInfo& task) {
+  const double need = run_memory_bytes(t, task);
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || page <= 0) return;
+  const double have = static_cast<double>(pages) * static_cast<double>(page);
+  if (need <= have) return;
+  char msg[512];
+  std::snprintf(msg, sizeof msg,
+                "configuration: the run needs about %.1f GiB (replay buffer of train.buffer_size = %lld rows, networks "
+                "of algo.hidden, %d envs), more than this machine's %.1f GiB of memory; lower train.buffer_size or "
+                "algo.hidden",
+                need / (1024.0 * 1024 * 1024), static_cast<long long>(t.buffer_capacity), t.n_env + t.eval_episodes,
+                have / (1024.0 * 1024 * 1024));
+  throw Error(msg);
 }
 
 }  // namespace curio

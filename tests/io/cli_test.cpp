@@ -3,6 +3,7 @@
 
 #include "support/io_support.hpp"
 
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -10,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -99,8 +101,10 @@ TEST_CASE("curio rollout --qpos/--qvel: a state read from one rollout's observat
     const size_t act_dim = std::string(c.env) == "HalfCheetah-v4" ? 6 : 2;
     std::string acts_text;
     for (int t = 0; t < 20; ++t) {
-      for (size_t j = 0; j < act_dim; ++j)
-        acts_text += (j ? "," : "") + std::to_string(0.8 * std::sin(0.7 * t + 1.3 * static_cast<double>(j)));
+      for (size_t j = 0; j < act_dim; ++j) {
+        if (j) acts_text += ',';
+        acts_text += std::to_string(0.8 * std::sin(0.7 * t + 1.3 * static_cast<double>(j)));
+      }
       acts_text += "\n";
     }
     std::string tail_text;
@@ -149,6 +153,42 @@ TEST_CASE("curio rollout --qpos/--qvel: a state read from one rollout's observat
   CHECK(std::atan2(o[1], o[0]) > 0.3);
   CHECK(o[2] > 0.0);
   CHECK(cells(lp[1], 1)[0] == 0.0);
+}
+
+TEST_CASE("a run that cannot fit in memory is refused before anything is created, naming the estimate") {
+  const std::string dir = "/tmp/curio_cli_test_" + std::to_string(getpid()) + "_huge";
+  for (const char* set : {"train.buffer_size=1000000000000", "algo.hidden=[65536,65536]"}) {
+    CAPTURE(set);
+    const Result r = run("train --env Pendulum-v1 --steps 100 --out " + dir + " --set " + set);
+    CHECK(r.code == 2);
+    CHECK(r.out.find("the run needs about") != std::string::npos);
+    CHECK(r.out.find("GiB of memory") != std::string::npos);
+    CHECK(r.out.find("internal error") == std::string::npos);
+    CHECK(access(dir.c_str(), F_OK) != 0);  // no run directory
+  }
+}
+
+TEST_CASE("--out that is a file or a directory of the user's, and curio info on a FIFO: named errors, nothing overwritten") {
+  const std::string base = "/tmp/curio_cli_test_" + std::to_string(getpid());
+  const std::string file = temp_file("plain.txt", "mine\n");
+  Result r = run("train --env Pendulum-v1 --steps 100 --out " + file);
+  CHECK(r.code == 2);
+  CHECK(r.out.find("is not a directory") != std::string::npos);
+  const std::string dir = base + "_mine";
+  std::system(("mkdir -p " + dir).c_str());
+  std::ofstream(dir + "/config.toml") << "# the user's own file\n";
+  r = run("train --env Pendulum-v1 --steps 100 --out " + dir);
+  CHECK(r.code == 2);
+  CHECK(r.out.find("holds a config.toml that is not this run's") != std::string::npos);
+  std::ifstream in(dir + "/config.toml");
+  std::string kept((std::istreambuf_iterator<char>(in)), {});
+  CHECK(kept == "# the user's own file\n");
+  const std::string fifo = base + "_fifo";
+  REQUIRE(mkfifo(fifo.c_str(), 0600) == 0);
+  r = curio::test::run_command("timeout 20 " + std::string(CURIO_BINARY) + " info " + fifo);
+  CHECK(r.code == 2);
+  CHECK(r.out.find("is not a regular file") != std::string::npos);
+  std::system(("rm -rf " + dir + " " + fifo + " " + file).c_str());
 }
 
 TEST_CASE("bad input gets a message naming what was wrong and a non-zero exit") {

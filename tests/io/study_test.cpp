@@ -250,6 +250,13 @@ TEST_CASE("study files are checked: unknown keys, tasks, algorithms and duplicat
   must_not_start(ok + "set = [\"env.params=nope=1\"]\n", "unknown parameter 'nope'");
   must_not_start("[study]\nname = \"x\"\nenvs = [\"Pendulum-v1\"]\nalgos = [\"sac\"]\nseeds = 1\nsteps = 9000000000000000000\n",
                  "run.steps");
+  must_not_start(ok + "set = [\"train.buffer_size=1000000000000\"]\n", "the run needs about");
+  // --report with no finished run: an error, and no directory made
+  std::ofstream(d / "bad.toml") << ok;
+  const auto rep = run_command(cmd("study " + (d / "bad.toml").string() + " --out " + out.string() + " --report"));
+  CHECK(rep.code == 2);
+  CHECK(curio::test::contains(rep.out, "there are no runs to report"));
+  CHECK_FALSE(fs::exists(out));
   fs::remove_all(d);
 }
 
