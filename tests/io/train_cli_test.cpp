@@ -14,6 +14,8 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <iterator>
+#include <cstdlib>
 #include <string>
 #include <thread>
 
@@ -139,16 +141,17 @@ TEST_CASE("SIGINT stops a run cleanly with its files written") {
   const pid_t pid = fork();
   REQUIRE(pid >= 0);
   if (pid == 0) {
-    // child: a long run, silenced
-    std::freopen("/dev/null", "w", stdout);
+    // child: a long run, its output to a log
+    const std::string log = dir.string() + ".log";
+    std::freopen(log.c_str(), "w", stdout);
     std::freopen("/dev/null", "w", stderr);
     execl(CURIO_BINARY, CURIO_BINARY, "train", "--env", "Pendulum-v1", "--steps", "100000000", "--out", dir.c_str(),
           "--set", "algo.hidden=[16,16]", "--set", "algo.batch_size=16", "--set", "train.learning_starts=100", "--set",
-          "run.log_interval=200", nullptr);
+          "run.log_interval=200", "--set", "eval.interval=1000", "--set", "eval.episodes=1", nullptr);
     _exit(127);
   }
-  // wait until the run has written rows, then interrupt it
-  for (int i = 0; i < 200 && count_lines(dir / "progress.csv") < 3; ++i)
+  // wait until the run has written rows past its first evaluation (step 1000), then interrupt it
+  for (int i = 0; i < 400 && count_lines(dir / "progress.csv") < 8; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   kill(pid, SIGINT);
   int status = 0;
@@ -161,7 +164,16 @@ TEST_CASE("SIGINT stops a run cleanly with its files written") {
   CHECK(fs::exists(dir / "curves.h5"));
   const Result r = run("eval " + dir.string() + " --episodes 1");
   CHECK(r.code == 0);
+  // the closing line names the step of the last evaluation, not the step of the stop
+  std::ifstream in(dir.string() + ".log");
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  const auto at = text.find("last evaluation at step ");
+  REQUIRE(at != std::string::npos);
+  const long long eval_step = std::atoll(text.c_str() + at + 24);
+  CHECK(eval_step >= 1000);
+  CHECK(eval_step % 1000 == 0);
   fs::remove_all(dir);
+  fs::remove(dir.string() + ".log");
 }
 
 TEST_CASE("storage faults end a run with one line and an exit code, never a signal; the run resumes") {
