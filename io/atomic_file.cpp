@@ -1,12 +1,15 @@
 #include "io/atomic_file.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "engine/error.hpp"
 
@@ -57,6 +60,18 @@ void publish_text(const std::string& path, const std::string& text) {
     throw Error("cannot write " + tmp + ": " + std::strerror(why));
   }
   publish_file(tmp, path);
+}
+
+std::string read_regular_file(const std::string& path, const std::string& what) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0)
+    throw Error(what + " " + path + " cannot be read (" + std::strerror(errno) + ")");
+  if (!S_ISREG(st.st_mode)) throw Error(what + " " + path + " is not a regular file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(what + " " + path + " cannot be read");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
 }
 
 }  // namespace curio

@@ -17,5 +17,8 @@ void publish_file(const std::string& tmp, const std::string& path);
 // write `text` to path.tmp.<pid> and publish it over path; a failed write (its errno named, so a
 // full disk reads as one: storage_problem) leaves neither file
 void publish_text(const std::string& path, const std::string& text);
+// the whole of a regular file; anything else (a FIFO, socket, device or directory: reading one
+// would block or mean nothing) and an unreadable file are errors naming `what` and the path
+std::string read_regular_file(const std::string& path, const std::string& what);
 
 }  // namespace curio

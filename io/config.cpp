@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "engine/error.hpp"
+#include "io/atomic_file.hpp"
 
 namespace curio {
 namespace {
@@ -340,11 +341,7 @@ toml::table parse_toml(std::string_view text, std::string_view source) {
 }  // namespace
 
 void Config::load_file(const std::string& path, bool skip_unknown) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("config file " + path + " cannot be read");
-  std::ostringstream text;
-  text << in.rdbuf();
-  load_toml(text.str(), path, skip_unknown);
+  load_toml(read_regular_file(path, "config file"), path, skip_unknown);
 }
 
 void Config::load_toml(std::string_view text, std::string_view source, bool skip_unknown) {

@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <string_view>
 
@@ -19,6 +20,8 @@ std::string_view trim(std::string_view s) {
 }  // namespace
 
 std::vector<float> read_numeric_csv(const std::string& path, int width, const std::string& what) {
+  if (!std::filesystem::is_regular_file(path) && std::filesystem::exists(path))
+    throw Error(what + " file '" + path + "' is not a regular file");
   std::ifstream in(path);
   if (!in) throw Error("cannot open " + what + " file '" + path + "'");
   std::vector<float> values;

@@ -33,13 +33,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("cannot read study file " + path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string read_file(const std::string& path) { return read_regular_file(path, "study file"); }
 
 // typed reads of a table's keys, naming the file and key on error
 struct Reader {

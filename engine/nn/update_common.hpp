@@ -174,10 +174,13 @@ void critic_step(const AdamConfig& cfg, std::array<Mlp<S>*, 2> qf, std::array<Ml
 // target = tau source + (1 - tau) target for several networks
 template <class S>
 void polyak(std::initializer_list<std::pair<const Mlp<S>*, Mlp<S>*>> pairs, S tau) {
-  for (const auto& [src, dst] : pairs)
+  for (const auto& pair : pairs) {
+    const Mlp<S>* src = pair.first;  // named copies: clang 14 cannot capture structured bindings
+    Mlp<S>* dst = pair.second;
     parallel_ranges(src->params().size(), kGrain, [&](std::int64_t b, std::int64_t e) {
       polyak_update(src->params().data(), dst->params().data(), tau, b, e);
     });
+  }
 }
 
 }  // namespace curio::nn::detail
