@@ -229,6 +229,11 @@ void CurveWriter::close() {
 }
 
 Curves read_curves(const std::string& path, const h5::FileOptions& options) {
+  h5::read_in_child_first(path, [&] { (void)read_curves_in_process(path, options); });
+  return read_curves_in_process(path, options);
+}
+
+Curves read_curves_in_process(const std::string& path, const h5::FileOptions& options) {
   const h5::File file = h5::File::open_read(path, options);
   h5::expect_format(file, kCurvesFormat, kCurvesSchemaVersion);
   Curves curves;

@@ -98,6 +98,8 @@ struct Curves {
   std::vector<std::int64_t> grid_counts;  // (rows x cells) when grid
 };
 Curves read_curves(const std::string& path, const h5::FileOptions& options = {});
+// the same without the child-process probe (h5::read_in_child_first): for files this build just wrote
+Curves read_curves_in_process(const std::string& path, const h5::FileOptions& options = {});
 
 // a finished curves file written in one go (`curio study --archive`): the same layout and root
 // stamp, each dataset fixed-size and compressed (shuffle + gzip), so a run's curves take tens of

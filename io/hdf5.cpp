@@ -4,11 +4,14 @@
 // its error stacks per thread in a thread-safe build).
 #include "io/hdf5.hpp"
 
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <hdf5.h>
 
 #include <cerrno>
+#include <csignal>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
@@ -914,6 +917,37 @@ void expect_format(const File& file, std::string_view format, std::int64_t max_s
   if (version < 1 || version > max_schema_version)
     throw Error("file " + file.file() + ": schema_version " + std::to_string(version) +
                 " is not supported by this build (1.." + std::to_string(max_schema_version) + ")");
+}
+
+void read_in_child_first(const std::string& path, const std::function<void()>& read, unsigned seconds) {
+  std::fflush(nullptr);
+  if (const char* env = std::getenv("CURIO_HDF5_CHILD_SECONDS")) seconds = static_cast<unsigned>(std::atoi(env));
+  if (seconds == 0) seconds = 1;
+  const pid_t pid = ::fork();
+  if (pid < 0) return;  // no child to spare: read in-process as before
+  if (pid == 0) {
+    ::alarm(seconds);  // SIGALRM ends a read that loops
+    try {
+      read();
+      ::_exit(0);
+    } catch (const Error&) {
+      ::_exit(2);
+    } catch (...) {
+      ::_exit(3);
+    }
+  }
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) return;
+  // 0: read; 2: a curio::Error, which the in-process read throws again with its message. Any
+  // other end is libhdf5's (a signal; under AddressSanitizer a crash exits 1)
+  if (WIFEXITED(status) && (WEXITSTATUS(status) == 0 || WEXITSTATUS(status) == 2)) return;
+  if (WIFEXITED(status))
+    throw Error("file " + path + ": damaged: libhdf5 failed reading it (exit " + std::to_string(WEXITSTATUS(status)) + ")");
+  const int sig = WTERMSIG(status);
+  if (sig == SIGALRM)
+    throw Error("file " + path + ": damaged: libhdf5 did not finish reading it within " + std::to_string(seconds) + " s");
+  throw Error("file " + path + ": damaged: libhdf5 crashed reading it (" + std::string(strsignal(sig)) + ")");
 }
 
 }  // namespace curio::h5

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -316,5 +317,15 @@ template <class T> std::vector<T> Dataset::read_all() const {
   read_all_raw(dtype_of<T>(), out.data());
   return out;
 }
+
+// Run `read` (a full read of the unsealed HDF5 file `path` by one of curio's readers) once in a
+// child process first. libhdf5 (1.10.8) can crash or loop forever on a damaged file (found by
+// tests/fuzz: a corrupt global heap under a variable-length string attribute segfaults
+// H5HG_read, others spin in H5HG__protect); sealed files are checked before libhdf5 sees them,
+// but curves.h5 and replay snapshots cannot carry a seal. A child that dies by a signal or does
+// not finish within `seconds` makes this throw curio::Error naming the file; otherwise the caller
+// reads in-process (the child's curio::Error, if any, is thrown again there, with its message).
+// CURIO_HDF5_CHILD_SECONDS overrides `seconds` (the fuzz targets and their corpus replays).
+void read_in_child_first(const std::string& path, const std::function<void()>& read, unsigned seconds = 60);
 
 }  // namespace curio::h5

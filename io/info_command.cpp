@@ -50,6 +50,8 @@ void print_attr_if(const h5::File& f, const char* name, const char* label) {
   }
 }
 
+void print_info(const InfoOptions& o, FileKind kind);
+
 void run_info(const InfoOptions& o) {
   const FileKind kind = probe_file(o.file);
   if (kind == FileKind::kNotHdf5) throw Error("file " + o.file + ": is not an HDF5 file (no HDF5 signature, no curio seal)");
@@ -59,6 +61,17 @@ void run_info(const InfoOptions& o) {
     std::printf("digest: %s\n", checkpoint_digest(o.file).c_str());
     return;
   }
+  // an unsealed file (curves.h5, a replay snapshot, a foreign file) is read once in a child first:
+  // a damaged one can crash or hang libhdf5
+  if (kind == FileKind::kHdf5)
+    h5::read_in_child_first(o.file, [&] {
+      if (!std::freopen("/dev/null", "w", stdout)) return;
+      print_info(o, kind);
+    });
+  print_info(o, kind);
+}
+
+void print_info(const InfoOptions& o, FileKind kind) {
   const h5::File f = h5::File::open_read(o.file);
   if (!f.has_attr("format")) throw Error("file " + o.file + ": is HDF5 but not a curio file (no `format` attribute)");
   const h5::RootStamp st = h5::read_root_stamp(f);

@@ -171,7 +171,17 @@ void write_replay_snapshot(const ReplayBuffer& rb, const std::string& path, cons
   publish_file(tmp, path);
 }
 
+namespace {
+ReplaySnapshotSummary read_summary_in_process(const std::string& path);
+}
+
 ReplaySnapshotSummary read_replay_snapshot_summary(const std::string& path) {
+  h5::read_in_child_first(path, [&] { (void)read_summary_in_process(path); });
+  return read_summary_in_process(path);
+}
+
+namespace {
+ReplaySnapshotSummary read_summary_in_process(const std::string& path) {
   const h5::File f = h5::File::open_read(path);
   h5::expect_format(f, kFormat, kSchemaVersion);
   const std::string label = "file " + path + ": replay snapshot: ";
@@ -216,5 +226,6 @@ ReplaySnapshotSummary read_replay_snapshot_summary(const std::string& path) {
   summary.size = size;
   return summary;
 }
+}  // namespace
 
 }  // namespace curio

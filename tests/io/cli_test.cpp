@@ -191,6 +191,17 @@ TEST_CASE("--out that is a file or a directory of the user's, and curio info on 
   std::system(("rm -rf " + dir + " " + fifo + " " + file).c_str());
 }
 
+TEST_CASE("curio info on unsealed files that crash or hang libhdf5: a named error (the read runs in a child first)") {
+  const std::string dir = std::string(CURIO_SOURCE_DIR) + "/tests/fuzz/corpus/";
+  for (const char* f : {"curves/crash-7b8442c09e6d3d3ef8db740ca1dd7f168d8bea6a",
+                        "replay_snapshot/timeout-6e79ee4dd6ad1dd014f66547503d3be2fd8169b5"}) {
+    CAPTURE(f);
+    const Result r = curio::test::run_command("CURIO_HDF5_CHILD_SECONDS=2 " + std::string(CURIO_BINARY) + " info " + dir + f);
+    CHECK(r.code == 2);
+    CHECK(r.out.find("damaged: libhdf5") != std::string::npos);
+  }
+}
+
 TEST_CASE("bad input gets a message naming what was wrong and a non-zero exit") {
   const std::string bad = temp_file("bad.csv", "0.1,0.2,0.3,0.4,0.5,0.6\n0.1,0.2\n");
   Result r = run("rollout --env HalfCheetah-v4 --actions " + bad);
