@@ -44,7 +44,12 @@ void MjTask::initialize_episode(mjData* d, Rng& rng) const {
   if (reset_noise_scale() != 0.0) reset_model(d, rng);
 }
 
-void MjTask::init_slot(Slot& slot) const { slot.data = model_->make_data(); }
+void MjTask::init_slot(Slot& slot) const {
+  slot.data = model_->make_data();
+  // the split step (step()) finishes the stages of a state computed before it: a slot stepped
+  // before its first reset (the asynchronous pool allows that) starts from qpos0's
+  if (refresh_kinematics_) mj_forward(model(), slot.data.get());
+}
 
 void MjTask::reset(Slot& slot) const {
   const mjModel* m = model();
@@ -62,6 +67,8 @@ StepOutcome MjTask::step(Slot& slot, const float* raw) const {
   mjData* d = slot.data.get();
   // the simulation sees the clamped action; MuJoCo would clamp too (every motor is ctrllimited)
   for (int i = 0; i < m->nu; ++i) d->ctrl[i] = slot.act_clamped[i];
+  // `before` is the carry at the start of the whole step, for every action-repeat group (the DMC
+  // tasks, the only ones that repeat, read no carry)
   const std::array<double, kCarryDim> before = slot.carry;
   const int group = info_.frame_skip / action_repeat_;
   StepOutcome out;

@@ -129,7 +129,8 @@ class MjTask : public Task {
   std::shared_ptr<const SharedModel> model_;
   bool rne_post_constraint_ = false;
   int action_repeat_ = 1;            // reward groups per step (divides frame_skip)
-  bool refresh_kinematics_ = false;  // frames at the new qpos after each group (task.cpp: how)
+  bool refresh_kinematics_ = false;  // frames at the new qpos after each group (task.cpp: how);
+                                     // not with rne_post_constraint_ (contact forces would lag)
 };
 
 // sum of squares of the raw action (control costs)

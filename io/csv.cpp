@@ -20,7 +20,9 @@ std::string_view trim(std::string_view s) {
 }  // namespace
 
 std::vector<float> read_numeric_csv(const std::string& path, int width, const std::string& what) {
-  if (!std::filesystem::is_regular_file(path) && std::filesystem::exists(path))
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!ec && std::filesystem::exists(status) && !std::filesystem::is_regular_file(status))
     throw Error(what + " file '" + path + "' is not a regular file");
   std::ifstream in(path);
   if (!in) throw Error("cannot open " + what + " file '" + path + "'");

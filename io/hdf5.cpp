@@ -10,11 +10,13 @@
 #include <hdf5.h>
 
 #include <cerrno>
+#include <chrono>
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
+#include <thread>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -926,7 +928,14 @@ void read_in_child_first(const std::string& path, const std::function<void()>& r
   const pid_t pid = ::fork();
   if (pid < 0) return;  // no child to spare: read in-process as before
   if (pid == 0) {
-    ::alarm(seconds);  // SIGALRM ends a read that loops
+    // SIGALRM ends a read that loops: with its default action, whatever handler or mask the
+    // parent had (libFuzzer installs one)
+    std::signal(SIGALRM, SIG_DFL);
+    sigset_t alarm_set;
+    sigemptyset(&alarm_set);
+    sigaddset(&alarm_set, SIGALRM);
+    sigprocmask(SIG_UNBLOCK, &alarm_set, nullptr);
+    ::alarm(seconds);
     try {
       read();
       ::_exit(0);
@@ -936,9 +945,22 @@ void read_in_child_first(const std::string& path, const std::function<void()>& r
       ::_exit(3);
     }
   }
+  // the parent's own deadline too (a child that blocks SIGALRM after all): twice the child's
   int status = 0;
-  while (::waitpid(pid, &status, 0) < 0)
-    if (errno != EINTR) return;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2 * seconds + 1);
+  while (true) {
+    const pid_t r = ::waitpid(pid, &status, WNOHANG);
+    if (r == pid) break;
+    if (r < 0 && errno != EINTR) return;  // not our child to wait for (SIGCHLD ignored): read in-process
+    if (std::chrono::steady_clock::now() > deadline) {
+      ::kill(pid, SIGKILL);
+      while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+      }
+      status = SIGALRM;  // reported as the time limit below
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
   // 0: read; 2: a curio::Error, which the in-process read throws again with its message. Any
   // other end is libhdf5's (a signal; under AddressSanitizer a crash exits 1)
   if (WIFEXITED(status) && (WEXITSTATUS(status) == 0 || WEXITSTATUS(status) == 2)) return;

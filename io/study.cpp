@@ -103,7 +103,7 @@ bool valid_name(const std::string& s) {
 // study_command.cpp: env, algorithm, budget, seed, then the study's and the variant's `set`), and
 // checked with the run's own schema, task parameters and visitation plane, so that a bad key or
 // value is named before anything is created rather than failing in the runs
-void check_run_configs(const StudySpec& s) {
+void check_run_configs(const StudySpec& s, bool memory) {
   for (const auto& env : s.envs)
     for (const auto& v : s.variants) {
       try {
@@ -116,7 +116,7 @@ void check_run_configs(const StudySpec& s) {
         (void)run_outputs(cfg);
         const auto task = make_task(tc.env, env_overrides(cfg));
         (void)resolve_visitation(tc.visitation, task->info());
-        check_run_memory(tc, task->info());
+        if (memory) check_run_memory(tc, task->info());
       } catch (const Error& e) {
         throw Error("study file " + s.file + ": variant '" + v.name + "' on " + env + ": " + e.what());
       }
@@ -221,7 +221,7 @@ StudySpec load_study(const std::string& path) {
       }
   }
   if (s.baseline.empty()) s.baseline = s.variants.front().name;
-  check_run_configs(s);
+  check_run_configs(s, /*memory=*/false);  // runs are checked against the machine when they start
   return s;
 }
 

@@ -71,6 +71,10 @@ struct StudyRun {
   std::string dir, log;
   std::vector<std::string> sets;  // every --set of the run
 };
+// every variant's configuration on every task resolved as its runs will start and checked with the
+// run's schema, task and visitation plane (load_study does this); with `memory`, also whether a run
+// fits in this machine's memory (before runs start here). Throws curio::Error naming the variant.
+void check_run_configs(const StudySpec& s, bool memory);
 std::vector<StudyRun> study_runs(const StudySpec& s);
 
 enum class RunState { kNew, kPartial, kDone, kBusy };  // busy: another process holds its lock

@@ -339,6 +339,7 @@ void run_study(const StudyOptions& o) {
     if (study_mpi_rank() == 0) print_status(s, runs);
     return;
   }
+  if (!o.report_only) check_run_configs(s, /*memory=*/true);  // before anything is created
   if (o.report_only && o.archive.empty() && !fs::exists(s.out))
     throw Error("study " + s.name + ": " + s.out + " does not exist: there are no runs to report");
   fs::create_directories(s.out);

@@ -25,6 +25,7 @@
 #include "engine/error.hpp"
 #include "envs/registry.hpp"
 #include "io/agent_file.hpp"
+#include "io/atomic_file.hpp"
 #include "io/checkpoint.hpp"
 #include "io/replay_file.hpp"
 #include "io/run_lock.hpp"
@@ -266,7 +267,8 @@ void run_train(const TrainOptions& o) {
   // the run directory: refuse to overwrite another run
   namespace fs = std::filesystem;
   d.dir = fs::path(o.out);
-  if (fs::exists(d.dir) && !fs::is_directory(d.dir))
+  std::error_code out_ec;
+  if (fs::exists(d.dir, out_ec) && !fs::is_directory(d.dir, out_ec))
     throw Error("--out " + o.out + " is not a directory (a file of that name exists); choose another --out");
   if (fs::exists(d.dir / "progress.csv") || fs::exists(d.dir / "curves.h5") || fs::exists(d.dir / "checkpoints"))
     throw Error("run directory " + o.out + " already holds a run (progress.csv / curves.h5 / checkpoints); choose another --out"
@@ -278,11 +280,7 @@ void run_train(const TrainOptions& o) {
   d.config_text = cfg.to_toml();
   // never overwrite a file curio did not write: a config.toml here is only replaced when it is this
   // run's own (a start killed before its first row, begun again)
-  const auto existing = [&] {
-    std::ifstream in(d.file("config.toml"), std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-  };
-  if (fs::exists(d.dir / "config.toml") && existing() != d.config_text)
+  if (fs::exists(d.dir / "config.toml") && read_regular_file(d.file("config.toml"), "--out's config.toml") != d.config_text)
     throw Error("--out " + o.out + " holds a config.toml that is not this run's (and no run); curio does not "
                 "overwrite it: choose another --out");
   write_text(d.file("config.toml"), d.config_text);

@@ -168,8 +168,8 @@ double run_memory_bytes(const TrainerConfig& t, const TaskInfo& task) {
   const double f = sizeof(float);
   // the replay buffer, allocated whole: obs, next obs, action, reward, flags and source per row
   const double replay = static_cast<double>(t.buffer_capacity) * ((2.0 * task.obs_dim + task.act_dim + 1) * f + 4);
-  // one critic-shaped network [obs + act, hidden..., 1]: weights, gradients and two Adam moments;
-  // at least five such (actor, two critics, two targets: SAC, the smallest learner)
+  // one critic-shaped network [obs + act, hidden..., 1]; SAC, the smallest learner, trains three
+  // (actor, two critics: weights, gradients and two Adam moments each) and keeps two targets
   double params = 0, width = 0;
   int in = task.obs_dim + task.act_dim;
   for (int h : t.agent.hidden) {
@@ -178,7 +178,7 @@ double run_memory_bytes(const TrainerConfig& t, const TaskInfo& task) {
     in = h;
   }
   params += in + 1.0;
-  const double networks = 5 * 4 * params * f;
+  const double networks = (3 * 4 + 2) * params * f;
   // activations of a mini-batch forward and backward through three networks
   const double activations = 3 * 2 * static_cast<double>(t.agent.batch_size) * width * f;
   // envs of the training and evaluation pools (the resident part of a MuJoCo env: curio bench env

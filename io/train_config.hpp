@@ -26,8 +26,9 @@ TrainerConfig trainer_config(const Config& c);
 RunOutputs run_outputs(const Config& c);
 // task parameter overrides from env.params ("name=value, name=value")
 std::vector<std::string> env_overrides(const Config& c);
-// a lower bound of the memory a run allocates (the replay buffer, five networks of the critic's
-// shape with gradients and Adam moments, a mini-batch's activations, the envs), in bytes
+// a lower bound of the memory a run allocates (the replay buffer, three trained networks of the
+// critic's shape with gradients and Adam moments and two targets, a mini-batch's activations, the
+// envs), in bytes
 double run_memory_bytes(const TrainerConfig& t, const TaskInfo& task);
 // throws curio::Error naming the estimate and the machine's memory when the run cannot fit
 void check_run_memory(const TrainerConfig& t, const TaskInfo& task);

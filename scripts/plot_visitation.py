@@ -30,6 +30,10 @@ def load(run_dir, step, metric):
             raise SystemExit(f"{path}: no /visitation/counts (the run kept no visitation histogram; see visitation.* keys)")
         g = f["visitation"]
         a = {k: g.attrs[k] for k in ("bins_x", "bins_y", "x_index", "y_index", "x_lo", "x_hi", "y_lo", "y_hi")}
+        for k in ("x_label", "y_label"):  # the axes of a plane computed from the observation
+            if k in g.attrs:
+                v = g.attrs[k]
+                a[k] = v.decode() if isinstance(v, bytes) else str(v)
         steps = f["global_step"][:]
         counts = f["visitation/counts"][:]
         n = min(len(steps), len(counts))
@@ -77,9 +81,9 @@ def main():
         final = f" · eval {finite[-1]:.1f}" if len(finite) else ""
         step = f"{r['step'] / 1000:g}k" if r["step"] >= 1000 else str(r["step"])
         ax.set_title(f"{label}\n{step} steps · coverage {coverage:.2f}{final}", fontsize=8.5, color=colours[k % 10])
-        ax.set_xlabel(a.xlabel or f"obs[{at['x_index']}]", fontsize=8)
+        ax.set_xlabel(a.xlabel or at.get("x_label") or f"obs[{at['x_index']}]", fontsize=8)
         if k == 0:
-            ax.set_ylabel(a.ylabel or f"obs[{at['y_index']}]", fontsize=8)
+            ax.set_ylabel(a.ylabel or at.get("y_label") or f"obs[{at['y_index']}]", fontsize=8)
         else:
             ax.set_yticklabels([])
         ax.tick_params(labelsize=7)
