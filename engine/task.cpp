@@ -34,6 +34,12 @@ int MjTask::body_id(const char* name) const {
   return id;
 }
 
+int MjTask::geom_id(const char* name) const {
+  const int id = mj_name2id(model(), mjOBJ_GEOM, name);
+  if (id < 0) throw Error(info_.id + ": model has no geom '" + name + "'");
+  return id;
+}
+
 int MjTask::site_id(const char* name) const {
   const int id = mj_name2id(model(), mjOBJ_SITE, name);
   if (id < 0) throw Error(info_.id + ": model has no site '" + name + "'");

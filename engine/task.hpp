@@ -124,6 +124,7 @@ class MjTask : public Task {
   // helpers for hooks
   int body_id(const char* name) const;
   int site_id(const char* name) const;
+  int geom_id(const char* name) const;
   double reset_noise_scale() const { return params_.get("reset_noise_scale"); }
 
   std::shared_ptr<const SharedModel> model_;

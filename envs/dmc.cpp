@@ -65,12 +65,6 @@ DmcTask::DmcTask(const std::string& id, std::string_view xml, int obs_dim, int n
   refresh_kinematics_ = true;
 }
 
-int DmcTask::geom_id(const char* name) const {
-  const int id = mj_name2id(model(), mjOBJ_GEOM, name);
-  if (id < 0) throw Error(info_.id + ": model has no geom '" + name + "'");
-  return id;
-}
-
 void DmcTask::initialize_episode(mjData* d, Rng& rng) const {
   if (params_.flag("reset_noise_scale"))
     draw_start(d, rng);

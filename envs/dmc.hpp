@@ -57,7 +57,6 @@ class DmcTask : public MjTask {
 
   // entry (row, col) of body b's frame: xmat(d, b, 2, 2) is R_zz, xmat(d, b, 0, 2) is R_xz
   static double xmat(const mjData* d, int b, int row, int col) { return d->xmat[9 * b + 3 * row + col]; }
-  int geom_id(const char* name) const;
 
  private:
   void initialize_episode(mjData* d, Rng& rng) const final;
