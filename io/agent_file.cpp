@@ -73,8 +73,7 @@ void save_agent(Agent& agent, const std::string& path, const std::string& config
 }
 
 void load_agent(Agent& agent, const std::string& path, const std::string& env_id) {
-  verify_seal(path);
-  h5::File f = h5::File::open_read(path);
+  h5::File f = h5::open_sealed(path);
   h5::expect_format(f, "curio.policy", 1);
   const std::string file_env = f.read_string_attr("env");
   const std::string file_algo = f.read_string_attr("algo");

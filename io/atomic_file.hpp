@@ -1,5 +1,5 @@
 #pragma once
-// Publishing files atomically (io-and-reliability.md §2.4): a file is written under a temporary
+// Publishing files atomically: a file is written under a temporary
 // name in its final directory, closed and fsynced, then renamed over the final name, and the
 // directory is fsynced so that the rename itself survives a power cut. Readers see the old file
 // or the new one, never a torn one.

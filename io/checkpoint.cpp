@@ -493,8 +493,7 @@ std::string without_thread_keys(const std::string& raw) {
 }  // namespace
 
 std::vector<LogRow> read_checkpoint(const std::string& path, Trainer& t, const std::string& config_text_in) {
-  verify_seal(path);
-  const h5::File f = h5::File::open_read(path);
+  const h5::File f = h5::open_sealed(path);
   h5::expect_format(f, kFormat, kCheckpointSchemaVersion);
   const TrainerConfig& c = t.config();
   const TaskInfo& ti = t.task_info();
@@ -610,8 +609,7 @@ std::vector<LogRow> read_checkpoint(const std::string& path, Trainer& t, const s
 }
 
 std::string checkpoint_digest(const std::string& path) {
-  verify_seal(path);
-  const h5::File f = h5::File::open_read(path);
+  const h5::File f = h5::open_sealed(path);
   h5::expect_format(f, kFormat, kCheckpointSchemaVersion);
   Sha256 h;
   digest_group(f, "/state", h);

@@ -1,6 +1,6 @@
 #pragma once
 // Checksums of curio's files, and the seal that lets a loader verify a file before libhdf5 reads
-// a byte of it (libhdf5 can crash on malformed input: io-and-reliability.md §4.2).
+// a byte of it (libhdf5 can crash or loop on malformed input: tests/fuzz/README.md).
 //
 // A sealed file is an HDF5 file created with a 4 KiB user block (bytes HDF5 skips). After the
 // file is closed, seal_file() writes into that block, as text:

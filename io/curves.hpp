@@ -1,8 +1,8 @@
 #pragma once
 // Learning curves in curves.h5: one extendible, chunked 1-D float64 dataset per metric plus an
 // int64 `global_step`, one row per append, flushed (H5Fflush) after every append so a killed run
-// leaves a file readable up to its last append (io-and-reliability.md §2.1: default format plus
-// H5Fflush survived SIGKILL in the measurements on Debian 12).
+// leaves a file readable up to its last append (the default file format plus H5Fflush survives
+// SIGKILL on libhdf5 1.10.8: tests/io/curves_test.cpp kills a writer).
 //
 // Layout (format "curio.curves", schema_version 1):
 //   /global_step                 (rows,) int64

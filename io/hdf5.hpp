@@ -4,7 +4,7 @@
 // file, the object path and the operation, with HDF5's innermost error text appended; HDF5's
 // automatic error printing is switched off on each thread before its first call.
 //
-// Conventions (io-and-reliability.md §1):
+// Conventions (docs/files.md):
 //  - arrays are row-major, shape (rows) or (rows, cols), read back with the same shape by h5py;
 //  - string attributes are variable-length UTF-8, so h5py returns `str`;
 //  - only numbered API functions are used (H5Dcreate2 ...), so this builds on HDF5 1.10 and 1.14;
@@ -25,7 +25,7 @@ using Size = std::uint64_t;  // hsize_t
 
 // element types curio stores; each maps to the native HDF5 type of the same C++ type
 // kBool is stored as HDF5's enum over int8 {FALSE = 0, TRUE = 1}, which h5py reads as numpy.bool_
-// (io-and-reliability.md §1.3); in memory it is one uint8_t (0 or 1) per element
+// (the h5py convention); in memory it is one uint8_t (0 or 1) per element
 enum class Dtype { kFloat32, kFloat64, kInt32, kInt64, kUint8, kUint64, kBool };
 
 std::string_view dtype_name(Dtype dtype);  // "float32", ...
@@ -261,7 +261,7 @@ class Dataset : public Object {
   Size element_count() const;  // product of all dims (1 for rank 0)
 };
 
-// root attributes every curio file carries (design.md §7)
+// root attributes every curio file carries (docs/files.md)
 struct RootStamp {
   std::string format;              // "curio.curves", "curio.checkpoint", ...
   std::int64_t schema_version = 1;
@@ -327,5 +327,16 @@ template <class T> std::vector<T> Dataset::read_all() const {
 // reads in-process (the child's curio::Error, if any, is thrown again there, with its message).
 // CURIO_HDF5_CHILD_SECONDS overrides `seconds` (the fuzz targets and their corpus replays).
 void read_in_child_first(const std::string& path, const std::function<void()>& read, unsigned seconds = 60);
+
+// Walk every object of `path` in a child process (h5::read_in_child_first): each object header,
+// each attribute read whole, each dataset with variable-length parts read whole. That is where
+// libhdf5 1.10.8 loops or crashes on a damaged file; a sealed file gets there only when forged
+// with a valid seal (found by tests/fuzz: checkpoint_hdf5, policy), so every sealed file is
+// probed so once before it is read. Errors the child meets are left to the in-process read.
+void probe_structure_in_child(const std::string& path);
+
+// a sealed curio file opened for reading: the seal verified (io/checksum.hpp), the structure
+// probed in a child, then opened
+File open_sealed(const std::string& path);
 
 }  // namespace curio::h5

@@ -55,7 +55,10 @@ void print_info(const InfoOptions& o, FileKind kind);
 void run_info(const InfoOptions& o) {
   const FileKind kind = probe_file(o.file);
   if (kind == FileKind::kNotHdf5) throw Error("file " + o.file + ": is not an HDF5 file (no HDF5 signature, no curio seal)");
-  if (kind == FileKind::kSealed) verify_seal(o.file);
+  if (kind == FileKind::kSealed) {
+    verify_seal(o.file);
+    h5::probe_structure_in_child(o.file);  // a forged seal can hide a file that hangs libhdf5
+  }
   if (o.digest) {
     if (kind != FileKind::kSealed) throw Error("file " + o.file + ": --digest needs a curio checkpoint (this file is not sealed)");
     std::printf("digest: %s\n", checkpoint_digest(o.file).c_str());

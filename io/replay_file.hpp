@@ -1,6 +1,6 @@
 #pragma once
-// replay-<env_steps>.h5: a replay-buffer snapshot in the D4RL layout (io-and-reliability.md §1.1,
-// §1.5(a)), so h5py one-liners, d4rl-style loaders and `qlearning_dataset` read it unchanged.
+// replay-<env_steps>.h5: a replay-buffer snapshot in the D4RL layout (the keys of d4rl's
+// get_dataset, terminals and timeouts apart), so h5py one-liners, d4rl-style loaders and `qlearning_dataset` read it unchanged.
 //
 //   / attrs: format="curio.replay", schema_version=1, curio_version, mujoco_version, created_utc,
 //            config, env_id, algo, row_order="chronological", obs_dim, act_dim, n_envs, capacity,

@@ -4,7 +4,7 @@
 Usage: scripts/check_replay.py FILE.h5
 
 Loads every dataset into a dict of numpy arrays (h5py visititems, as d4rl's get_dataset does),
-checks the D4RL layout (io-and-reliability.md section 1.1 and 1.5(a)): observations (N, obs_dim),
+checks the D4RL layout (docs/files.md, replay snapshots): observations (N, obs_dim),
 actions (N, act_dim), rewards / terminals / timeouts (N,), terminals and timeouts numpy bool,
 next_observations (N, obs_dim), infos/env_index and infos/episode_id (N,), every key with the same
 N, float arrays finite, and the root attributes (format, obs_dim, act_dim, size) agreeing with
