@@ -66,9 +66,9 @@ add_subdirectory(algorithms)
 add_subdirectory(io)
 add_subdirectory(bench)
 
-# the curio executable: the composition root (commands from io/, benchmarks from bench/)
-add_executable(curio io/main.cpp)
-target_link_libraries(curio PRIVATE curio::io curio::bench)
+# the curio executable: the composition root (the commands of io/cli/, which call bench/)
+add_executable(curio io/cli/main.cpp)
+target_link_libraries(curio PRIVATE curio::cli)
 curio_target_defaults(curio)
 
 if(CURIO_BUILD_TESTS)

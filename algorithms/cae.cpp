@@ -97,7 +97,10 @@ std::vector<ConfigKey> cae_keys(std::vector<ConfigKey> keys, bool with_kl) {
                              "CAE: weight of z's statistics so far at each mini-batch: 0.99 = about the last 100 batches, so z~ "
                              "stays at the unit scale the leash's beta is meant against; 1 = every batch alike (z~ fades)"));
   keys.push_back(config_real("cae.alpha", 0.2, 0.0, 1e6, "CAE: the explorer's initial (or, without autotune, fixed) temperature"));
-  keys.push_back(config_bool("cae.autotune", true, "CAE: learn the explorer's temperature towards the target entropy -|A|"));
+  keys.push_back(config_bool("cae.autotune", true, "CAE: learn the explorer's temperature towards its target entropy"));
+  keys.push_back(config_real("cae.target_entropy", -1.0, -100.0, 100.0,
+                             "CAE: the explorer's target entropy per action dimension (nats): -1 = SAC's -|A|; higher keeps "
+                             "the explorer wider as its temperature is learned"));
   keys.push_back(config_real("cae.policy_lr", 3e-4, 0.0, 1.0, "CAE: Adam learning rate of the explorer's actor"));
   keys.push_back(config_real("cae.q_lr", 1e-3, 0.0, 1.0, "CAE: Adam learning rate of the explorer's critics and temperature"));
   keys.push_back(config_enum("cae.mixing", "step", {"step", "episode"},
@@ -121,6 +124,7 @@ nn::SacParams explorer_params(const AgentConfig& c, const TaskInfo& task) {
   p.q_lr = c.settings.get_real("cae.q_lr");
   p.alpha = c.settings.get_real("cae.alpha");
   p.autotune = c.settings.get_bool("cae.autotune");
+  p.target_entropy = c.settings.get_real("cae.target_entropy") * static_cast<double>(task.act_dim);
   p.policy_frequency = 1;
   return p;
 }

@@ -29,7 +29,6 @@
 namespace curio {
 
 struct TrainerConfig {
-  std::string env = "Pendulum-v1";      // task id (the task itself is built by the caller)
   std::uint64_t seed = 0;
   std::int64_t total_steps = 100000;    // env steps (transitions over all envs)
   int n_env = 1;                        // envs in the training pool
@@ -73,7 +72,7 @@ struct LoopTiming {
 
 // the loop's own state between two step() calls: with the agent's state (Agent::visit), the
 // replay buffer and both pools' slots it is everything that determines the rest of a run
-// (checkpoints save and restore it; io/checkpoint.cpp)
+// (checkpoints save and restore it; io/files/checkpoint.cpp)
 struct LoopState {
   std::int64_t env_steps = 0, episodes = 0, next_log = 0, next_eval = 0;
   double updates_owed = 0;

@@ -26,7 +26,7 @@
 #include "bench/bench.hpp"
 #include "engine/error.hpp"
 #include "envs/registry.hpp"
-#include "io/checkpoint.hpp"
+#include "io/files/checkpoint.hpp"
 
 namespace curio {
 namespace {
@@ -94,7 +94,6 @@ double plain_read(const std::string& path, std::uint64_t bytes) {
 void run(const CheckpointBenchOptions& o) {
   fs::create_directories(o.dir);
   TrainerConfig c;
-  c.env = o.env;
   c.total_steps = std::max<std::int64_t>(o.transitions, 1);
   c.buffer_capacity = std::max<std::int64_t>(o.transitions, 256);
   c.agent.algo = o.algo;

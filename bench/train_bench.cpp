@@ -58,7 +58,6 @@ std::vector<int> parse_widths(const std::string& s) {
 
 void run_once(const TrainBenchOptions& o) {
   TrainerConfig c;
-  c.env = o.env;
   c.seed = o.seed;
   c.n_env = o.envs;
   c.env_threads = o.threads;

@@ -1,7 +1,7 @@
 #pragma once
 // Documented settings as plain data: a key ("section.key"), its type, default, allowed range or
 // choices and one doc line (ConfigKey), and Settings, a set of resolved values. The engine and the
-// algorithms declare their keys with these; io/config.hpp resolves them from TOML files and the
+// algorithms declare their keys with these; io/config/config.hpp resolves them from TOML files and the
 // command line (toml++ stays in io/), and hands the values back as Settings.
 #include <cstdint>
 #include <limits>

@@ -1,6 +1,14 @@
-# io: the outside world — command-line commands, CSV, HDF5, TOML config, progress, curves.
-add_library(curio_io STATIC commands.cpp csv.cpp config.cpp hdf5.cpp curves.cpp progress.cpp
-  agent_file.cpp train_config.cpp train_command.cpp checksum.cpp checkpoint.cpp replay_file.cpp info_command.cpp atomic_file.cpp run_lock.cpp study.cpp study_command.cpp study_mpi.cpp)
+# io: the outside world, by job —
+#   files/   the file formats (HDF5 wrappers, checkpoints, policy files, curves, replay snapshots,
+#            progress.csv, CSV, seals and atomic publishing, run-directory locks)
+#   config/  TOML configuration: the run's schema (train_config) and the parser
+#   study/   the study runner: study files, run bookkeeping, archives, the report, MPI transport
+#   cli/     main() and one file per command: the only code that includes bench/ (target curio_cli)
+add_library(curio_io STATIC
+  files/agent_file.cpp files/atomic_file.cpp files/checkpoint.cpp files/checksum.cpp files/csv.cpp
+  files/curves.cpp files/hdf5.cpp files/progress.cpp files/replay_file.cpp files/run_lock.cpp
+  config/config.cpp config/train_config.cpp
+  study/study.cpp study/report.cpp study/mpi.cpp)
 add_library(curio::io ALIAS curio_io)
 target_link_libraries(curio_io PUBLIC curio::algorithms curio::envs curio::engine)
 curio_target_defaults(curio_io)
@@ -11,10 +19,10 @@ enable_language(C)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus REQUIRED)
 target_link_libraries(curio_io PRIVATE hdf5::hdf5 tomlplusplus::tomlplusplus)
-# SHA-256 of checkpoints (io/checksum.cpp) from OpenSSL's libcrypto (Debian's libssl-dev)
+# SHA-256 of checkpoints (io/files/checksum.cpp) from OpenSSL's libcrypto (Debian's libssl-dev)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 target_link_libraries(curio_io PRIVATE OpenSSL::Crypto TBB::tbb)
-target_compile_definitions(curio_io PRIVATE CURIO_VERSION="${PROJECT_VERSION}" CURIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(curio_io PRIVATE CURIO_VERSION="${PROJECT_VERSION}")
 
 # MPI (Open MPI from Debian: libopenmpi-dev, openmpi-bin) for `mpirun -np K curio study`: optional,
 # on when found (CURIO_WITH_MPI=AUTO), required with ON, skipped with OFF
@@ -34,3 +42,10 @@ if(NOT CURIO_WITH_MPI STREQUAL "OFF")
     message(STATUS "curio: MPI not found; studies run on one machine (install libopenmpi-dev openmpi-bin)")
   endif()
 endif()
+
+# the commands (cli/): built after bench/ (bench links curio::io; the commands call the benchmarks)
+add_library(curio_cli STATIC cli/task_commands.cpp cli/train_command.cpp cli/info_command.cpp cli/study_command.cpp)
+add_library(curio::cli ALIAS curio_cli)
+target_link_libraries(curio_cli PUBLIC curio::io curio::bench)
+target_compile_definitions(curio_cli PRIVATE CURIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+curio_target_defaults(curio_cli)

@@ -36,8 +36,9 @@ curio_add_test(envs_planar_test SOURCES envs/hopper_test.cpp envs/walker2d_test.
 curio_add_test(envs_ant_humanoid_test SOURCES envs/ant_test.cpp envs/humanoid_test.cpp LABELS unit LIBS curio::envs)
 curio_add_test(envs_small_test SOURCES envs/inverted_pendulum_test.cpp envs/inverted_double_pendulum_test.cpp envs/reacher_test.cpp envs/pusher_test.cpp LABELS unit LIBS curio::envs)
 curio_add_test(envs_dmc_test SOURCES envs/dmc_test.cpp LABELS "unit;threads" LIBS curio::envs)
+curio_add_test(envs_conformance_test SOURCES envs/conformance_test.cpp LABELS "unit;threads" LIBS curio::envs)
 if(NOT CURIO_SANITIZE AND NOT CURIO_TSAN)
-  curio_add_test(envs_v5_alloc_test SOURCES envs/v5_alloc_test.cpp LABELS alloc LIBS curio::envs)
+  curio_add_test(envs_alloc_test SOURCES envs/alloc_test.cpp LABELS alloc LIBS curio::envs)
 endif()
 curio_add_test(algorithms_trainer_test SOURCES algorithms/trainer_test.cpp LABELS unit LIBS curio::algorithms curio::envs)
 # its thread-count case and the asynchronous pool's training loop alone, so that the tsan preset

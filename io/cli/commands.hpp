@@ -7,11 +7,11 @@ class App;
 namespace curio {
 
 void add_io_commands(CLI::App& app);
-// `curio train`, `curio eval` (io/train_command.cpp)
+// `curio train`, `curio eval` (io/cli/train_command.cpp)
 void add_train_commands(CLI::App& app);
-// `curio info` (io/info_command.cpp)
+// `curio info` (io/cli/info_command.cpp)
 void add_info_command(CLI::App& app);
-// `curio study` (io/study_command.cpp)
+// `curio study` (io/cli/study_command.cpp)
 void add_study_command(CLI::App& app);
 
 }  // namespace curio

@@ -8,10 +8,10 @@
 #include <string>
 
 #include "engine/error.hpp"
-#include "io/checkpoint.hpp"
-#include "io/checksum.hpp"
-#include "io/commands.hpp"
-#include "io/hdf5.hpp"
+#include "io/files/checkpoint.hpp"
+#include "io/files/checksum.hpp"
+#include "io/cli/commands.hpp"
+#include "io/files/hdf5.hpp"
 
 namespace curio {
 namespace {

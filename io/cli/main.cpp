@@ -6,8 +6,8 @@
 
 #include "bench/bench.hpp"
 #include "engine/error.hpp"
-#include "io/commands.hpp"
-#include "io/study_mpi.hpp"
+#include "io/cli/commands.hpp"
+#include "io/study/mpi.hpp"
 
 #include <csignal>
 #include <cstring>
@@ -29,7 +29,9 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    code = app.exit(e);
+    // --help and --version exit 0; every other parse error is a named error like any other (exit
+    // 2, docs/faults.md), not CLI11's own codes (105-120)
+    code = app.exit(e) == 0 ? 0 : 2;
   } catch (const curio::Error& e) {
     std::fprintf(stderr, "curio: error: %s\n", e.what());
     code = 2;

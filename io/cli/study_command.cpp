@@ -1,5 +1,5 @@
 // `curio study FILE.toml`: run a study's grid with concurrent curio processes, resumably, then
-// aggregate it (io/study.hpp). Each run is a child `curio train` (new) or `curio resume`
+// aggregate it (io/study/study.hpp). Each run is a child `curio train` (new) or `curio resume`
 // (interrupted) with its own thread budget; the run directory's lock keeps two processes, or two
 // studies, off one run. SIGINT / SIGTERM are passed to the children, which checkpoint and stop;
 // the next invocation resumes them. --shard i/N takes every N-th run (Slurm job arrays).
@@ -24,9 +24,9 @@
 
 #include "engine/error.hpp"
 #include "engine/parallel.hpp"
-#include "io/commands.hpp"
-#include "io/study.hpp"
-#include "io/study_mpi.hpp"
+#include "io/cli/commands.hpp"
+#include "io/study/study.hpp"
+#include "io/study/mpi.hpp"
 
 namespace curio {
 namespace {

@@ -1,4 +1,4 @@
-#include "io/commands.hpp"
+#include "io/cli/commands.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -13,7 +13,7 @@
 #include "engine/env_pool.hpp"
 #include "engine/error.hpp"
 #include "envs/registry.hpp"
-#include "io/csv.hpp"
+#include "io/files/csv.hpp"
 
 namespace curio {
 namespace {

@@ -24,16 +24,16 @@
 #include "algorithms/trainer.hpp"
 #include "engine/error.hpp"
 #include "envs/registry.hpp"
-#include "io/agent_file.hpp"
-#include "io/atomic_file.hpp"
-#include "io/checkpoint.hpp"
-#include "io/replay_file.hpp"
-#include "io/run_lock.hpp"
-#include "io/commands.hpp"
-#include "io/config.hpp"
-#include "io/curves.hpp"
-#include "io/progress.hpp"
-#include "io/train_config.hpp"
+#include "io/files/agent_file.hpp"
+#include "io/files/atomic_file.hpp"
+#include "io/files/checkpoint.hpp"
+#include "io/files/replay_file.hpp"
+#include "io/files/run_lock.hpp"
+#include "io/cli/commands.hpp"
+#include "io/config/config.hpp"
+#include "io/files/curves.hpp"
+#include "io/files/progress.hpp"
+#include "io/config/train_config.hpp"
 
 namespace curio {
 namespace {
@@ -81,23 +81,21 @@ void write_text(const std::string& path, const std::string& text) {
 // checkpoints, and the curve rows so far (which every checkpoint stores)
 struct RunDriver {
   std::filesystem::path dir;
-  TrainerConfig tc;
-  RunOutputs outputs;
+  RunSetup run;  // the trainer's configuration, the outputs, the task, the visitation plane
   std::string config_text;
   std::vector<LogRow> rows;  // every row emitted so far
   std::optional<ProgressCsv> progress;
   std::optional<CurveWriter> curves;
   std::optional<CheckpointDir> checkpoints;
-  VisitationConfig visitation;  // the trainer's resolved histogram plane (curves.h5's grid)
 
   std::string file(const char* name) const { return (dir / name).string(); }
 
   ReplaySnapshotInfo snapshot_info(Trainer& trainer) const {
     ReplaySnapshotInfo info;
-    info.env_id = tc.env;
-    info.algo = tc.agent.algo;
+    info.env_id = run.env();
+    info.algo = run.trainer.agent.algo;
     info.env_steps = trainer.env_steps();
-    info.n_env = tc.n_env;
+    info.n_env = run.trainer.n_env;
     info.config_text = config_text;
     info.mujoco_version = std::to_string(mj_version());
     return info;
@@ -110,10 +108,10 @@ struct RunDriver {
     stamp.mujoco_version = std::to_string(mj_version());
     stamp.config = config_text;
     std::optional<CurveGrid> grid;
-    if (visitation.enabled) {
-      grid = CurveGrid{visitation.bins, visitation.bins, visitation.x,    visitation.y,
-                       visitation.x_lo, visitation.x_hi, visitation.y_lo, visitation.y_hi};
-      if (visitation.derive) grid->x_label = visitation.x_name, grid->y_label = visitation.y_name;
+    if (run.visitation.enabled) {
+      grid = CurveGrid{run.visitation.bins, run.visitation.bins, run.visitation.x,    run.visitation.y,
+                       run.visitation.x_lo, run.visitation.x_hi, run.visitation.y_lo, run.visitation.y_hi};
+      if (run.visitation.derive) grid->x_label = run.visitation.x_name, grid->y_label = run.visitation.y_name;
     }
     curves.emplace(CurveWriter::create(file("curves.h5"), names, stamp, {}, grid));
   }
@@ -156,7 +154,7 @@ struct RunDriver {
       append(row);
       rows.push_back(std::move(row));
       // the policy is saved with every evaluation (the one `curio eval` finds is the latest)
-      if (evaluated) save_agent(trainer.agent(), file("policy.h5"), config_text, tc.env);
+      if (evaluated) save_agent(trainer.agent(), file("policy.h5"), config_text, run.env());
     }
   }
 
@@ -164,7 +162,7 @@ struct RunDriver {
   // file that cannot be written because of the storage (full, read-only, over a size limit) ends
   // the run with one line naming the file, the problem, the free space, the newest intact
   // checkpoint and how to continue
-  void run(Trainer& trainer) {
+  void drive(Trainer& trainer) {
     try {
       run_loop(trainer);
     } catch (const std::exception& e) {
@@ -173,7 +171,7 @@ struct RunDriver {
       if (problem.empty() || text.starts_with("checkpoint ")) throw;  // checkpoints say it themselves
       std::string file = text.starts_with("file ") ? text.substr(5, text.find(':') - 5) : std::string("a file of the run");
       const std::string free_text = free_space_note(dir.string());
-      const std::vector<std::string> intact = CheckpointDir(dir.string(), outputs.checkpoint_keep).candidates();
+      const std::vector<std::string> intact = CheckpointDir(dir.string(), run.outputs.checkpoint_keep).candidates();
       throw Error("could not write " + file + ": " + problem + free_text +
                   (intact.empty() ? std::string("; the run has no checkpoint yet")
                                   : "; the newest intact checkpoint is " + intact.front()) +
@@ -183,14 +181,14 @@ struct RunDriver {
 
   void run_loop(Trainer& trainer) {
     // HDF5 reads HDF5_USE_FILE_LOCKING at every file open: the one switch for all of the run's files
-    if (outputs.file_locking != "auto") ::setenv("HDF5_USE_FILE_LOCKING", outputs.file_locking == "on" ? "TRUE" : "FALSE", 1);
-    checkpoints.emplace(dir.string(), outputs.checkpoint_keep);
-    const std::int64_t every = outputs.checkpoint_interval;
+    if (run.outputs.file_locking != "auto") ::setenv("HDF5_USE_FILE_LOCKING", run.outputs.file_locking == "on" ? "TRUE" : "FALSE", 1);
+    checkpoints.emplace(dir.string(), run.outputs.checkpoint_keep);
+    const std::int64_t every = run.outputs.checkpoint_interval;
     std::int64_t next_ckpt = every > 0 ? (trainer.env_steps() / every + 1) * every : -1;
     using Clock = std::chrono::steady_clock;
-    const auto period = std::chrono::duration<double>(60.0 * outputs.checkpoint_minutes);
+    const auto period = std::chrono::duration<double>(60.0 * run.outputs.checkpoint_minutes);
     auto last_ckpt_time = Clock::now();
-    ProgressLine line(tc.total_steps);
+    ProgressLine line(run.trainer.total_steps);
     g_stop = 0;
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
@@ -198,7 +196,7 @@ struct RunDriver {
       trainer.step();
       write_rows(trainer);
       const bool by_steps = next_ckpt > 0 && trainer.env_steps() >= next_ckpt;
-      const bool by_time = outputs.checkpoint_minutes > 0 && Clock::now() - last_ckpt_time >= period;
+      const bool by_time = run.outputs.checkpoint_minutes > 0 && Clock::now() - last_ckpt_time >= period;
       if ((by_steps || by_time) && !trainer.done()) {
         trainer.drain();  // (the asynchronous pool: every env back in the loop's hands first)
         write_rows(trainer);
@@ -213,9 +211,9 @@ struct RunDriver {
     trainer.drain();
     line.finish();
     write_rows(trainer);
-    save_agent(trainer.agent(), file("policy.h5"), config_text, tc.env);
+    save_agent(trainer.agent(), file("policy.h5"), config_text, run.env());
     const std::string last = checkpoints->publish(trainer, config_text, rows);
-    if (outputs.replay_snapshot) {
+    if (run.outputs.replay_snapshot) {
       const std::string snap = file(("replay-" + std::to_string(trainer.env_steps()) + ".h5").c_str());
       write_replay_snapshot(trainer.replay(), snap, snapshot_info(trainer));
       std::printf("  replay snapshot: %s\n", snap.c_str());
@@ -241,7 +239,7 @@ struct RunDriver {
       }
       std::printf("  last evaluation at step %lld: return %.2f +- %.2f over %d episodes\n",
                   static_cast<long long>(eval_step), trainer.last_eval().mean, trainer.last_eval().std,
-                  tc.eval_episodes);
+                  run.trainer.eval_episodes);
     }
     std::printf("  time: %.1f s (env %.1f, act %.1f, update %.1f, eval %.1f, other %.1f)\n", t.total, t.env, t.act,
                 t.update, t.eval, t.total - t.env - t.act - t.update - t.eval);
@@ -258,11 +256,8 @@ void run_train(const TrainOptions& o) {
   }
   if (o.out.empty()) throw Error("curio train: --out DIR is required (the run directory)");
   RunDriver d;
-  d.tc = trainer_config(cfg);
-  d.outputs = run_outputs(cfg);
-  auto task = make_task(d.tc.env, env_overrides(cfg));  // rejects unknown ids and parameters first
-  d.visitation = resolve_visitation(d.tc.visitation, task->info());
-  check_run_memory(d.tc, task->info());  // before anything is allocated or created
+  d.run = build_run(cfg);  // rejects unknown ids, parameters and planes first
+  check_run_memory(d.run.trainer, d.run.task->info());  // before anything is allocated or created
 
   // the run directory: refuse to overwrite another run
   namespace fs = std::filesystem;
@@ -284,15 +279,14 @@ void run_train(const TrainOptions& o) {
     throw Error("--out " + o.out + " holds a config.toml that is not this run's (and no run); curio does not "
                 "overwrite it: choose another --out");
   write_text(d.file("config.toml"), d.config_text);
-  Trainer trainer(d.tc, task);
-  d.run(trainer);
+  Trainer trainer(d.run.trainer, d.run.task);
+  d.drive(trainer);
   if (g_stop) std::exit(128 + g_stop_signal);
 }
 
-// an existing run directory: its configuration and task
+// an existing run directory: its driver, with the run built from its config.toml
 struct ExistingRun {
   RunDriver d;
-  std::shared_ptr<const Task> task;
 };
 
 ExistingRun open_run(const std::string& run_dir, std::optional<std::int64_t> threads = std::nullopt) {
@@ -308,11 +302,8 @@ ExistingRun open_run(const std::string& run_dir, std::optional<std::int64_t> thr
   const Config cfg = resolve_config(train_schema(), src);
   ExistingRun r;
   r.d.dir = fs::path(run_dir);
-  r.d.tc = trainer_config(cfg);
-  r.d.outputs = run_outputs(cfg);
+  r.d.run = build_run(cfg);
   r.d.config_text = cfg.to_toml();
-  r.task = make_task(r.d.tc.env, env_overrides(cfg));
-  r.d.visitation = resolve_visitation(r.d.tc.visitation, r.task->info());
   return r;
 }
 
@@ -320,10 +311,10 @@ ExistingRun open_run(const std::string& run_dir, std::optional<std::int64_t> thr
 // are reported on stderr and skipped), with the curve rows it holds; null when the run has no
 // checkpoint at all. Throws when there are checkpoints but none is usable.
 std::unique_ptr<Trainer> load_latest(ExistingRun& r, const char* command, std::vector<LogRow>& rows) {
-  const CheckpointDir ck(r.d.dir.string(), r.d.outputs.checkpoint_keep);
+  const CheckpointDir ck(r.d.dir.string(), r.d.run.outputs.checkpoint_keep);
   std::string reasons;
   for (const std::string& path : ck.candidates()) {
-    auto trainer = std::make_unique<Trainer>(r.d.tc, r.task);
+    auto trainer = std::make_unique<Trainer>(r.d.run.trainer, r.d.run.task);
     try {
       rows = read_checkpoint(path, *trainer, r.d.config_text);
     } catch (const Error& e) {
@@ -348,24 +339,23 @@ void run_resume(const ResumeOptions& o) {
   ExistingRun r = open_run(o.dir, o.threads);
   const RunLock lock(o.dir);  // held to the end of the run
   RunDriver& d = r.d;
-  const CheckpointDir ck(o.dir, d.outputs.checkpoint_keep);
+  const CheckpointDir ck(o.dir, d.run.outputs.checkpoint_keep);
   if (const int n = ck.remove_leftovers(); n > 0)
     std::fprintf(stderr, "curio resume: removed %d unfinished checkpoint file(s) left by a killed writer\n", n);
   std::vector<LogRow> rows;
   if (auto trainer = load_latest(r, "resume", rows)) {
     d.restore_rows(std::move(rows));
     std::fprintf(stderr, "curio resume: continuing %s from step %lld to %lld\n", o.dir.c_str(),
-                 static_cast<long long>(trainer->env_steps()), static_cast<long long>(d.tc.total_steps));
-    d.run(*trainer);
+                 static_cast<long long>(trainer->env_steps()), static_cast<long long>(d.run.trainer.total_steps));
+    d.drive(*trainer);
     if (g_stop) std::exit(128 + g_stop_signal);
     return;
   }
-  auto task = r.task;
   // killed before its first checkpoint: nothing to continue from, so the run starts again
   std::fprintf(stderr, "curio resume: %s has no checkpoint yet; starting the run again from step 0\n", o.dir.c_str());
   d.restore_rows({});
-  Trainer trainer(d.tc, task);
-  d.run(trainer);
+  Trainer trainer(d.run.trainer, d.run.task);
+  d.drive(trainer);
   if (g_stop) std::exit(128 + g_stop_signal);
 }
 
@@ -398,16 +388,17 @@ void run_eval(const EvalOptions& o) {
   src.file = cfg_path;
   if (o.seed) src.flags.emplace_back("run.seed", *o.seed);
   const Config cfg = resolve_config(train_schema(), src);
-  TrainerConfig tc = trainer_config(cfg);
+  RunSetup run = build_run(cfg);
+  TrainerConfig& tc = run.trainer;
   tc.eval_episodes = o.episodes;
   tc.buffer_capacity = tc.agent.batch_size;  // evaluation needs no replay memory
-  Trainer trainer(tc, make_task(tc.env, env_overrides(cfg)));
+  Trainer trainer(tc, run.task);
   const std::string policy = (dir / "policy.h5").string();
   if (!fs::exists(policy)) throw Error("run directory " + o.dir + " has no policy.h5");
-  load_agent(trainer.agent(), policy, tc.env);
+  load_agent(trainer.agent(), policy, run.env());
   const EvalResult r = trainer.evaluate();
   std::printf("{\"env\":\"%s\",\"algo\":\"%s\",\"episodes\":%d,\"return_mean\":%.4f,\"return_std\":%.4f,\"updates\":%lld}\n",
-              tc.env.c_str(), tc.agent.algo.c_str(), o.episodes, r.mean, r.std,
+              run.env().c_str(), tc.agent.algo.c_str(), o.episodes, r.mean, r.std,
               static_cast<long long>(trainer.agent().updates()));
 }
 

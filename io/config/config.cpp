@@ -1,6 +1,6 @@
 // Configuration schema and resolver (see config.hpp): TOML parsing with toml++, type/range/choice
 // checks with messages naming the key and the source, closest-key suggestions, TOML output.
-#include "io/config.hpp"
+#include "io/config/config.hpp"
 
 #include <toml++/toml.h>
 
@@ -12,7 +12,7 @@
 #include <sstream>
 
 #include "engine/error.hpp"
-#include "io/atomic_file.hpp"
+#include "io/files/atomic_file.hpp"
 
 namespace curio {
 namespace {

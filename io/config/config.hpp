@@ -6,7 +6,7 @@
 // "command line" or the --set text): unknown key (with the closest known key), unknown section,
 // wrong type, out of range, value not among the choices, malformed TOML (line:column), malformed
 // --set. to_toml() writes the resolved values back as TOML with each key's doc as a comment.
-// toml++ stays inside io/config.cpp.
+// toml++ stays inside io/config/config.cpp.
 #include <cstdint>
 #include <limits>
 #include <string>

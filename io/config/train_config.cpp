@@ -1,4 +1,4 @@
-#include "io/train_config.hpp"
+#include "io/config/train_config.hpp"
 
 #include <unistd.h>
 
@@ -8,6 +8,7 @@
 
 #include "algorithms/registry.hpp"
 #include "engine/error.hpp"
+#include "envs/registry.hpp"
 
 namespace curio {
 
@@ -18,7 +19,7 @@ std::vector<ConfigKey> train_schema() {
   constexpr double kBig = 1e12;
   std::vector<ConfigKey> keys{
       // the task
-      config_string("env.id", d.env, "task id as Gymnasium spells it (see `curio envs`)"),
+      config_string("env.id", "Pendulum-v1", "task id as Gymnasium spells it (see `curio envs`)"),
       config_string("env.params", "", "task parameter overrides, comma-separated name=value (see `curio envs --params`)"),
       config_int("env.envs", d.n_env, 1, 4096, "envs stepped together in the training pool"),
       // the run
@@ -98,7 +99,6 @@ std::vector<std::string> env_overrides(const Config& c) {
 
 TrainerConfig trainer_config(const Config& c) {
   TrainerConfig t;
-  t.env = c.get_string("env.id");
   t.n_env = static_cast<int>(c.get_int("env.envs"));
   t.seed = static_cast<std::uint64_t>(c.get_int("run.seed"));
   t.total_steps = c.get_int("run.steps");
@@ -201,6 +201,15 @@ void check_run_memory(const TrainerConfig& t, const TaskInfo& task) {
                 need / (1024.0 * 1024 * 1024), static_cast<long long>(t.buffer_capacity), t.n_env + t.eval_episodes,
                 have / (1024.0 * 1024 * 1024));
   throw Error(msg);
+}
+
+RunSetup build_run(const Config& c) {
+  RunSetup r;
+  r.trainer = trainer_config(c);
+  r.outputs = run_outputs(c);
+  r.task = make_task(c.get_string("env.id"), env_overrides(c));  // unknown ids and parameters named
+  r.visitation = resolve_visitation(r.trainer.visitation, r.task->info());
+  return r;
 }
 
 }  // namespace curio

@@ -1,4 +1,4 @@
-#include "io/agent_file.hpp"
+#include "io/files/agent_file.hpp"
 
 #include <fcntl.h>
 #include <mujoco/mujoco.h>
@@ -12,9 +12,9 @@
 
 #include "engine/error.hpp"
 #include "engine/nn/eigen.hpp"
-#include "io/atomic_file.hpp"
-#include "io/checksum.hpp"
-#include "io/hdf5.hpp"
+#include "io/files/atomic_file.hpp"
+#include "io/files/checksum.hpp"
+#include "io/files/hdf5.hpp"
 
 namespace curio {
 namespace {

@@ -1,4 +1,4 @@
-#include "io/checkpoint.hpp"
+#include "io/files/checkpoint.hpp"
 
 #include <fcntl.h>
 #include <mujoco/mujoco.h>
@@ -17,11 +17,11 @@
 #include "engine/error.hpp"
 #include "engine/mujoco_support.hpp"
 #include "engine/nn/eigen.hpp"
-#include "io/atomic_file.hpp"
-#include "io/checksum.hpp"
-#include "io/config.hpp"
-#include "io/hdf5.hpp"
-#include "io/train_config.hpp"
+#include "io/files/atomic_file.hpp"
+#include "io/files/checksum.hpp"
+#include "io/config/config.hpp"
+#include "io/files/hdf5.hpp"
+#include "io/config/train_config.hpp"
 
 namespace curio {
 namespace {
@@ -397,7 +397,7 @@ void write_checkpoint(const std::string& path, Trainer& t, const std::string& co
     stamp.mujoco_version = std::to_string(mj_version());
     stamp.config = config_text;
     h5::stamp_root(f, stamp);
-    f.write_string_attr("env", t.config().env);
+    f.write_string_attr("env", t.task_info().id);
     f.write_string_attr("algo", agent.algo());
     f.write_int_attr("env_steps", t.env_steps());
 
@@ -499,7 +499,7 @@ std::vector<LogRow> read_checkpoint(const std::string& path, Trainer& t, const s
   const TaskInfo& ti = t.task_info();
   Agent& agent = t.agent();
   const std::string env = f.read_string_attr("env"), algo = f.read_string_attr("algo");
-  if (env != c.env) throw Error("checkpoint " + path + " is for env " + env + ", the run trains " + c.env);
+  if (env != ti.id) throw Error("checkpoint " + path + " is for env " + env + ", the run trains " + ti.id);
   if (algo != agent.algo()) throw Error("checkpoint " + path + " is for algorithm " + algo + ", the run uses " + agent.algo());
   const h5::RootStamp stamp_in = h5::read_root_stamp(f);
   h5::RootStamp stamp = stamp_in;

@@ -9,6 +9,7 @@
 //     loop/{env_steps, episodes, next_log, next_eval, has_eval} int64 (1,); updates_owed float64 (1,)
 //     loop/obs (n_env, obs_dim) float32, recent_returns, recent_lengths (k,) float64,
 //     loop/last_eval_returns (E,) float64 (when has_eval)
+//     loop/visitation/{counts, outside, max_x, first_goal_step} (when visitation is on)
 //     rng/{sampler, learner, eval, replay} uint64 (4,)   raw xoshiro256++ words
 //     env/{train,eval}/<field> (n, size) float64 for each MuJoCo state-record field (time, qpos,
 //       qvel, act, qacc_warmstart, ctrl, qfrc_applied, xfrc_applied, mocap_pos, mocap_quat,
@@ -16,16 +17,18 @@
 //       episode_step int32 (n,), episode_return float64 (n,), episode_id int64 (n,),
 //       unstable_count int64 (1,)
 //     replay/{observations, actions, rewards, next_observations, terminals, timeouts, env_index,
-//       episode_id} rows [0, size) in ring order, with replay/{size, cursor, capacity} int64 (1,)
+//       episode_id, source} rows [0, size) in ring order, with replay/{size, cursor, capacity}
+//       int64 (1,); source uint8: 0 = the target policy, 1 = CAE's explorer, 2 = random warm-up
 //     agent/<net>/{W0 (out, in), b0 (out,), ...}; agent/<net>_adam/{exp_avg, exp_avg_sq}/<tensor>
 //       (torch's names, split per tensor of <net>) and agent/<net>_adam/step int64 (1,);
 //       other tensors (log_alpha ...) as they are; agent/n_updates int64 (1,)
-//   /probe/{obs (8, obs_dim), action (8, act_dim)}   the deterministic actor on fixed inputs;
-//                                                   loading recomputes and compares
-//   /curves/global_step int64 (rows,), /curves/<metric> float64 (rows,), attr metrics
+//   /probe/{obs (8, obs_dim), action, explore_action (8, act_dim)}   the deterministic and the
+//                                       exploring policy on fixed inputs; loading recomputes both
+//   /curves/global_step int64 (rows,), /curves/<metric> float64 (rows,), group attr metrics,
+//     /curves/visitation (the rows' histograms, as in curves.h5)
 //   /meta/wall_s float64 (1,)                       wall-clock time (not in the digest)
 //
-// Files are sealed (io/checksum.hpp): a loader checks size and SHA-256 before libhdf5 opens them,
+// Files are sealed (io/files/checksum.hpp): a loader checks size and SHA-256 before libhdf5 opens them,
 // then format, schema version, env, algorithm, configuration, every dataset's dtype and shape,
 // finiteness, and the loop's invariants, and names the file and the problem when one fails.
 #include <cstdint>

@@ -44,8 +44,9 @@ class Sha256 {
 
 // what the first bytes of a file say it is
 enum class FileKind {
-  kSealed,        // a curio seal in the user block (checkpoint, policy, replay snapshot)
-  kHdf5,          // an HDF5 file without a seal (curves.h5, or a file from another tool)
+  kSealed,        // a curio seal in the user block (checkpoint, policy.h5)
+  kHdf5,          // an HDF5 file without a seal (curves.h5, a replay snapshot, study.h5, a file
+                  // from another tool)
   kNotHdf5,       // neither (too short, text, random bytes ...)
 };
 FileKind probe_file(const std::string& path);

@@ -1,4 +1,4 @@
-#include "io/csv.hpp"
+#include "io/files/csv.hpp"
 
 #include <charconv>
 #include <cmath>

@@ -1,5 +1,5 @@
 // curves.h5 writer and reader (see curves.hpp for the layout).
-#include "io/curves.hpp"
+#include "io/files/curves.hpp"
 
 #include <unistd.h>
 
@@ -9,7 +9,7 @@
 #include <limits>
 
 #include "engine/error.hpp"
-#include "io/atomic_file.hpp"
+#include "io/files/atomic_file.hpp"
 
 namespace curio {
 namespace {

@@ -11,7 +11,9 @@
 //   /visitation/counts           (rows, bins_x * bins_y) int64, optional: the cumulative
 //                                state-visitation histogram at each row, cell (ix, iy) at column
 //                                ix * bins_y + iy; group attributes bins_x, bins_y, x_index,
-//                                y_index, x_lo, x_hi, y_lo, y_hi. In h5py:
+//                                y_index (-1: a plane computed from the observation), x_lo,
+//                                x_hi, y_lo, y_hi, and x_label, y_label where the task names
+//                                its plane's axes. In h5py:
 //                                f["visitation/counts"][:].reshape(-1, bins_x, bins_y)
 // A metric name's '/' is an HDF5 group separator, so "eval/return_mean" is the dataset
 // /eval/return_mean in group /eval: h5py users read f["eval/return_mean"][:], and all series as
@@ -28,7 +30,7 @@
 #include <string>
 #include <vector>
 
-#include "io/hdf5.hpp"
+#include "io/files/hdf5.hpp"
 
 namespace curio {
 
@@ -104,7 +106,7 @@ Curves read_curves_in_process(const std::string& path, const h5::FileOptions& op
 // a finished curves file written in one go (`curio study --archive`): the same layout and root
 // stamp, each dataset fixed-size and compressed (shuffle + gzip), so a run's curves take tens of
 // kilobytes instead of a megabyte of mostly empty chunks; read_curves and h5py read it as any
-// other. Written to `path`.tmp.<pid> and published over `path` (io/atomic_file.hpp); a failed write
+// other. Written to `path`.tmp.<pid> and published over `path` (io/files/atomic_file.hpp); a failed write
 // leaves neither.
 void write_curves(const std::string& path, const Curves& curves);
 

@@ -2,7 +2,7 @@
 // Each failing HDF5 call becomes a curio::Error "file F: <operation> <object> failed: <HDF5's
 // innermost error text>"; the automatic error printer is switched off per thread (HDF5 keeps
 // its error stacks per thread in a thread-safe build).
-#include "io/hdf5.hpp"
+#include "io/files/hdf5.hpp"
 
 #include <sys/wait.h>
 #include <unistd.h>
@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "engine/error.hpp"
-#include "io/checksum.hpp"
+#include "io/files/checksum.hpp"
 
 #ifndef CURIO_VERSION
 #define CURIO_VERSION "unknown"
@@ -596,7 +596,8 @@ Dataset Location::create_dataset(std::string_view path, Dtype dtype, const Shape
   }
   const Dataspace space = shape.empty() ? Dataspace::scalar() : Dataspace::simple(shape, max_dims);
 
-  // creation properties: chunk rows (≈256 KiB per chunk), then filters in the order h5py uses
+  // creation properties: chunk rows (≈256 KiB per chunk), then the filters (Fletcher32, shuffle,
+  // gzip: h5py reads any order)
   PropertyList dcpl = PropertyList::dataset_create();
   Size width = 1;
   for (std::size_t i = 1; i < shape.size(); ++i) width *= shape[i];

@@ -1,6 +1,6 @@
 #pragma once
 // Thin RAII wrappers over the HDF5 C API (the only place in curio that talks to libhdf5; hdf5.h
-// itself is included by io/hdf5.cpp only). Every failing call throws curio::Error naming the
+// itself is included by io/files/hdf5.cpp only). Every failing call throws curio::Error naming the
 // file, the object path and the operation, with HDF5's innermost error text appended; HDF5's
 // automatic error printing is switched off on each thread before its first call.
 //
@@ -197,7 +197,7 @@ struct FileOptions {
   // HDF5_USE_FILE_LOCKING environment variable); false lets readers open a file a writer holds
   std::optional<bool> locking;
   // create only: bytes reserved at the start of the file, which HDF5 skips (0 or a power of two
-  // >= 512). curio keeps the file's checksum there (io/checksum.hpp)
+  // >= 512). curio keeps the file's checksum there (io/files/checksum.hpp)
   Size userblock = 0;
   // create only: a temporary file its writer removes when writing fails. When closing it fails
   // (a full disk: HDF5 cannot flush its metadata and keeps the file open, and the library's exit
@@ -335,7 +335,7 @@ void read_in_child_first(const std::string& path, const std::function<void()>& r
 // probed so once before it is read. Errors the child meets are left to the in-process read.
 void probe_structure_in_child(const std::string& path);
 
-// a sealed curio file opened for reading: the seal verified (io/checksum.hpp), the structure
+// a sealed curio file opened for reading: the seal verified (io/files/checksum.hpp), the structure
 // probed in a child, then opened
 File open_sealed(const std::string& path);
 

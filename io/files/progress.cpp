@@ -1,5 +1,5 @@
 // progress.csv writer and the terminal progress line (see progress.hpp).
-#include "io/progress.hpp"
+#include "io/files/progress.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>

@@ -5,7 +5,8 @@
 // ProgressCsv writes the header once and one row per log interval; a missing value is an empty
 // cell; every row is fflush'ed (no fsync: a killed process loses nothing already written, only a
 // power cut could). Reopening for append checks the header; truncate_to(step) rewrites the file
-// atomically (temporary file in the same directory, fsync, rename) for resume.
+// atomically (temporary file in the same directory, fsync, rename). A resumed run rewrites
+// progress.csv and curves.h5 whole from its checkpoint's rows (io/cli/train_command.cpp).
 //
 // ProgressLine formats steps done / total, steps/s, ETA and the last evaluation return and
 // prints it to stderr: refreshed in place with "\r" on a terminal, or as plain lines at a longer

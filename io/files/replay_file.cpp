@@ -1,10 +1,10 @@
-// Replay snapshots in the D4RL layout (see io/replay_file.hpp). The ring buffer is written straight
+// Replay snapshots in the D4RL layout (see io/files/replay_file.hpp). The ring buffer is written straight
 // from its arrays: its chronological rows are at most two contiguous ranges of ring rows, each
 // written in blocks of kBlockRows rows, so the writer copies nothing and needs no extra memory
 // however large the buffer is.
-#include "io/replay_file.hpp"
+#include "io/files/replay_file.hpp"
 
-#include "io/atomic_file.hpp"
+#include "io/files/atomic_file.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -20,7 +20,7 @@
 #include <system_error>
 
 #include "engine/error.hpp"
-#include "io/hdf5.hpp"
+#include "io/files/hdf5.hpp"
 
 namespace curio {
 namespace {

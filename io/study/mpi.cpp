@@ -1,4 +1,4 @@
-#include "io/study_mpi.hpp"
+#include "io/study/mpi.hpp"
 
 #include <cstdio>
 #include <cstdlib>

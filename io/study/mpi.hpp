@@ -8,7 +8,7 @@
 #include <functional>
 #include <vector>
 
-#include "io/study.hpp"
+#include "io/study/study.hpp"
 
 namespace curio {
 

@@ -1,5 +1,5 @@
-// A study's report: compute, then present (study_report.hpp).
-#include "io/study_report.hpp"
+// A study's report: compute, then present (report.hpp).
+#include "io/study/report.hpp"
 
 #include <unistd.h>
 
@@ -14,9 +14,9 @@
 #include "engine/env_pool.hpp"
 #include "engine/error.hpp"
 #include "envs/registry.hpp"
-#include "io/atomic_file.hpp"
-#include "io/curves.hpp"
-#include "io/hdf5.hpp"
+#include "io/files/atomic_file.hpp"
+#include "io/files/curves.hpp"
+#include "io/files/hdf5.hpp"
 
 namespace curio {
 namespace fs = std::filesystem;

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "algorithms/statistics.hpp"
-#include "io/study.hpp"
+#include "io/study/study.hpp"
 
 namespace curio {
 

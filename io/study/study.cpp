@@ -1,5 +1,5 @@
 // Study files, run bookkeeping and the report (see study.hpp).
-#include "io/study.hpp"
+#include "io/study/study.hpp"
 
 #include <toml++/toml.h>
 #include <unistd.h>
@@ -20,13 +20,13 @@
 #include "engine/error.hpp"
 #include "engine/env_pool.hpp"
 #include "envs/registry.hpp"
-#include "io/curves.hpp"
-#include "io/hdf5.hpp"
-#include "io/atomic_file.hpp"
-#include "io/checkpoint.hpp"
-#include "io/config.hpp"
-#include "io/run_lock.hpp"
-#include "io/train_config.hpp"
+#include "io/files/curves.hpp"
+#include "io/files/hdf5.hpp"
+#include "io/files/atomic_file.hpp"
+#include "io/files/checkpoint.hpp"
+#include "io/config/config.hpp"
+#include "io/files/run_lock.hpp"
+#include "io/config/train_config.hpp"
 
 namespace curio {
 namespace fs = std::filesystem;
@@ -112,11 +112,8 @@ void check_run_configs(const StudySpec& s, bool memory) {
         src.sets = s.sets;
         src.sets.insert(src.sets.end(), v.sets.begin(), v.sets.end());
         const Config cfg = resolve_config(train_schema(), src);
-        const TrainerConfig tc = trainer_config(cfg);
-        (void)run_outputs(cfg);
-        const auto task = make_task(tc.env, env_overrides(cfg));
-        (void)resolve_visitation(tc.visitation, task->info());
-        if (memory) check_run_memory(tc, task->info());
+        const RunSetup run = build_run(cfg);
+        if (memory) check_run_memory(run.trainer, run.task->info());
       } catch (const Error& e) {
         throw Error("study file " + s.file + ": variant '" + v.name + "' on " + env + ": " + e.what());
       }
@@ -378,7 +375,7 @@ bool archive_run(const StudySpec& s, const StudyRun& r, const std::string& dest)
     // the marker last: a directory without it is not a finished run
     std::ostringstream marker;
     marker << "# written by `curio study --archive`: this run finished; its config.toml and curves.h5 are here,\n"
-           << "# its checkpoints and policy.h5 are not (io/study.hpp)\n"
+           << "# its checkpoints and policy.h5 are not (io/study/study.hpp)\n"
            << "steps = " << s.steps << "\n"
            << "from = " << toml::value<std::string>(fs::absolute(r.dir).string()) << "\n"
            << "archived_utc = \"" << h5::utc_now_iso8601() << "\"\n";
@@ -410,343 +407,6 @@ int archive_study(const StudySpec& s, const std::string& dest) {
   int added = 0;
   for (const StudyRun& r : study_runs(s)) added += archive_run(s, r, dest);
   return added;
-}
-
-}  // namespace curio
-
-// ---- the report -----------------------------------------------------------------------------
-
-namespace curio {
-namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-struct RunCurves {
-  std::int64_t seed = 0;
-  std::vector<std::int64_t> eval_steps;
-  std::vector<double> eval;  // eval/return_mean at eval_steps
-  std::vector<std::int64_t> log_steps;
-  std::vector<double> coverage;  // explore/coverage at log_steps (empty without visitation)
-  double first_goal = kNaN;      // explore/first_goal_step at the end
-};
-
-RunCurves load_run(const StudyRun& r) {
-  const Curves c = read_curves((fs::path(r.dir) / "curves.h5").string());
-  RunCurves out;
-  out.seed = r.seed;
-  const auto it = c.series.find("eval/return_mean");
-  if (it == c.series.end()) throw Error("run " + r.dir + ": curves.h5 has no eval/return_mean");
-  for (size_t i = 0; i < c.global_step.size(); ++i)
-    if (!std::isnan(it->second[i])) {
-      out.eval_steps.push_back(c.global_step[i]);
-      out.eval.push_back(it->second[i]);
-    }
-  if (const auto cov = c.series.find("explore/coverage"); cov != c.series.end()) {
-    out.log_steps = c.global_step;
-    out.coverage = cov->second;
-  }
-  if (const auto g = c.series.find("explore/first_goal_step"); g != c.series.end() && !g->second.empty())
-    out.first_goal = g->second.back();
-  return out;
-}
-
-// the value of a series at the last step <= t (NaN when none)
-double at_step(const std::vector<std::int64_t>& steps, const std::vector<double>& v, std::int64_t t) {
-  double out = kNaN;
-  for (size_t i = 0; i < steps.size() && steps[i] <= t; ++i) out = v[i];
-  return out;
-}
-
-std::vector<double> finite(const std::vector<double>& x) {
-  std::vector<double> out;
-  for (double v : x)
-    if (!std::isnan(v)) out.push_back(v);
-  return out;
-}
-
-double std_of(const std::vector<double>& x) {
-  const double m = mean_of(x);
-  double s = 0;
-  for (double v : x) s += (v - m) * (v - m);
-  return x.size() > 1 ? std::sqrt(s / static_cast<double>(x.size() - 1)) : 0.0;
-}
-
-std::string num(double v, int digits = 1) {
-  if (std::isnan(v)) return "–";
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", digits, v);
-  return b;
-}
-
-std::string interval_text(const Interval& i, int digits = 1) {
-  return num(i.point, digits) + " [" + num(i.lo, digits) + ", " + num(i.hi, digits) + "]";
-}
-
-std::string steps_text(std::int64_t s) {
-  return s % 1000 == 0 ? std::to_string(s / 1000) + "k" : std::to_string(s);
-}
-
-// the mean return of uniformly random actions over `episodes` episodes (one per env of a pool
-// seeded with 0): the lower anchor of normalised scores
-double random_return(const std::string& env, int episodes) {
-  EnvPool pool(make_task(env), EnvPoolOptions{episodes, 1, 0});
-  pool.reset();
-  const TaskInfo& ti = pool.info();
-  Rng rng(0, StreamPurpose::kEnvSample, 0);
-  std::vector<float> a(static_cast<size_t>(episodes) * ti.act_dim);
-  std::vector<double> ret(static_cast<size_t>(episodes), kNaN);
-  for (int left = episodes; left > 0;) {
-    for (int i = 0; i < episodes; ++i)
-      for (int j = 0; j < ti.act_dim; ++j)
-        a[static_cast<size_t>(i) * ti.act_dim + j] = static_cast<float>(rng.uniform(ti.act_low[j], ti.act_high[j]));
-    const Batch& b = pool.step(a);
-    for (int i = 0; i < episodes; ++i)
-      if (b.done(i) && std::isnan(ret[static_cast<size_t>(i)])) {
-        ret[static_cast<size_t>(i)] = b.episode_return[i];
-        --left;
-      }
-  }
-  return mean_of(ret);
-}
-
-void ensure_group(h5::File& f, const std::string& path) {
-  std::string at;
-  std::stringstream in(path);
-  for (std::string part; std::getline(in, part, '/');) {
-    if (part.empty()) continue;
-    at += (at.empty() ? "" : "/") + part;
-    if (!f.exists(at)) f.create_group(at);
-  }
-}
-
-}  // namespace
-
-std::string write_study_report(const StudySpec& s) {
-  const std::vector<StudyRun> runs = study_runs(s);
-  const std::string h5_path = (fs::path(s.out) / "study.h5").string();
-  // a temporary name of this process (two processes may report one study at once: the last
-  // rename wins, each file whole), removed when the report fails
-  const std::string tmp = h5_path + ".tmp." + std::to_string(::getpid());
-  struct RemoveUnlessPublished {
-    std::string path;
-    bool published = false;
-    ~RemoveUnlessPublished() {
-      std::error_code ec;
-      if (!published) fs::remove(path, ec);
-    }
-  } guard{tmp};
-  h5::FileOptions fo;
-  fo.scratch = true;
-  h5::File f = h5::File::create(tmp, fo);
-  h5::RootStamp stamp;
-  stamp.format = "curio.study";
-  stamp.config = s.text;
-  h5::stamp_root(f, stamp);
-  f.write_string_attr("study", s.name);
-  f.write_int_attr("steps", s.steps);
-  f.write_int_attr("bootstrap_resamples", s.bootstrap);
-  f.write_int_attr("bootstrap_seed", static_cast<std::int64_t>(s.bootstrap_seed));
-  f.write_real_attr("confidence", 0.95);
-  f.write_int_attr("last_k", s.last_k);
-  f.write_string_attr("baseline", s.baseline);
-  f.write_string_list_attr("envs", s.envs);
-  std::vector<std::string> variant_names;
-  for (const auto& v : s.variants) variant_names.push_back(v.name);
-  f.write_string_list_attr("variants", variant_names);
-
-  std::ostringstream md;
-  int n_done = 0;
-  for (const auto& r : runs) n_done += run_status(r, s.steps).state == RunState::kDone;
-  md << "# Study `" << s.name << "`\n\n"
-     << "Study file `" << s.file << "`; " << n_done << " of " << runs.size() << " runs finished; budget " << s.steps
-     << " env steps; seeds";
-  for (auto seed : s.seeds) md << " " << seed;
-  md << ". Scores are deterministic evaluations (`eval/return_mean`): *final* = the evaluation at the end, *last-"
-     << s.last_k << "* = the mean of the last " << s.last_k << " evaluations. IQM intervals: 95 % stratified bootstrap, "
-     << s.bootstrap << " resamples (seed " << s.bootstrap_seed << "); P(X > " << s.baseline
-     << "): Mann-Whitney probability of improvement on the final score, with its bootstrap interval.\n";
-
-  for (const auto& env : s.envs) {
-    const TaskEntry& task = find_task(env);
-    const double threshold = s.thresholds.count(env) ? s.thresholds.at(env) : task.reward_threshold;
-    // every variant's finished runs
-    std::map<std::string, std::vector<RunCurves>> loaded;
-    for (const auto& r : runs)
-      if (r.env == env && run_status(r, s.steps).state == RunState::kDone) loaded[r.variant].push_back(load_run(r));
-    // the aggregation steps: the study's, or the evaluation steps of the first finished run
-    std::vector<std::int64_t> steps = s.report_steps;
-    if (steps.empty())
-      for (const auto& [v, rc] : loaded)
-        if (!rc.empty()) {
-          steps = rc.front().eval_steps;
-          break;
-        }
-    md << "\n## " << env << "\n\n";
-    std::ostringstream curve_md, cov_md;
-    curve_md << "| IQM of the evaluation at | ";
-    for (auto t : steps) curve_md << steps_text(t) << " | ";
-    curve_md << "\n|---|";
-    for (size_t i = 0; i < steps.size(); ++i) curve_md << "---|";
-    curve_md << "\n";
-    bool any_coverage = false;
-    md << "| variant | runs | solved (final ≥ " << num(threshold, 2) << ") | final IQM [95% CI] | final mean ± std | final median | last-"
-       << s.last_k << " IQM [95% CI] | P(> " << s.baseline << ") [95% CI] |";
-    const bool goal_task = find_task(env).id == std::string_view("MountainCarContinuous-v0");
-    if (goal_task) md << " first goal step, median (reached) |";
-    md << "\n|---|---|---|---|---|---|---|---|" << (goal_task ? "---|" : "") << "\n";
-    // every variant's final scores first: P(X > baseline) needs the baseline's
-    std::map<std::string, ScoreMatrix> finals;
-    for (const auto& [name, rc] : loaded) {
-      std::vector<double> x;
-      for (const auto& r : rc) x.push_back(r.eval.empty() ? kNaN : r.eval.back());
-      finals[name] = {finite(x)};
-    }
-    for (const auto& v : s.variants) {
-      const auto& rc = loaded[v.name];
-      if (rc.empty()) {
-        md << "| " << v.name << " | 0 | | | | | | |" << (goal_task ? " |" : "") << "\n";
-        continue;
-      }
-      std::vector<double> fin, lastk, goals;
-      int solved = 0, reached = 0;
-      for (const auto& r : rc) {
-        fin.push_back(r.eval.empty() ? kNaN : r.eval.back());
-        const size_t k = std::min<size_t>(static_cast<size_t>(s.last_k), r.eval.size());
-        std::vector<double> tail(r.eval.end() - static_cast<std::ptrdiff_t>(k), r.eval.end());
-        lastk.push_back(mean_of(tail));
-        if (!std::isnan(threshold) && fin.back() >= threshold) ++solved;
-        if (!std::isnan(r.first_goal)) {
-          ++reached;
-          goals.push_back(r.first_goal);
-        }
-      }
-      const Interval fi = bootstrap_interval({finite(fin)}, iqm_of, s.bootstrap, s.bootstrap_seed);
-      const Interval li = bootstrap_interval({finite(lastk)}, iqm_of, s.bootstrap, s.bootstrap_seed);
-      const std::string g = "aggregate/" + env + "/" + v.name;
-      ensure_group(f, g);
-      // per step: mean, median, IQM and its interval over the runs
-      std::vector<double> mean, median, iqm, lo, hi, cov_iqm;
-      for (auto t : steps) {
-        std::vector<double> x, c;
-        for (const auto& r : rc) {
-          x.push_back(at_step(r.eval_steps, r.eval, t));
-          if (!r.coverage.empty()) c.push_back(at_step(r.log_steps, r.coverage, t));
-        }
-        x = finite(x);
-        c = finite(c);
-        const Interval i = x.empty() ? Interval{kNaN, kNaN, kNaN} : bootstrap_interval({x}, iqm_of, s.bootstrap, s.bootstrap_seed);
-        mean.push_back(mean_of(x));
-        median.push_back(x.empty() ? kNaN : median_of(x));
-        iqm.push_back(i.point);
-        lo.push_back(i.lo);
-        hi.push_back(i.hi);
-        cov_iqm.push_back(c.empty() ? kNaN : iqm_of(c));
-      }
-      const auto put = [&](const std::string& name, const std::vector<double>& x) {
-        f.write<double>(g + "/" + name, x, {x.size()});
-      };
-      f.write<std::int64_t>(g + "/steps", steps, {steps.size()});
-      put("mean", mean);
-      put("median", median);
-      put("iqm", iqm);
-      put("iqm_lo", lo);
-      put("iqm_hi", hi);
-      put("final", fin);
-      put("final_iqm", {fi.point, fi.lo, fi.hi});
-      put("last_k", lastk);
-      put("last_k_iqm", {li.point, li.lo, li.hi});
-      put("success_rate", {std::isnan(threshold) ? kNaN : static_cast<double>(solved) / static_cast<double>(rc.size())});
-      std::vector<std::int64_t> seeds;
-      for (const auto& r : rc) seeds.push_back(r.seed);
-      f.write<std::int64_t>(g + "/seeds", seeds, {seeds.size()});
-      if (rc.front().coverage.size()) {
-        any_coverage = true;
-        put("coverage_iqm", cov_iqm);
-        cov_md << "| " << v.name << " | ";
-        for (double c : cov_iqm) cov_md << num(c, 3) << " | ";
-        cov_md << "\n";
-      }
-      // every run's curve
-      for (const auto& r : rc) {
-        const std::string rg = "runs/" + env + "/" + v.name + "/s" + std::to_string(r.seed);
-        ensure_group(f, rg);
-        f.write<std::int64_t>(rg + "/eval_steps", r.eval_steps, {r.eval_steps.size()});
-        f.write<double>(rg + "/eval_return", r.eval, {r.eval.size()});
-        if (!r.coverage.empty()) {
-          f.write<std::int64_t>(rg + "/log_steps", r.log_steps, {r.log_steps.size()});
-          f.write<double>(rg + "/coverage", r.coverage, {r.coverage.size()});
-        }
-        f.open_group(rg).write_string_attr("dir", env + "/" + v.name + "/s" + std::to_string(r.seed));
-      }
-      // the table row; P(> baseline) is filled below, once every variant's finals are known
-      const auto fin_ok = finite(fin);
-      std::ostringstream row;
-      row << "| " << v.name << " | " << rc.size() << " | "
-          << (std::isnan(threshold) ? std::string("–") : std::to_string(solved) + " of " + std::to_string(rc.size())) << " | "
-          << interval_text(fi) << " | " << num(mean_of(fin_ok)) << " ± " << num(std_of(fin_ok)) << " | "
-          << num(median_of(fin_ok)) << " | " << interval_text(li) << " | @POI@ |";
-      if (goal_task) row << " " << (goals.empty() ? std::string("–") : num(median_of(goals), 0)) << " (" << reached << " of " << rc.size() << ") |";
-      curve_md << "| " << v.name << " | ";
-      for (size_t i = 0; i < steps.size(); ++i) curve_md << num(iqm[i]) << " [" << num(lo[i]) << ", " << num(hi[i]) << "] | ";
-      curve_md << "\n";
-      std::string line = row.str();
-      const auto at = line.find("@POI@");
-      std::string poi_text = "–";
-      if (v.name != s.baseline && finals.count(s.baseline) && !finals.at(s.baseline)[0].empty() && !fin_ok.empty()) {
-        const Interval p = probability_of_improvement({fin_ok}, finals[s.baseline], s.bootstrap, s.bootstrap_seed);
-        poi_text = interval_text(p, 2);
-        put("poi_vs_baseline", {p.point, p.lo, p.hi});
-      }
-      line.replace(at, 5, poi_text);
-      md << line << "\n";
-    }
-    // normalised final scores, where a published reference exists at the study's budget:
-    // 100 (x - random) / (reference - random), the reference Tianshou's SAC
-    const std::int64_t ref_steps = s.reference_steps > 0 ? s.reference_steps : s.steps;
-    if (const ReferenceReturn* ref = find_reference(task, "Tianshou", "SAC", ref_steps)) {
-      const double rnd = random_return(env, 10);
-      const ReferenceReturn* td3 = find_reference(task, "Tianshou", "TD3", ref_steps);
-      md << "\nNormalised final score, 100 (x − random) / (reference − random): reference = Tianshou's SAC at "
-         << steps_text(ref_steps) << " (" << num(ref->mean) << " ± " << num(ref->std) << ", 10 seeds"
-         << (td3 ? "; its TD3: " + num(td3->mean) + " ± " + num(td3->std) : std::string()) << "), random = "
-         << num(rnd) << " (uniform actions, 10 episodes). Tianshou ran gym 0.17's v3 / v2 tasks, not Gymnasium's v4 / v5.\n\n"
-         << "| variant | normalised final IQM [95% CI] | normalised final mean | runs ≥ reference mean |\n|---|---|---|---|\n";
-      ensure_group(f, "aggregate/" + env);
-      h5::Group eg = f.open_group("aggregate/" + env);
-      eg.write_real_attr("random_return", rnd);
-      eg.write_real_attr("reference_return", ref->mean);
-      eg.write_string_attr("reference", "Tianshou SAC " + steps_text(ref_steps));
-      for (const auto& v : s.variants) {
-        if (!finals.count(v.name) || finals.at(v.name)[0].empty()) continue;
-        std::vector<double> x;
-        int above = 0;
-        for (double y : finals.at(v.name)[0]) {
-          x.push_back(100.0 * (y - rnd) / (ref->mean - rnd));
-          above += y >= ref->mean;
-        }
-        const Interval ni = bootstrap_interval({x}, iqm_of, s.bootstrap, s.bootstrap_seed);
-        const std::string g = "aggregate/" + env + "/" + v.name;
-        f.write<double>(g + "/final_normalised", x, {x.size()});
-        f.write<double>(g + "/final_normalised_iqm", std::vector<double>{ni.point, ni.lo, ni.hi}, {3});
-        md << "| " << v.name << " | " << interval_text(ni) << " | " << num(mean_of(x)) << " | " << above << " of " << x.size()
-           << " |\n";
-      }
-    }
-    md << "\n" << curve_md.str();
-    if (any_coverage) {
-      md << "\nState coverage (IQM over runs of the fraction of visitation cells visited):\n\n| variant | ";
-      for (auto t : steps) md << steps_text(t) << " | ";
-      md << "\n|---|";
-      for (size_t i = 0; i < steps.size(); ++i) md << "---|";
-      md << "\n" << cov_md.str();
-    }
-  }
-  f.close();
-  fs::rename(tmp, h5_path);
-  guard.published = true;
-  const std::string text = md.str();
-  publish_text((fs::path(s.out) / "results.md").string(), text);
-  return text;
 }
 
 }  // namespace curio

@@ -17,7 +17,6 @@ void solves_pendulum(const std::string& algo, std::int64_t steps) {
     CAPTURE(algo);
     CAPTURE(seed);
     TrainerConfig c;  // the defaults of `curio train` (its schema takes them from here)
-    c.env = "Pendulum-v1";
     c.seed = seed;
     c.total_steps = steps;
     c.agent.algo = algo;

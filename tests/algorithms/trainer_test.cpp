@@ -17,7 +17,6 @@ namespace {
 
 TrainerConfig small(const std::string& env, const std::string& algo) {
   TrainerConfig c;
-  c.env = env;
   c.seed = 3;
   c.total_steps = 240;
   c.n_env = 2;

@@ -546,11 +546,11 @@ TEST_CASE("DMC resets without draws, Reacher's target set by parameters") {
   CHECK(re[3] == doctest::Approx(-0.125).epsilon(1e-6));
 }
 
-TEST_CASE("DMC tasks: state completeness and thread-count independence") {
+TEST_CASE("DMC tasks at action repeat 2: state completeness and thread-count independence") {
+  // (at the defaults: tests/envs/conformance_test.cpp)
   for (const char* id : kIds) {
-    check_state_completeness(id);
     check_state_completeness(id, {"action_repeat=2"});
-    check_threads_independent(id, {"max_episode_steps=30"}, 5, 70);
+    check_threads_independent(id, {"max_episode_steps=30", "action_repeat=2"}, 5, 70);
   }
 }
 

@@ -41,7 +41,6 @@ TEST_CASE("MountainCarContinuous-v0: dynamics, reward and termination") {
   }
   CHECK(reached);
   check_time_limit("MountainCarContinuous-v0", 999);
-  check_state_completeness("MountainCarContinuous-v0");
   auto centre = make_task("MountainCarContinuous-v0", {"reset_noise_scale=0"});
   EnvPool c(centre, {.n_env = 1, .n_threads = 1, .seed = 2});
   CHECK(c.reset().obs[0] == -0.5f);

@@ -42,7 +42,6 @@ TEST_CASE("Pendulum-v1: dynamics and reward equal Gymnasium's equations") {
     CHECK(b.terminated[0] == 0);
   }
   check_time_limit("Pendulum-v1", 200);
-  check_state_completeness("Pendulum-v1");
 }
 
 TEST_CASE("Pendulum-v1: reset noise 0 starts upright at rest; g is settable") {

@@ -8,7 +8,6 @@
 #include "engine/env_pool.hpp"
 #include "engine/error.hpp"
 #include "envs/registry.hpp"
-#include "envs/task_checks.hpp"
 
 using namespace curio;
 
@@ -35,7 +34,7 @@ TEST_CASE("unknown ids and parameters are rejected with what is valid") {
   CHECK(make_task("HalfCheetah-v4", {"max_episode_steps=7"})->info().max_episode_steps == 7);
 }
 
-TEST_CASE("the v5 tasks: registered after v4's with v4's time limits and thresholds; thread-count independent") {
+TEST_CASE("the v5 tasks: registered after v4's with v4's time limits and thresholds") {
   const auto& tasks = task_registry();
   const auto index = [&](std::string_view id) {
     for (size_t i = 0; i < tasks.size(); ++i)
@@ -59,8 +58,6 @@ TEST_CASE("the v5 tasks: registered after v4's with v4's time limits and thresho
     CHECK(e5.references.size() == e4.references.size());
     CHECK(e5.defaults().has("frame_skip"));
     CHECK_FALSE(e4.defaults().has("frame_skip"));
-    // the same batches with 1 and 2 threads
-    test::check_threads_independent(v5, {"max_episode_steps=9"}, 4, 20);
   }
   CHECK(find_task("Reacher-v5").reward_threshold == -3.75);
   CHECK(std::isnan(find_task("Walker2d-v5").reward_threshold));

@@ -1,6 +1,6 @@
-// libFuzzer target: the actions CSV of curio rollout (io/csv.cpp read_numeric_csv).
+// libFuzzer target: the actions CSV of curio rollout (io/files/csv.cpp read_numeric_csv).
 #include "fuzz_support.hpp"
-#include "io/csv.hpp"
+#include "io/files/csv.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string path = curio::fuzz::input_file(data, size, "-actions.csv");

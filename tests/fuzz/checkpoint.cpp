@@ -1,7 +1,7 @@
-// libFuzzer target: the checkpoint loader (io/checkpoint.cpp read_checkpoint) on arbitrary bytes:
+// libFuzzer target: the checkpoint loader (io/files/checkpoint.cpp read_checkpoint) on arbitrary bytes:
 // the seal (size and SHA-256 before libhdf5 opens anything) is what mutated inputs meet first.
 #include "fuzz_support.hpp"
-#include "io/checkpoint.hpp"
+#include "io/files/checkpoint.hpp"
 #include "run_files.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

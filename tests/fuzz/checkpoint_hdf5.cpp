@@ -2,8 +2,8 @@
 // writer had produced it), so the loader's HDF5 structure checks (format, schema, every dataset's
 // dtype and shape, finiteness, invariants, the probe) and libhdf5 itself see the mutated bytes.
 #include "fuzz_support.hpp"
-#include "io/checkpoint.hpp"
-#include "io/checksum.hpp"
+#include "io/files/checkpoint.hpp"
+#include "io/files/checksum.hpp"
 #include "run_files.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

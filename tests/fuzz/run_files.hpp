@@ -6,12 +6,12 @@
 
 #include "algorithms/trainer.hpp"
 #include "envs/registry.hpp"
-#include "io/train_config.hpp"
+#include "io/config/train_config.hpp"
 
 namespace curio::fuzz {
 
 struct RunFixture {
-  TrainerConfig tc;
+  RunSetup setup;
   std::string config_text;
   std::unique_ptr<Trainer> trainer;
 };
@@ -22,9 +22,9 @@ inline RunFixture& run_fixture() {
     ConfigSources src;
     src.file = std::string(CURIO_SOURCE_DIR) + "/tests/fuzz/corpus/run.toml";
     const Config cfg = resolve_config(train_schema(), src);
-    r.tc = trainer_config(cfg);
+    r.setup = build_run(cfg);
     r.config_text = cfg.to_toml();
-    r.trainer = std::make_unique<Trainer>(r.tc, make_task(r.tc.env, env_overrides(cfg)));
+    r.trainer = std::make_unique<Trainer>(r.setup.trainer, r.setup.task);
     return r;
   }();
   return f;

@@ -1,10 +1,8 @@
-// libFuzzer target: a run's config.toml (io/config.cpp, io/train_config.cpp) through everything a
-// run does with it before training: the schema, the trainer's configuration, the task with its
-// parameters, the visitation plane and the memory estimate.
-#include "algorithms/visitation.hpp"
-#include "envs/registry.hpp"
+// libFuzzer target: a run's config.toml (io/config/config.cpp, io/config/train_config.cpp)
+// through everything a run does with it before training: the schema, build_run (the trainer's
+// configuration, the task with its parameters, the visitation plane) and the memory estimate.
 #include "fuzz_support.hpp"
-#include "io/train_config.hpp"
+#include "io/config/train_config.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string path = curio::fuzz::input_file(data, size, "-config.toml");
@@ -12,11 +10,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     curio::ConfigSources src;
     src.file = path;
     const curio::Config cfg = curio::resolve_config(curio::train_schema(), src);
-    const curio::TrainerConfig tc = curio::trainer_config(cfg);
-    (void)curio::run_outputs(cfg);
-    const auto task = curio::make_task(tc.env, curio::env_overrides(cfg));
-    (void)curio::resolve_visitation(tc.visitation, task->info());
-    curio::check_run_memory(tc, task->info());
+    const curio::RunSetup run = curio::build_run(cfg);
+    curio::check_run_memory(run.trainer, run.task->info());
   });
   return 0;
 }

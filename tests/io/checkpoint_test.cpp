@@ -18,11 +18,11 @@
 #include "algorithms/trainer.hpp"
 #include "engine/error.hpp"
 #include "envs/registry.hpp"
-#include "io/agent_file.hpp"
-#include "io/checkpoint.hpp"
-#include "io/replay_file.hpp"
-#include "io/checksum.hpp"
-#include "io/hdf5.hpp"
+#include "io/files/agent_file.hpp"
+#include "io/files/checkpoint.hpp"
+#include "io/files/replay_file.hpp"
+#include "io/files/checksum.hpp"
+#include "io/files/hdf5.hpp"
 
 using namespace curio;
 using curio::test::contains;
@@ -33,7 +33,6 @@ namespace {
 
 TrainerConfig small(const std::string& env, const std::string& algo) {
   TrainerConfig c;
-  c.env = env;
   c.seed = 11;
   c.total_steps = 600;
   c.n_env = 2;

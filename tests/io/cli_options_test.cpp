@@ -77,9 +77,8 @@ TEST_CASE("every command's options with malformed values: a named error or a run
         CAPTURE(cmd);
         const auto r = curio::test::run_command(cmd);
         INFO(r.out);
-        CHECK(r.code != 3);
-        CHECK(r.code != 124);  // timeout: a hang
-        CHECK(r.code >= 0);    // not ended by a signal
+        CHECK((r.code == 0 || r.code == 2));  // done or a named error: never 3 (internal), 124 (a
+                                               // hang: timeout), CLI11's own codes or a signal
         CHECK(r.out.find("internal error") == std::string::npos);
         ++runs;
         fs::remove_all(d / "run");

@@ -9,7 +9,7 @@
 
 #include "support/io_support.hpp"
 #include "engine/error.hpp"
-#include "io/config.hpp"
+#include "io/config/config.hpp"
 
 using namespace curio;
 using curio::test::contains;

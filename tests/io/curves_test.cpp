@@ -16,8 +16,8 @@
 
 #include "support/io_support.hpp"
 #include "engine/error.hpp"
-#include "io/checkpoint.hpp"
-#include "io/curves.hpp"
+#include "io/files/checkpoint.hpp"
+#include "io/files/curves.hpp"
 
 using namespace curio;
 using curio::test::contains;

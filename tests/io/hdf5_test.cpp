@@ -13,7 +13,7 @@
 
 #include "support/io_support.hpp"
 #include "engine/error.hpp"
-#include "io/hdf5.hpp"
+#include "io/files/hdf5.hpp"
 
 using namespace curio;
 using curio::test::contains;

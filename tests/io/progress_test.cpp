@@ -16,7 +16,7 @@
 
 #include "support/io_support.hpp"
 #include "engine/error.hpp"
-#include "io/progress.hpp"
+#include "io/files/progress.hpp"
 
 using namespace curio;
 using curio::test::contains;

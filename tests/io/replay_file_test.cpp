@@ -15,8 +15,8 @@
 #include "support/io_support.hpp"
 #include "engine/error.hpp"
 #include "engine/replay.hpp"
-#include "io/hdf5.hpp"
-#include "io/replay_file.hpp"
+#include "io/files/hdf5.hpp"
+#include "io/files/replay_file.hpp"
 
 using namespace curio;
 using curio::test::contains;

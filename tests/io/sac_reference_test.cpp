@@ -14,7 +14,7 @@
 
 #include "engine/nn/sac_update.hpp"
 #include "engine/nn/td3_update.hpp"
-#include "io/hdf5.hpp"
+#include "io/files/hdf5.hpp"
 #include "support/io_support.hpp"
 
 using namespace curio;

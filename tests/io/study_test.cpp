@@ -20,10 +20,10 @@
 #include <string>
 #include <thread>
 
-#include "io/curves.hpp"
-#include "io/hdf5.hpp"
-#include "io/run_lock.hpp"
-#include "io/study.hpp"
+#include "io/files/curves.hpp"
+#include "io/files/hdf5.hpp"
+#include "io/files/run_lock.hpp"
+#include "io/study/study.hpp"
 
 namespace fs = std::filesystem;
 using curio::test::run_command;

@@ -1,5 +1,5 @@
-// Zero heap allocation in EnvPool::step for every v5 task (docs/tasks.md §1.8), resets included: the
-// v5 code paths (contact costs, the post-step distances, the observation blocks) allocate nothing.
+// Zero heap allocation in EnvPool::step for every registered task, resets included (a task added to
+// the registry is checked here without a line of its own).
 #include <doctest/doctest.h>
 
 #include <string>
@@ -15,7 +15,7 @@ using curio::test::g_counting;
 
 using namespace curio;
 
-TEST_CASE("EnvPool::step allocates nothing for the v5 and the DeepMind Control tasks") {
+TEST_CASE("EnvPool::step allocates nothing for any registered task") {
   // the counter itself works
   g_allocations = 0;
   g_counting = true;
@@ -25,7 +25,6 @@ TEST_CASE("EnvPool::step allocates nothing for the v5 and the DeepMind Control t
   REQUIRE(g_allocations.load() >= 1);
   for (const auto& e : task_registry()) {
     const std::string id(e.id);
-    if (!id.ends_with("-v5") && !id.ends_with("-v1")) continue;  // the v5 and the DeepMind Control tasks
     CAPTURE(id);
     auto task = make_task(id, {"max_episode_steps=7"});  // resets happen inside the counted window
     const TaskInfo& ti = task->info();
