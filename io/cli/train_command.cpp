@@ -52,6 +52,7 @@ struct TrainOptions {
   std::optional<std::int64_t> steps, seed, envs, threads;
   std::vector<std::string> sets;
   bool print_config = false;
+  bool markdown = false;  // with print_config: the schema as docs/config.md
 };
 
 Config resolve(const TrainOptions& o) {
@@ -248,9 +249,24 @@ struct RunDriver {
   }
 };
 
+// docs/config.md: the configuration reference, generated from the schema (a test keeps the
+// checked-in file equal to this output)
+std::string config_reference_markdown(const Config& cfg) {
+  return "# Configuration reference\n\n"
+         "Every key of a run's `config.toml`, generated from the schema by `curio train --print-config "
+         "--markdown` (tests/io/train_cli_test.cpp checks that this file is current). Set keys in a file "
+         "(`--config FILE`, the output of `curio train --print-config`) or on the command line "
+         "(`--set section.key=value`); each algorithm reads its own section.\n" +
+         cfg.to_markdown();
+}
+
 void run_train(const TrainOptions& o) {
   const Config cfg = resolve(o);
   if (o.print_config) {
+    if (o.markdown) {
+      std::fputs(config_reference_markdown(cfg).c_str(), stdout);
+      return;
+    }
     std::fputs(cfg.to_toml().c_str(), stdout);
     return;
   }
@@ -417,6 +433,7 @@ void add_train_commands(CLI::App& app) {
   train->add_option("--out", o->out, "run directory");
   train->add_option("--set", o->sets, "override any key: section.key=value (repeatable)");
   train->add_flag("--print-config", o->print_config, "print the resolved configuration with its comments and exit");
+  train->add_flag("--markdown", o->markdown, "with --print-config: print every key's reference as Markdown (docs/config.md)");
   train->callback([o] { run_train(*o); });
 
   auto r = std::make_shared<ResumeOptions>();

@@ -511,32 +511,66 @@ ConfigOrigin Config::origin(std::string_view key) const {
   throw Error("config key '" + std::string(key) + "' is not declared in the schema");
 }
 
-std::string Config::to_toml() const {
-  // sections in order of first appearance, keys in schema order within each
+namespace {
+
+// sections in order of first appearance
+std::vector<std::string> sections_of(const std::vector<ConfigKey>& keys) {
   std::vector<std::string> sections;
-  for (const ConfigKey& key : keys_) {
+  for (const ConfigKey& key : keys) {
     const std::string section = section_of(key.name);
     if (std::find(sections.begin(), sections.end(), section) == sections.end()) sections.push_back(section);
   }
+  return sections;
+}
+
+// "real in [0, 1]", "enum step, episode", "integer list, each in [1, 65536]", "bool"
+std::string type_and_range(const ConfigKey& key) {
+  std::string info(type_word(key.type));
+  if (key.type == ConfigType::kEnum) {
+    info += " " + join(key.choices, ", ");
+  } else if (key.type == ConfigType::kInteger || key.type == ConfigType::kReal || key.type == ConfigType::kIntList) {
+    if (std::isfinite(key.lo) || std::isfinite(key.hi))
+      info += (key.type == ConfigType::kIntList ? ", each in [" : " in [") + number_text(key.lo) + ", " +
+              number_text(key.hi) + "]";
+  }
+  return info;
+}
+
+std::string markdown_cell(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '|') out += '\\';
+    out += c;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string Config::to_toml() const {
   std::string out = "# curio configuration: every key with its resolved value.\n";
-  for (const std::string& section : sections) {
+  for (const std::string& section : sections_of(keys_)) {
     out += "\n[" + section + "]\n";
     for (std::size_t i = 0; i < keys_.size(); ++i) {
       const ConfigKey& key = keys_[i];
       if (section_of(key.name) != section) continue;
       // doc, then type / range / default
       if (!key.doc.empty()) out += "# " + key.doc + "\n";
-      std::string info = "# " + std::string(type_word(key.type));
-      if (key.type == ConfigType::kEnum) {
-        info += " " + join(key.choices, ", ");
-      } else if (key.type == ConfigType::kInteger || key.type == ConfigType::kReal || key.type == ConfigType::kIntList) {
-        if (std::isfinite(key.lo) || std::isfinite(key.hi))
-          info += (key.type == ConfigType::kIntList ? ", each in [" : " in [") + number_text(key.lo) + ", " +
-                  number_text(key.hi) + "]";
-      }
-      info += "; default " + value_toml(key.value);
-      out += info + "\n";
+      out += "# " + type_and_range(key) + "; default " + value_toml(key.value) + "\n";
       out += key.name.substr(section.size() + 1) + " = " + value_toml(entries_[i].value) + "\n";
+    }
+  }
+  return out;
+}
+
+std::string Config::to_markdown() const {
+  std::string out;
+  for (const std::string& section : sections_of(keys_)) {
+    out += "\n## [" + section + "]\n\n| key | type and allowed values | default | meaning |\n| --- | --- | --- | --- |\n";
+    for (const ConfigKey& key : keys_) {
+      if (section_of(key.name) != section) continue;
+      out += "| `" + key.name + "` | " + markdown_cell(type_and_range(key)) + " | `" + markdown_cell(value_toml(key.value)) +
+             "` | " + markdown_cell(key.doc) + " |\n";
     }
   }
   return out;

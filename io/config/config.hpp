@@ -57,6 +57,9 @@ class Config {
   // the resolved configuration as TOML: grouped by section in schema order, each key preceded
   // by its doc and its type/range as comments; parses back to the same values
   std::string to_toml() const;
+  // the schema as a Markdown reference: one table per section, every key with its type, allowed
+  // values, default and documentation (`curio train --print-config --markdown`, docs/config.md)
+  std::string to_markdown() const;
 
   const std::vector<ConfigKey>& schema() const { return keys_; }
 

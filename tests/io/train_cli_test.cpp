@@ -113,6 +113,20 @@ TEST_CASE("--print-config prints every key with its documentation, and the outpu
   fs::remove(cfg);
 }
 
+TEST_CASE("docs/config.md is the schema's current reference (curio train --print-config --markdown)") {
+  const Result r = run("train --print-config --markdown");
+  REQUIRE(r.code == 0);
+  // a row for the task, a run key, an algorithm's own key, each with type, range and default
+  CHECK(r.out.find("| `env.id` | string | `\"Pendulum-v1\"` |") != std::string::npos);
+  CHECK(r.out.find("| `run.seed` | integer in [0, ") != std::string::npos);
+  CHECK(r.out.find("| `cae.beta` | real in [") != std::string::npos);
+  std::ifstream in(std::string(CURIO_SOURCE_DIR) + "/docs/config.md");
+  REQUIRE(in.good());
+  const std::string checked_in((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // regenerate with: build/release/curio train --print-config --markdown > docs/config.md
+  CHECK(checked_in == r.out);
+}
+
 TEST_CASE("a run writes config, progress, curves and policy; eval reads it back; the dir is not overwritten") {
   const fs::path dir = fresh_dir("run");
   Result r = run("train --env Pendulum-v1 --algo sac --steps 400 --out " + dir.string() + kQuick);
