@@ -55,22 +55,18 @@ void print_info(const InfoOptions& o, FileKind kind);
 void run_info(const InfoOptions& o) {
   const FileKind kind = probe_file(o.file);
   if (kind == FileKind::kNotHdf5) throw Error("file " + o.file + ": is not an HDF5 file (no HDF5 signature, no curio seal)");
-  if (kind == FileKind::kSealed) {
-    verify_seal(o.file);
-    h5::probe_structure_in_child(o.file);  // a forged seal can hide a file that hangs libhdf5
-  }
+  if (kind == FileKind::kSealed) verify_seal(o.file);
   if (o.digest) {
     if (kind != FileKind::kSealed) throw Error("file " + o.file + ": --digest needs a curio checkpoint (this file is not sealed)");
     std::printf("digest: %s\n", checkpoint_digest(o.file).c_str());
     return;
   }
-  // an unsealed file (curves.h5, a replay snapshot, a foreign file) is read once in a child first:
-  // a damaged one can crash or hang libhdf5
-  if (kind == FileKind::kHdf5)
-    h5::read_in_child_first(o.file, [&] {
-      if (!std::freopen("/dev/null", "w", stdout)) return;
-      print_info(o, kind);
-    });
+  // every file is read once in a child first: a damaged one can crash or hang libhdf5 (unsealed
+  // files: curves.h5, a replay snapshot, a foreign file; sealed ones only with a forged seal)
+  h5::read_in_child_first(o.file, [&] {
+    if (!std::freopen("/dev/null", "w", stdout)) return;
+    print_info(o, kind);
+  });
   print_info(o, kind);
 }
 

@@ -72,8 +72,10 @@ void save_agent(Agent& agent, const std::string& path, const std::string& config
   }
 }
 
-void load_agent(Agent& agent, const std::string& path, const std::string& env_id) {
-  h5::File f = h5::open_sealed(path);
+namespace {
+
+void load_sealed_agent(Agent& agent, const std::string& path, const std::string& env_id) {
+  h5::File f = h5::File::open_read(path);
   h5::expect_format(f, "curio.policy", 1);
   const std::string file_env = f.read_string_attr("env");
   const std::string file_algo = f.read_string_attr("algo");
@@ -101,6 +103,16 @@ void load_agent(Agent& agent, const std::string& path, const std::string& env_id
                        if (!std::isfinite(e)) throw Error("policy file " + path + ": statistics /agent/" + name + " are not finite");
                      std::copy(x.begin(), x.end(), d);
                    }});
+}
+
+}  // namespace
+
+// the HDF5 reads once in a child first: a damaged file gets past verify_seal only with a forged
+// seal, and libhdf5 can crash or hang on it (h5::read_in_child_first)
+void load_agent(Agent& agent, const std::string& path, const std::string& env_id) {
+  verify_seal(path);
+  h5::read_in_child_first(path, [&] { load_sealed_agent(agent, path, env_id); });
+  load_sealed_agent(agent, path, env_id);
 }
 
 }  // namespace curio

@@ -492,8 +492,14 @@ std::string without_thread_keys(const std::string& raw) {
 }
 }  // namespace
 
-std::vector<LogRow> read_checkpoint(const std::string& path, Trainer& t, const std::string& config_text_in) {
-  const h5::File f = h5::open_sealed(path);
+namespace {
+
+// the read of a checkpoint whose seal verified; `probe`: recompute the probe's actions (false in
+// the child of read_in_child_first, which has no worker threads: it reads the probe's datasets,
+// and its copy-on-write trainer is thrown away)
+std::vector<LogRow> read_sealed_checkpoint(const std::string& path, Trainer& t, const std::string& config_text_in,
+                                           bool probe) {
+  const h5::File f = h5::File::open_read(path);
   h5::expect_format(f, kFormat, kCheckpointSchemaVersion);
   const TrainerConfig& c = t.config();
   const TaskInfo& ti = t.task_info();
@@ -593,6 +599,7 @@ std::vector<LogRow> read_checkpoint(const std::string& path, Trainer& t, const s
     const char* name = explore ? "probe/explore_action" : "probe/action";
     if (explore && !f.exists(name)) continue;  // written since schema 1's first builds
     const auto stored = f.read<float>(name, {kProbeRows, sz(ti.act_dim)});
+    if (!probe) continue;
     const auto now = probe_action(agent, pobs, ti.act_dim, explore);
     double worst = 0;
     std::size_t differ = 0;
@@ -608,12 +615,37 @@ std::vector<LogRow> read_checkpoint(const std::string& path, Trainer& t, const s
   return read_curves_rows(f);
 }
 
-std::string checkpoint_digest(const std::string& path) {
-  const h5::File f = h5::open_sealed(path);
+std::string sealed_checkpoint_digest(const std::string& path) {
+  const h5::File f = h5::File::open_read(path);
   h5::expect_format(f, kFormat, kCheckpointSchemaVersion);
   Sha256 h;
   digest_group(f, "/state", h);
   return h.hex_digest();
+}
+
+// time for the child's read: a minute, plus a second per 20 MB
+unsigned child_seconds(const std::string& path) {
+  std::error_code ec;
+  const auto bytes = fs::file_size(path, ec);
+  return 60 + (ec ? 0u : static_cast<unsigned>(bytes / 20'000'000));
+}
+
+}  // namespace
+
+// a forged seal is the only way to get a damaged file past verify_seal: the HDF5 reads are done
+// once in a child first (h5::read_in_child_first), where libhdf5's crash or hang becomes a
+// named error
+std::vector<LogRow> read_checkpoint(const std::string& path, Trainer& t, const std::string& config_text) {
+  verify_seal(path);
+  h5::read_in_child_first(path, [&] { (void)read_sealed_checkpoint(path, t, config_text, /*probe=*/false); },
+                          child_seconds(path));
+  return read_sealed_checkpoint(path, t, config_text, /*probe=*/true);
+}
+
+std::string checkpoint_digest(const std::string& path) {
+  verify_seal(path);
+  h5::read_in_child_first(path, [&] { (void)sealed_checkpoint_digest(path); }, child_seconds(path));
+  return sealed_checkpoint_digest(path);
 }
 
 // ---- the run directory's checkpoints --------------------------------------------------------

@@ -9,6 +9,17 @@
 
 #include <hdf5.h>
 
+#if defined(__SANITIZE_ADDRESS__)
+#define CURIO_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define CURIO_SANITIZED 1
+#endif
+#endif
+#ifdef CURIO_SANITIZED
+#include <sanitizer/common_interface_defs.h>
+#endif
+
 #include <cerrno>
 #include <chrono>
 #include <csignal>
@@ -22,7 +33,6 @@
 #include <vector>
 
 #include "engine/error.hpp"
-#include "io/files/checksum.hpp"
 
 #ifndef CURIO_VERSION
 #define CURIO_VERSION "unknown"
@@ -930,6 +940,11 @@ void read_in_child_first(const std::string& path, const std::function<void()>& r
   const pid_t pid = ::fork();
   if (pid < 0) return;  // no child to spare: read in-process as before
   if (pid == 0) {
+#ifdef CURIO_SANITIZED
+    // a crash here is the file's, answered by the parent as a named error: no death callback
+    // (libFuzzer's would record the input as a crash of the target)
+    __sanitizer_set_death_callback(nullptr);
+#endif
     // SIGALRM ends a read that loops: with its default action, whatever handler or mask the
     // parent had (libFuzzer installs one)
     std::signal(SIGALRM, SIG_DFL);
@@ -949,6 +964,7 @@ void read_in_child_first(const std::string& path, const std::function<void()>& r
   }
   // the parent's own deadline too (a child that blocks SIGALRM after all): twice the child's
   int status = 0;
+  bool timed_out = false;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2 * seconds + 1);
   while (true) {
     const pid_t r = ::waitpid(pid, &status, WNOHANG);
@@ -958,7 +974,7 @@ void read_in_child_first(const std::string& path, const std::function<void()>& r
       ::kill(pid, SIGKILL);
       while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
       }
-      status = SIGALRM;  // reported as the time limit below
+      timed_out = true;  // reported as the time limit below
       break;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
@@ -969,82 +985,18 @@ void read_in_child_first(const std::string& path, const std::function<void()>& r
   if (WIFEXITED(status))
     throw Error("file " + path + ": damaged: libhdf5 failed reading it (exit " + std::to_string(WEXITSTATUS(status)) + ")");
   const int sig = WTERMSIG(status);
-  if (sig == SIGALRM)
+  // SIGKILL that is not ours: the kernel's out-of-memory killer (the child's copy of a large
+  // checkpoint's buffers), not the file: the in-process read decides
+  if (sig == SIGKILL && !timed_out) {
+    std::fprintf(stderr, "curio: note: the check of %s in a child process was killed (out of memory?); reading it directly\n",
+                 path.c_str());
+    return;
+  }
+  if (timed_out || sig == SIGALRM)
     throw Error("file " + path + ": damaged: libhdf5 did not finish reading it within " + std::to_string(seconds) + " s");
   throw Error("file " + path + ": damaged: libhdf5 crashed reading it (" + std::string(strsignal(sig)) + ")");
 }
 
 
-namespace {
-
-// read one attribute or dataset of `type` / `space` whole, with the native form of its type, into
-// a scratch buffer and release any variable-length parts; no result is kept. Elements beyond
-// 2^28 bytes in all are skipped (a damaged dataspace can claim any count)
-template <class Read> void read_whole(hid_t type, hid_t space, Read read) {
-  const hid_t mem = H5Tget_native_type(type, H5T_DIR_DEFAULT);
-  if (mem < 0) return;
-  const hssize_t n = H5Sget_simple_extent_npoints(space);
-  const std::size_t size = H5Tget_size(mem);
-  if (n > 0 && size > 0 && static_cast<double>(n) * static_cast<double>(size) <= double(1 << 28)) {
-    std::vector<unsigned char> buf(static_cast<std::size_t>(n) * size);
-    if (read(mem, buf.data()) >= 0 && (H5Tdetect_class(mem, H5T_VLEN) > 0 || H5Tis_variable_str(mem) > 0))
-      H5Dvlen_reclaim(mem, space, H5P_DEFAULT, buf.data());
-  }
-  H5Tclose(mem);
-}
-
-herr_t read_attribute(hid_t loc, const char* name, const H5A_info_t*, void*) {
-  const hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
-  if (a < 0) return 0;
-  const hid_t type = H5Aget_type(a), space = H5Aget_space(a);
-  if (type >= 0 && space >= 0) read_whole(type, space, [&](hid_t mem, void* buf) { return H5Aread(a, mem, buf); });
-  if (type >= 0) H5Tclose(type);
-  if (space >= 0) H5Sclose(space);
-  H5Aclose(a);
-  return 0;
-}
-
-void probe_object(hid_t obj) {
-  hsize_t index = 0;
-  H5Aiterate2(obj, H5_INDEX_NAME, H5_ITER_NATIVE, &index, read_attribute, nullptr);
-  if (H5Iget_type(obj) != H5I_DATASET) return;
-  // only datasets with variable-length parts: their data live in the global heap, where a damaged
-  // file sends libhdf5 into a loop; fixed-size data are read by the loaders themselves
-  const hid_t type = H5Dget_type(obj), space = H5Dget_space(obj);
-  if (type >= 0 && space >= 0 && (H5Tdetect_class(type, H5T_VLEN) > 0 || H5Tis_variable_str(type) > 0))
-    read_whole(type, space, [&](hid_t mem, void* buf) { return H5Dread(obj, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf); });
-  if (type >= 0) H5Tclose(type);
-  if (space >= 0) H5Sclose(space);
-}
-
-// by links rather than H5Ovisit (which gives up on the first object header it cannot classify);
-// H5Lvisit and H5L_info_t unnumbered: they map to the same form on HDF5 1.10 and 1.14
-herr_t visit_link(hid_t group, const char* name, const H5L_info_t*, void*) {
-  const hid_t obj = H5Oopen(group, name, H5P_DEFAULT);
-  if (obj < 0) return 0;
-  probe_object(obj);
-  H5Oclose(obj);
-  return 0;
-}
-
-}  // namespace
-
-void probe_structure_in_child(const std::string& path) {
-  read_in_child_first(path, [&] {
-    quiet();
-    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-    if (f < 0) return;  // the in-process open names the problem
-    probe_object(f);  // the root group's attributes through the file's own id (H5Oopen(f, "/") can
-                      // fail where H5Aopen(f, …) still reads)
-    H5Lvisit(f, H5_INDEX_NAME, H5_ITER_NATIVE, visit_link, nullptr);
-    H5Fclose(f);
-  });
-}
-
-File open_sealed(const std::string& path) {
-  verify_seal(path);
-  probe_structure_in_child(path);
-  return File::open_read(path);
-}
 
 }  // namespace curio::h5

@@ -318,25 +318,17 @@ template <class T> std::vector<T> Dataset::read_all() const {
   return out;
 }
 
-// Run `read` (a full read of the unsealed HDF5 file `path` by one of curio's readers) once in a
-// child process first. libhdf5 (1.10.8) can crash or loop forever on a damaged file (found by
+// Run `read` (a full read of the HDF5 file `path` by one of curio's readers) once in a child
+// process first. libhdf5 (1.10.8) can crash or loop forever on a damaged file (found by
 // tests/fuzz: a corrupt global heap under a variable-length string attribute segfaults
-// H5HG_read, others spin in H5HG__protect); sealed files are checked before libhdf5 sees them,
-// but curves.h5 and replay snapshots cannot carry a seal. A child that dies by a signal or does
-// not finish within `seconds` makes this throw curio::Error naming the file; otherwise the caller
-// reads in-process (the child's curio::Error, if any, is thrown again there, with its message).
-// CURIO_HDF5_CHILD_SECONDS overrides `seconds` (the fuzz targets and their corpus replays).
+// H5HG_read, others spin in H5HG__protect). curves.h5 and replay snapshots cannot carry a seal;
+// a sealed file (checkpoint, policy.h5) gets here only with a valid seal, i.e. forged. A child
+// that dies by a signal or does not finish within `seconds` makes this throw curio::Error naming
+// the file; otherwise the caller reads in-process (the child's curio::Error, if any, is thrown
+// again there, with its message). A child killed by SIGKILL that this function did not send (the
+// out-of-memory killer) leaves the decision to the in-process read. The child writes only its own
+// copy-on-write pages. CURIO_HDF5_CHILD_SECONDS overrides `seconds` (the fuzz targets).
 void read_in_child_first(const std::string& path, const std::function<void()>& read, unsigned seconds = 60);
 
-// Walk every object of `path` in a child process (h5::read_in_child_first): each object header,
-// each attribute read whole, each dataset with variable-length parts read whole. That is where
-// libhdf5 1.10.8 loops or crashes on a damaged file; a sealed file gets there only when forged
-// with a valid seal (found by tests/fuzz: checkpoint_hdf5, policy), so every sealed file is
-// probed so once before it is read. Errors the child meets are left to the in-process read.
-void probe_structure_in_child(const std::string& path);
-
-// a sealed curio file opened for reading: the seal verified (io/files/checksum.hpp), the structure
-// probed in a child, then opened
-File open_sealed(const std::string& path);
 
 }  // namespace curio::h5

@@ -12,8 +12,10 @@ foreach(t IN LISTS CURIO_FUZZ_TARGETS)
   target_compile_definitions(fuzz_replay_${t} PRIVATE CURIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   curio_target_defaults(fuzz_replay_${t})
   add_test(NAME fuzz_corpus_${t} COMMAND fuzz_replay_${t} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t})
-  # inputs that once made libhdf5 loop end after 2 s in the read's child process
-  set_tests_properties(fuzz_corpus_${t} PROPERTIES LABELS unit ENVIRONMENT CURIO_HDF5_CHILD_SECONDS=2)
+  # inputs that once made libhdf5 loop end after 2 s in the read's child process; libhdf5's own
+  # leaks on malformed files are not curio's (lsan.supp; a sanitizer build reads it)
+  set_tests_properties(fuzz_corpus_${t} PROPERTIES LABELS unit ENVIRONMENT
+    "CURIO_HDF5_CHILD_SECONDS=2;LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
   if(CURIO_FUZZ)
     add_executable(fuzz_${t} ${t}.cpp)
     target_link_libraries(fuzz_${t} PRIVATE curio::io)
