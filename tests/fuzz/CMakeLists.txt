@@ -13,9 +13,9 @@ foreach(t IN LISTS CURIO_FUZZ_TARGETS)
   curio_target_defaults(fuzz_replay_${t})
   add_test(NAME fuzz_corpus_${t} COMMAND fuzz_replay_${t} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t})
   # inputs that once made libhdf5 loop end after 2 s in the read's child process; libhdf5's own
-  # leaks on malformed files are not curio's (lsan.supp; a sanitizer build reads it)
+  # leaks on malformed files are not curio's (tests/lsan.supp; a sanitizer build reads it)
   set_tests_properties(fuzz_corpus_${t} PROPERTIES LABELS unit ENVIRONMENT
-    "CURIO_HDF5_CHILD_SECONDS=2;LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+    "CURIO_HDF5_CHILD_SECONDS=2;LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/lsan.supp")
   if(CURIO_FUZZ)
     add_executable(fuzz_${t} ${t}.cpp)
     target_link_libraries(fuzz_${t} PRIVATE curio::io)
