@@ -45,6 +45,24 @@ function(curio_target_defaults target)
   endif()
 endfunction()
 
+# the module dependency rule (docs/architecture.md, "Modules"): before `target` compiles, every
+# include of curio's own headers under `dir` must start with an ALLOW prefix and no DENY prefix
+# (scripts/check_includes.cmake), so a module that includes what it may not fails to build
+function(curio_check_includes target dir)
+  cmake_parse_arguments(C "" "SKIP" "ALLOW;DENY" ${ARGN})
+  file(GLOB_RECURSE _sources CONFIGURE_DEPENDS "${dir}/*.cpp" "${dir}/*.hpp")
+  string(REPLACE ";" "|" _allow "${C_ALLOW}")
+  string(REPLACE ";" "|" _deny "${C_DENY}")
+  set(_stamp "${CMAKE_CURRENT_BINARY_DIR}/${target}.includes-checked")
+  add_custom_command(OUTPUT "${_stamp}"
+    COMMAND ${CMAKE_COMMAND} "-DDIR=${dir}" "-DNAME=${target}" "-DALLOW=${_allow}" "-DDENY=${_deny}" "-DSKIP=${C_SKIP}"
+            "-DSTAMP=${_stamp}" -P "${PROJECT_SOURCE_DIR}/scripts/check_includes.cmake"
+    DEPENDS ${_sources} "${PROJECT_SOURCE_DIR}/scripts/check_includes.cmake"
+    COMMENT "Checking the includes of ${target} against the module rule" VERBATIM)
+  add_custom_target(${target}_includes DEPENDS "${_stamp}")
+  add_dependencies(${target} ${target}_includes)
+endfunction()
+
 # flags string reported by the benchmarks: the build type's flags (CMAKE_CXX_FLAGS_RELEASE: the
 # variable's suffix is upper case, whatever CMAKE_BUILD_TYPE's spelling) and curio's own
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _curio_build_type)

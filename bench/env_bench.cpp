@@ -26,10 +26,11 @@
 
 #include <algorithm>
 #include <atomic>
-#include <memory>
 #include <chrono>
-#include <thread>
 #include <cstdio>
+#include <memory>
+#include <span>
+#include <thread>
 #include <string>
 #include <vector>
 
@@ -163,6 +164,108 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+// the asynchronous pool measured beside the synchronous one: the same envs, seed and action table
+class AsyncBench {
+ public:
+  AsyncBench(const std::shared_ptr<const Task>& task, int n_env, int threads, const EnvBenchOptions& o,
+             const std::vector<float>& table, int rows)
+      : pool_(task, EnvPoolOptions{n_env, threads, o.seed, checked_batch(o.batch_size, n_env)}),
+        act_dim_(task->info().act_dim),
+        batch_(o.batch_size),
+        table_(table),
+        rows_(rows) {
+    pool_.async_reset();
+    actions_.resize(static_cast<size_t>(batch_) * act_dim_);
+    ids_.resize(static_cast<size_t>(batch_));
+    latencies_.reserve(1 << 24);
+    for (int i = 0; i < 10 * n_env / batch_; ++i) round();  // warm up
+  }
+
+  // env steps per second over `seconds` of rounds
+  void measure(double seconds) {
+    const long before = steps_;
+    const double a0 = now_seconds();
+    double a = a0;
+    while (a - a0 < seconds) {
+      round();
+      a = now_seconds();
+    }
+    rates_.push_back(static_cast<double>(steps_ - before) / (a - a0));
+  }
+
+  // the JSON fields of the asynchronous pool (with a trailing comma), against the synchronous
+  // pool's env rate and the baselines' physics rates
+  std::string json(double env_rate, double raw, double raw_parallel, int threads, int frame_skip) {
+    std::sort(latencies_.begin(), latencies_.end());
+    const auto pct = [&](double q) {
+      return latencies_.empty() ? 0.0 : 1e6 * latencies_[static_cast<size_t>(q * static_cast<double>(latencies_.size() - 1))];
+    };
+    const double rate = median(rates_);
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "\"batch_size\":%d,\"async_env_steps_per_s\":%.1f,\"async_ratio\":%.4f,\"async_vs_sync\":%.4f,"
+                  "\"async_ratio_parallel\":%.4f,"
+                  "\"latency_us_p50\":%.1f,\"latency_us_p90\":%.1f,\"latency_us_p99\":%.1f,\"latency_us_max\":%.1f,",
+                  batch_, rate, rate * frame_skip / (threads * raw), rate / env_rate, rate * frame_skip / raw_parallel,
+                  pct(0.5), pct(0.9), pct(0.99), pct(1.0));
+    return buf;
+  }
+
+ private:
+  static int checked_batch(int batch_size, int n_env) {
+    if (batch_size >= n_env)
+      throw Error("bench env: --batch-size " + std::to_string(batch_size) + " must be below --envs (" +
+                  std::to_string(n_env) + ")");
+    return batch_size;
+  }
+  // one recv and the send of the returned envs' next actions
+  void round() {
+    const Batch& b = pool_.recv();
+    const auto lat = pool_.recv_latency();
+    for (int r = 0; r < batch_; ++r) {
+      ids_[r] = b.env_id[r];
+      const int row = static_cast<int>((steps_ + r) % rows_);
+      std::copy_n(table_.data() + static_cast<size_t>(row) * act_dim_, act_dim_, actions_.data() + static_cast<size_t>(r) * act_dim_);
+      if (lat[r] > 0 && latencies_.size() < latencies_.capacity()) latencies_.push_back(lat[r]);
+    }
+    pool_.send(actions_, ids_);
+    steps_ += batch_;
+  }
+
+  EnvPool pool_;
+  int act_dim_, batch_;
+  const std::vector<float>& table_;
+  int rows_;
+  std::vector<float> actions_;
+  std::vector<std::int32_t> ids_;
+  std::vector<double> rates_, latencies_;
+  long steps_ = 0;
+};
+
+// the synchronous pool's memory: resident KiB per env of the pool (against rss_before, taken
+// before it was built), and of plain MjData instances; -1 where it cannot be measured
+struct PoolMemory {
+  double pool_kib, raw_kib;
+};
+
+PoolMemory pool_memory(const Task& task, const std::vector<float>& table, int rows, int n_env, double rss_before) {
+  const double rss_pool = resident_kib();
+  PoolMemory mem{rss_before < 0 || rss_pool < 0 ? -1 : (rss_pool - rss_before) / n_env, 0};
+  // at most 256 plain instances (3.2 MB each for the MuJoCo tasks): the per-env figure does
+  // not depend on their number, and --envs 4096 would otherwise allocate 13 GB here
+  mem.raw_kib = raw_mjdata_kib_per_env(task, table, rows, std::min(n_env, 256), 10);
+  return mem;
+}
+
+// actions for the pool: row (step, env) = table[(step + env) mod rows], rows + n_env rows, so
+// that step s reads the n_env rows from s mod rows on
+std::vector<float> batch_action_rows(const std::vector<float>& table, int rows, int n_env, int act_dim) {
+  std::vector<float> out(static_cast<size_t>(rows + n_env) * act_dim);
+  for (int r = 0; r < rows + n_env; ++r)
+    std::copy_n(table.data() + static_cast<size_t>(r % rows) * act_dim, act_dim, out.data() + static_cast<size_t>(r) * act_dim);
+  return out;
+}
+
 void run_one(const EnvBenchOptions& o, int requested_threads) {
   auto task = make_task(o.env);
   const TaskInfo& ti = task->info();
@@ -171,11 +274,11 @@ void run_one(const EnvBenchOptions& o, int requested_threads) {
   const int threads = std::max(1, std::min(requested_threads, n_env));
   constexpr int kRows = 1024;
   const auto table = action_table(ti, kRows, o.seed);
-  // actions for the pool: row (step, env) = table[(step + env) mod kRows]
-  std::vector<float> batch_actions(static_cast<size_t>(kRows + n_env) * ti.act_dim);
-  for (int r = 0; r < kRows + n_env; ++r)
-    std::copy_n(table.data() + static_cast<size_t>(r % kRows) * ti.act_dim, ti.act_dim,
-                batch_actions.data() + static_cast<size_t>(r) * ti.act_dim);
+  const std::vector<float> batch_actions = batch_action_rows(table, kRows, n_env, ti.act_dim);
+  const auto actions_at = [&](long step) {
+    return std::span<const float>{batch_actions.data() + static_cast<size_t>(step % kRows) * ti.act_dim,
+                                  static_cast<size_t>(n_env) * ti.act_dim};
+  };
 
   for (int rep = 0; rep < o.repeats; ++rep) {
     const double rss_before = resident_kib();
@@ -183,60 +286,26 @@ void run_one(const EnvBenchOptions& o, int requested_threads) {
     EnvPool pool(task, {.n_env = n_env, .n_threads = threads, .seed = o.seed});
     const double build_ms_per_env = (now_seconds() - t_build) * 1e3 / n_env;
     pool.reset();
-    // warm up (first touches, TBB workers)
-    for (int i = 0; i < 10; ++i)
-      pool.step({batch_actions.data() + static_cast<size_t>(i % kRows) * ti.act_dim, static_cast<size_t>(n_env) * ti.act_dim});
-    const double rss_pool = resident_kib();
-    const double pool_kib = rss_before < 0 || rss_pool < 0 ? -1 : (rss_pool - rss_before) / n_env;
-    // at most 256 plain instances (3.2 MB each for the MuJoCo tasks): the per-env figure does
-    // not depend on their number, and --envs 4096 would otherwise allocate 13 GB here
-    const double raw_kib = raw_mjdata_kib_per_env(*task, table, kRows, std::min(n_env, 256), 10);
-    char raw_kib_json[32] = "null";
-    if (raw_kib >= 0) std::snprintf(raw_kib_json, sizeof raw_kib_json, "%.1f", raw_kib);
-    // the asynchronous pool, when asked for: same envs, same seed, same action table
-    std::unique_ptr<EnvPool> apool;
-    std::vector<float> async_actions;
-    std::vector<std::int32_t> async_ids;
-    std::vector<double> async_rates, latencies;
-    long async_steps = 0;
-    if (o.batch_size > 0) {
-      if (o.batch_size >= n_env)
-        throw Error("bench env: --batch-size " + std::to_string(o.batch_size) + " must be below --envs (" +
-                    std::to_string(n_env) + ")");
-      apool = std::make_unique<EnvPool>(task, EnvPoolOptions{n_env, threads, o.seed, o.batch_size});
-      apool->async_reset();
-      async_actions.resize(static_cast<size_t>(o.batch_size) * ti.act_dim);
-      async_ids.resize(static_cast<size_t>(o.batch_size));
-      latencies.reserve(1 << 24);
-    }
-    // one recv and the send of the returned envs' next actions
-    const auto async_round = [&] {
-      const Batch& b = apool->recv();
-      const auto lat = apool->recv_latency();
-      for (int r = 0; r < o.batch_size; ++r) {
-        async_ids[r] = b.env_id[r];
-        const int row = static_cast<int>((async_steps + r) % kRows);
-        std::copy_n(table.data() + static_cast<size_t>(row) * ti.act_dim, ti.act_dim,
-                    async_actions.data() + static_cast<size_t>(r) * ti.act_dim);
-        if (lat[r] > 0 && latencies.size() < latencies.capacity()) latencies.push_back(lat[r]);
-      }
-      apool->send(async_actions, async_ids);
-      async_steps += o.batch_size;
-    };
-    if (apool)
-      for (int i = 0; i < 10 * n_env / o.batch_size; ++i) async_round();  // warm up
+    for (int i = 0; i < 10; ++i) pool.step(actions_at(i));  // warm up (first touches, TBB workers)
+    const PoolMemory mem = pool_memory(*task, table, kRows, n_env, rss_before);
+    std::unique_ptr<AsyncBench> async;
+    if (o.batch_size > 0) async = std::make_unique<AsyncBench>(task, n_env, threads, o, table, kRows);
     // pool and baseline alternate in rounds (each a slice of --seconds) and each is reported as
     // its median over the rounds, so slow drifts of a shared machine hit both alike
     std::vector<double> pool_rates, raw_rates, raw_parallel_rates;
     long pool_steps = 0, episodes = 0;
     double pool_time = 0;
+    const double slice = o.seconds / o.rounds;
+    const auto mean_episode = [&] {
+      const long env_steps = pool_steps * n_env;
+      return episodes > 0 ? static_cast<int>(std::max<long>(1, env_steps / episodes)) : ti.max_episode_steps;
+    };
     for (int round = 0; round < o.rounds; ++round) {
       long steps = 0;
       const double t0 = now_seconds();
       double t = t0;
-      while (t - t0 < o.seconds / o.rounds) {
-        const int row = static_cast<int>(pool_steps % kRows);
-        const Batch& b = pool.step({batch_actions.data() + static_cast<size_t>(row) * ti.act_dim, static_cast<size_t>(n_env) * ti.act_dim});
+      while (t - t0 < slice) {
+        const Batch& b = pool.step(actions_at(pool_steps));
         for (int i = 0; i < n_env; ++i) episodes += b.done(i);
         ++pool_steps;
         ++steps;
@@ -244,62 +313,34 @@ void run_one(const EnvBenchOptions& o, int requested_threads) {
       }
       pool_time += t - t0;
       pool_rates.push_back(static_cast<double>(steps) * n_env / (t - t0));
-      if (apool) {
+      if (async) {
         std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the sync pool's TBB workers stop spinning
-        const long before = async_steps;
-        const double a0 = now_seconds();
-        double a = a0;
-        while (a - a0 < o.seconds / o.rounds) {
-          async_round();
-          a = now_seconds();
-        }
-        async_rates.push_back(static_cast<double>(async_steps - before) / (a - a0));
+        async->measure(slice);
       }
-      // the baseline runs episodes of the pool's mean length so far
-      const long env_steps = pool_steps * n_env;
-      const int episode_length = episodes > 0 ? static_cast<int>(std::max<long>(1, env_steps / episodes)) : ti.max_episode_steps;
-      // let the pool's TBB workers stop spinning first: a spinning worker on the other core slows
-      // the single-threaded baseline on this VM by up to 30 %
+      // the baseline runs episodes of the pool's mean length so far; the pool's TBB workers stop
+      // spinning first (a spinning worker on the other core slowed the single-threaded baseline
+      // on a 2-core machine by up to 30 %)
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
-      raw_rates.push_back(raw_physics_rate(*task, table, kRows, o.seconds / o.rounds, episode_length));
-      if (threads > 1)
-        raw_parallel_rates.push_back(raw_parallel_rate(*task, table, kRows, o.seconds / o.rounds, episode_length, threads));
+      raw_rates.push_back(raw_physics_rate(*task, table, kRows, slice, mean_episode()));
+      if (threads > 1) raw_parallel_rates.push_back(raw_parallel_rate(*task, table, kRows, slice, mean_episode(), threads));
     }
-    const long env_steps = pool_steps * n_env;
-    const int episode_length = episodes > 0 ? static_cast<int>(std::max<long>(1, env_steps / episodes)) : ti.max_episode_steps;
     const double env_rate = median(pool_rates);
     const double raw = median(raw_rates);
     const double physics_rate = env_rate * ti.frame_skip;
     // against `threads` concurrent plain loops (threads > 1): the pool's own overhead, without
     // the machine's multi-core slowdown that `ratio` includes
     const double raw_parallel = threads > 1 ? median(raw_parallel_rates) : threads * raw;
-    std::string async_json;
-    if (apool) {
-      std::sort(latencies.begin(), latencies.end());
-      const auto pct = [&](double q) {
-        return latencies.empty() ? 0.0 : 1e6 * latencies[static_cast<size_t>(q * static_cast<double>(latencies.size() - 1))];
-      };
-      const double async_rate = median(async_rates);
-      char buf[512];
-      std::snprintf(buf, sizeof buf,
-                    "\"batch_size\":%d,\"async_env_steps_per_s\":%.1f,\"async_ratio\":%.4f,\"async_vs_sync\":%.4f,"
-                    "\"async_ratio_parallel\":%.4f,"
-                    "\"latency_us_p50\":%.1f,\"latency_us_p90\":%.1f,\"latency_us_p99\":%.1f,\"latency_us_max\":%.1f,",
-                    o.batch_size, async_rate, async_rate * ti.frame_skip / (threads * raw), async_rate / env_rate,
-                    async_rate * ti.frame_skip / raw_parallel, pct(0.5),
-                    pct(0.9), pct(0.99), pct(1.0));
-      async_json = buf;
-    }
+    const std::string async_json = async ? async->json(env_rate, raw, raw_parallel, threads, ti.frame_skip) : "";
+    char raw_kib_json[32] = "null";
+    if (mem.raw_kib >= 0) std::snprintf(raw_kib_json, sizeof raw_kib_json, "%.1f", mem.raw_kib);
     std::printf(
         "{\"bench\":\"env\",\"env\":\"%s\",\"envs\":%d,\"threads\":%d,\"seconds\":%.3f,\"rounds\":%d,\"env_steps_per_s\":%.1f,"
         "\"physics_steps_per_s\":%.1f,\"raw_physics_steps_per_s\":%.1f,\"ratio\":%.4f,"
         "\"raw_parallel_physics_steps_per_s\":%.1f,\"ratio_parallel\":%.4f,\"frame_skip\":%d,"
         "\"unstable_steps\":%lld,\"mean_episode_length\":%d,\"build_ms_per_env\":%.4f,\"pool_kib_per_env\":%.1f,\"raw_mjdata_kib_per_env\":%s,%s%s}\n",
         ti.id.c_str(), n_env, threads, pool_time, o.rounds, env_rate, physics_rate, raw, physics_rate / (threads * raw),
-        raw_parallel, physics_rate / raw_parallel,
-        ti.frame_skip, static_cast<long long>(pool.unstable_count()), episode_length, build_ms_per_env, pool_kib,
-        raw_kib_json, async_json.c_str(),
-        bench_context_json().c_str());
+        raw_parallel, physics_rate / raw_parallel, ti.frame_skip, static_cast<long long>(pool.unstable_count()),
+        mean_episode(), build_ms_per_env, mem.pool_kib, raw_kib_json, async_json.c_str(), bench_context_json().c_str());
     std::fflush(stdout);
   }
 }

@@ -56,7 +56,8 @@ std::vector<int> parse_widths(const std::string& s) {
   return out;
 }
 
-void run_once(const TrainBenchOptions& o) {
+// the trainer of the benchmark: warm-up, then the learning steps, one evaluation at the end
+TrainerConfig bench_trainer_config(const TrainBenchOptions& o) {
   TrainerConfig c;
   c.seed = o.seed;
   c.n_env = o.envs;
@@ -74,6 +75,50 @@ void run_once(const TrainBenchOptions& o) {
   c.agent.batch_size = o.batch;
   c.agent.n_shards = o.shards;
   c.async_envs = o.async;
+  return c;
+}
+
+// env steps per second of the training pool alone on random actions (n_env_base batches' worth),
+// from the trainer's state after training
+double env_only_rate(Trainer& t, const TrainBenchOptions& o, Rng& rng, int n_env_base) {
+  std::vector<float> acts(static_cast<size_t>(o.envs) * t.task_info().act_dim, 0.f);
+  const auto random_actions = [&] {
+    for (size_t k = 0; k < acts.size(); ++k) {
+      const int j = static_cast<int>(k % t.task_info().act_dim);
+      acts[k] = static_cast<float>(rng.uniform(t.task_info().act_low[j], t.task_info().act_high[j]));
+    }
+  };
+  double env_only = 0;
+  if (o.async) {
+    // every env sent once, then each recv()'s envs sent straight back: n_env_base batches' worth
+    EnvPool& pool = t.pool();
+    const int bs = pool.batch_size();
+    std::vector<std::int32_t> ids(static_cast<size_t>(o.envs));
+    for (int e = 0; e < o.envs; ++e) ids[static_cast<size_t>(e)] = e;
+    random_actions();
+    const double t0 = now_seconds();
+    pool.send(acts, ids);
+    const int recvs = n_env_base * o.envs / bs;
+    for (int i = 0; i < recvs; ++i) {
+      const Batch& b = pool.recv();
+      random_actions();
+      pool.send(std::span<const float>(acts.data(), static_cast<size_t>(bs) * t.task_info().act_dim), b.env_id);
+    }
+    env_only = static_cast<double>(recvs) * bs / (now_seconds() - t0);
+    for (int got = 0; got < o.envs; got += bs) pool.recv();  // (the pool idle again)
+  } else {
+    const double t0 = now_seconds();
+    for (int i = 0; i < n_env_base; ++i) {
+      random_actions();
+      t.pool().step(acts);
+    }
+    env_only = static_cast<double>(n_env_base) * o.envs / (now_seconds() - t0);
+  }
+  return env_only;
+}
+
+void run_once(const TrainBenchOptions& o) {
+  const TrainerConfig c = bench_trainer_config(o);
   Trainer t(c, make_task(o.env));
 
   // warm-up, then the learning phase measured on its own
@@ -95,46 +140,13 @@ void run_once(const TrainBenchOptions& o) {
   mb.resize(o.batch, t.task_info().obs_dim, t.task_info().act_dim);
   Rng rng(o.seed, StreamPurpose::kLearner, 77);
   const int n_base = static_cast<int>(std::min<std::int64_t>(500, std::max<std::int64_t>(50, o.steps / 4)));
-  double t0 = now_seconds();
+  const double t0 = now_seconds();
   for (int i = 0; i < n_base; ++i) {
     t.replay().sample(mb);
     t.agent().update(mb, rng);
   }
   const double update_only = n_base / (now_seconds() - t0);
-  std::vector<float> acts(static_cast<size_t>(o.envs) * t.task_info().act_dim, 0.f);
-  const auto random_actions = [&] {
-    for (size_t k = 0; k < acts.size(); ++k) {
-      const int j = static_cast<int>(k % t.task_info().act_dim);
-      acts[k] = static_cast<float>(rng.uniform(t.task_info().act_low[j], t.task_info().act_high[j]));
-    }
-  };
-  const int n_env_base = n_base * 4;
-  double env_only = 0;
-  if (o.async) {
-    // every env sent once, then each recv()'s envs sent straight back: n_env_base batches' worth
-    EnvPool& pool = t.pool();
-    const int bs = pool.batch_size();
-    std::vector<std::int32_t> ids(static_cast<size_t>(o.envs));
-    for (int e = 0; e < o.envs; ++e) ids[static_cast<size_t>(e)] = e;
-    random_actions();
-    t0 = now_seconds();
-    pool.send(acts, ids);
-    const int recvs = n_env_base * o.envs / bs;
-    for (int i = 0; i < recvs; ++i) {
-      const Batch& b = pool.recv();
-      random_actions();
-      pool.send(std::span<const float>(acts.data(), static_cast<size_t>(bs) * t.task_info().act_dim), b.env_id);
-    }
-    env_only = static_cast<double>(recvs) * bs / (now_seconds() - t0);
-    for (int got = 0; got < o.envs; got += bs) pool.recv();  // (the pool idle again)
-  } else {
-    t0 = now_seconds();
-    for (int i = 0; i < n_env_base; ++i) {
-      random_actions();
-      t.pool().step(acts);
-    }
-    env_only = static_cast<double>(n_env_base) * o.envs / (now_seconds() - t0);
-  }
+  const double env_only = env_only_rate(t, o, rng, n_base * 4);
 
   std::printf(
       "{\"bench\":\"train\",\"env\":\"%s\",\"algo\":\"%s\",\"hidden\":\"%s\",\"batch\":%d,\"shards\":%d,\"envs\":%d,\"async\":%s,\"threads\":%d,"

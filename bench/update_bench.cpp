@@ -131,12 +131,9 @@ std::vector<MiniBatch> make_tables(int obs_dim, int act_dim, int batch, std::uin
   return tables;
 }
 
-void run_one(const UpdateBenchOptions& o, const std::vector<int>& hidden, int n_threads) {
-  const std::vector<MiniBatch> tab = make_tables(o.obs_dim, o.act_dim, o.batch, o.seed);
-  const nn::MlpSpec critic{o.obs_dim + o.act_dim, hidden, 1, o.layer_norm};
-  const double slice = o.seconds / o.rounds;
-  // the agent as training builds it (registry), on a task of the given shapes with actions in [-1, 1]
-  const AlgorithmEntry& entry = find_algorithm(o.algo);
+// the agent configuration of the benchmark: the training schema's defaults and checks for --set,
+// then the shapes asked for
+AgentConfig bench_agent_config(const UpdateBenchOptions& o, const std::vector<int>& hidden) {
   AgentConfig c;
   if (!o.sets.empty()) {
     // the algorithms' own keys through the training schema's checks (types, ranges, suggestions)
@@ -150,12 +147,64 @@ void run_one(const UpdateBenchOptions& o, const std::vector<int>& hidden, int n_
   c.layer_norm = o.layer_norm;
   c.batch_size = o.batch;
   c.n_shards = o.shards;
+  return c;
+}
+
+// a task of the benchmark's shapes, actions in [-1, 1]
+TaskInfo bench_task(const UpdateBenchOptions& o) {
   TaskInfo task;
   task.id = "bench";
   task.obs_dim = o.obs_dim;
   task.act_dim = o.act_dim;
   task.act_low.assign(static_cast<size_t>(o.act_dim), -1.f);
   task.act_high.assign(static_cast<size_t>(o.act_dim), 1.f);
+  return task;
+}
+
+// the training-like form (--replay N): a full replay buffer of random rows to gather
+// mini-batches from, one per update; null without --replay
+std::unique_ptr<ReplayBuffer> filled_replay(const UpdateBenchOptions& o) {
+  if (o.replay <= 0) return nullptr;
+  auto rb = std::make_unique<ReplayBuffer>(o.replay, o.obs_dim, o.act_dim, o.seed);
+  auto f = rb->mutable_fields();
+  Rng fill(o.seed, StreamPurpose::kLearner, 3);
+  for (float& x : f.obs) x = static_cast<float>(fill.normal());
+  for (float& x : f.next_obs) x = static_cast<float>(fill.normal());
+  for (float& x : f.action) x = static_cast<float>(fill.uniform(-1, 1));
+  for (float& x : f.reward) x = static_cast<float>(fill.uniform(-1, 1));
+  rb->set_extent(o.replay, 0);
+  return rb;
+}
+
+// the optional JSON fields (each with a trailing comma): the replay form, the --set list, the baseline
+std::string extra_json(const UpdateBenchOptions& o, double replay_rate, double base_rate, double updates_per_s, bool base) {
+  std::string out;
+  char buf[160];
+  if (o.replay > 0) {
+    std::snprintf(buf, sizeof buf, "\"replay\":%lld,\"updates_per_s_replay\":%.2f,", static_cast<long long>(o.replay), replay_rate);
+    out += buf;
+  }
+  if (!o.sets.empty()) {
+    out += "\"sets\":[";
+    for (size_t i = 0; i < o.sets.size(); ++i) out += (i ? ",\"" : "\"") + o.sets[i] + "\"";
+    out += "],";
+  }
+  if (base) {
+    std::snprintf(buf, sizeof buf, "\"baseline\":\"%s\",\"baseline_updates_per_s\":%.2f,\"cost_ratio\":%.4f,",
+                  o.baseline.c_str(), base_rate, base_rate / updates_per_s);
+    out += buf;
+  }
+  return out;
+}
+
+void run_one(const UpdateBenchOptions& o, const std::vector<int>& hidden, int n_threads) {
+  const std::vector<MiniBatch> tab = make_tables(o.obs_dim, o.act_dim, o.batch, o.seed);
+  const nn::MlpSpec critic{o.obs_dim + o.act_dim, hidden, 1, o.layer_norm};
+  const double slice = o.seconds / o.rounds;
+  // the agent as training builds it (registry), on a task of the given shapes with actions in [-1, 1]
+  const AlgorithmEntry& entry = find_algorithm(o.algo);
+  const AgentConfig c = bench_agent_config(o, hidden);
+  const TaskInfo task = bench_task(o);
   const double flops = entry.update_flops(c, task);
   AgentConfig cb = c;
   if (!o.baseline.empty()) cb.algo = o.baseline;
@@ -179,20 +228,10 @@ void run_one(const UpdateBenchOptions& o, const std::vector<int>& hidden, int n_
     // one update on the next table of data; the update draws its own noise, as in training
     const auto update = [&] { agent->update(tab[static_cast<size_t>(n_updates++ % kTables)], rng); };
     // the training-like form: a fresh mini-batch gathered from a large replay buffer per update
-    std::unique_ptr<ReplayBuffer> rb;
+    const std::unique_ptr<ReplayBuffer> rb = filled_replay(o);
     MiniBatch gathered;
+    if (rb) gathered.resize(o.batch, o.obs_dim, o.act_dim);
     std::vector<double> replay_rates;
-    if (o.replay > 0) {
-      rb = std::make_unique<ReplayBuffer>(o.replay, o.obs_dim, o.act_dim, o.seed);
-      auto f = rb->mutable_fields();
-      Rng fill(o.seed, StreamPurpose::kLearner, 3);
-      for (float& x : f.obs) x = static_cast<float>(fill.normal());
-      for (float& x : f.next_obs) x = static_cast<float>(fill.normal());
-      for (float& x : f.action) x = static_cast<float>(fill.uniform(-1, 1));
-      for (float& x : f.reward) x = static_cast<float>(fill.uniform(-1, 1));
-      rb->set_extent(o.replay, 0);
-      gathered.resize(o.batch, o.obs_dim, o.act_dim);
-    }
     const auto replay_update = [&] {
       rb->sample(gathered);
       agent->update(gathered, rng);
@@ -217,25 +256,8 @@ void run_one(const UpdateBenchOptions& o, const std::vector<int>& hidden, int n_
     const double gflops = updates_per_s * flops / 1e9;
     std::string widths;
     for (size_t i = 0; i < hidden.size(); ++i) widths += (i ? "," : "") + std::to_string(hidden[i]);
-    std::string baseline_json;
-    if (rb) {
-      char buf[160];
-      std::snprintf(buf, sizeof buf, "\"replay\":%lld,\"updates_per_s_replay\":%.2f,", static_cast<long long>(o.replay),
-                    median(replay_rates));
-      baseline_json += buf;
-    }
-    if (!o.sets.empty()) {
-      baseline_json += "\"sets\":[";
-      for (size_t i = 0; i < o.sets.size(); ++i) baseline_json += (i ? ",\"" : "\"") + o.sets[i] + "\"";
-      baseline_json += "],";
-    }
-    if (base) {
-      const double b = median(base_rates);
-      char buf[160];
-      std::snprintf(buf, sizeof buf, "\"baseline\":\"%s\",\"baseline_updates_per_s\":%.2f,\"cost_ratio\":%.4f,",
-                    o.baseline.c_str(), b, b / updates_per_s);
-      baseline_json += buf;
-    }
+    const std::string baseline_json =
+        extra_json(o, rb ? median(replay_rates) : 0.0, base ? median(base_rates) : 0.0, updates_per_s, base != nullptr);
     std::printf(
         "{\"bench\":\"update\",\"algo\":\"%s\",\"obs_dim\":%d,\"act_dim\":%d,\"hidden\":[%s],\"batch\":%d,"
         "\"layer_norm\":%s,\"shards\":%d,\"threads\":%d,\"seconds\":%.3f,\"rounds\":%d,\"updates_per_s\":%.2f,"

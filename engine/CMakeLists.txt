@@ -8,3 +8,4 @@ curio_target_defaults(curio_engine)
 
 # nn: the batched learning kernels (a library of its own: Eigen + OpenMP)
 add_subdirectory(nn)
+curio_check_includes(curio_engine ${CMAKE_CURRENT_SOURCE_DIR} SKIP ${CMAKE_CURRENT_SOURCE_DIR}/nn ALLOW engine/ DENY engine/nn/)

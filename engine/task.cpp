@@ -1,5 +1,6 @@
 #include "engine/task.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "engine/error.hpp"
@@ -44,6 +45,28 @@ int MjTask::site_id(const char* name) const {
   const int id = mj_name2id(model(), mjOBJ_SITE, name);
   if (id < 0) throw Error(info_.id + ": model has no site '" + name + "'");
   return id;
+}
+
+void MjTask::reset_model(mjData* d, Rng& rng) const {
+  if (reset_noise_ == ResetNoise::kNone) return;
+  const mjModel* m = model();
+  const double s = reset_noise_scale();
+  for (int i = 0; i < m->nq; ++i) d->qpos[i] += rng.uniform(-s, s);
+  if (reset_noise_ == ResetNoise::kUniform)
+    for (int i = 0; i < m->nv; ++i) d->qvel[i] += rng.uniform(-s, s);
+  else
+    for (int i = 0; i < m->nv; ++i) d->qvel[i] += s * rng.normal();
+}
+
+int MjTask::observe_qpos_qvel(const mjData* d, int qpos_from, float* obs, double clip) const {
+  const mjModel* m = model();
+  int k = 0;
+  for (int i = qpos_from; i < m->nq; ++i) obs[k++] = static_cast<float>(d->qpos[i]);
+  if (clip > 0)
+    for (int i = 0; i < m->nv; ++i) obs[k++] = static_cast<float>(std::clamp(d->qvel[i], -clip, clip));
+  else
+    for (int i = 0; i < m->nv; ++i) obs[k++] = static_cast<float>(d->qvel[i]);
+  return k;
 }
 
 void MjTask::initialize_episode(mjData* d, Rng& rng) const {

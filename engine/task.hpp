@@ -112,8 +112,10 @@ class MjTask : public Task {
   virtual void initialize_episode(mjData* d, Rng& rng) const;
   // add reset noise to d->qpos / d->qvel (called after mj_resetData, so they hold qpos0 and 0);
   // not called when the `reset_noise_scale` parameter is 0: then the episode starts exactly at
-  // the model's qpos0 / qvel0, the deterministic centre of the initial-state distribution
-  virtual void reset_model(mjData* d, Rng& rng) const {}
+  // the model's qpos0 / qvel0, the deterministic centre of the initial-state distribution. By
+  // default Gymnasium's form, as reset_noise_ says (s = reset_noise_scale): every qpos += U[-s, s],
+  // then every qvel += U[-s, s] (kUniform) or s N(0, 1) (kNormal); nothing for kNone
+  virtual void reset_model(mjData* d, Rng& rng) const;
   // record the quantities the next step's reward reads "before" the step (called after reset's
   // mj_forward and after every step, before `observe`)
   virtual void record_carry(const mjData* d, std::array<double, kCarryDim>& carry) const {}
@@ -122,6 +124,9 @@ class MjTask : public Task {
                              const float* raw) const = 0;
 
   // helpers for hooks
+  // the observation's usual head: qpos[qpos_from:] then qvel, each qvel clipped to [-clip, clip]
+  // when clip > 0; returns the number of entries written
+  int observe_qpos_qvel(const mjData* d, int qpos_from, float* obs, double clip = 0) const;
   int body_id(const char* name) const;
   int site_id(const char* name) const;
   int geom_id(const char* name) const;
@@ -129,6 +134,8 @@ class MjTask : public Task {
 
   std::shared_ptr<const SharedModel> model_;
   bool rne_post_constraint_ = false;
+  enum class ResetNoise { kNone, kUniform, kNormal };
+  ResetNoise reset_noise_ = ResetNoise::kNone;  // the velocity noise of the default reset_model
   int action_repeat_ = 1;            // reward groups per step (divides frame_skip)
   bool refresh_kinematics_ = false;  // frames at the new qpos after each group (task.cpp: how);
                                      // not with rne_post_constraint_ (contact forces would lag)

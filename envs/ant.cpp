@@ -57,6 +57,7 @@ class Ant final : public MjTask {
                static_cast<int>(p.get("max_episode_steps")),
                /*rne_post_constraint=*/ant_observes_forces(p, v) || ant_charges_contacts(p, v)) {
     params_ = p;
+    reset_noise_ = ResetNoise::kNormal;
     const bool v5 = v == GymVersion::kV5;
     forward_weight_ = v5 ? p.get("forward_reward_weight") : 1.0;  // v4 has none: 1 x v == v exactly
     ctrl_weight_ = p.get("ctrl_cost_weight");
@@ -83,9 +84,7 @@ class Ant final : public MjTask {
   void observe(const Slot& s, float* obs) const override {
     const mjModel* m = model();
     const mjData* d = s.data.get();
-    int k = 0;
-    for (int i = exclude_xy_ ? 2 : 0; i < m->nq; ++i) obs[k++] = static_cast<float>(d->qpos[i]);
-    for (int i = 0; i < m->nv; ++i) obs[k++] = static_cast<float>(d->qvel[i]);
+    int k = observe_qpos_qvel(d, exclude_xy_ ? 2 : 0, obs);
     if (observe_forces_) {
       // v5's reset observation has zero contact forces, as Gymnasium's (at_reset)
       const bool zero = zero_forces_at_reset_ && at_reset(d);
@@ -95,13 +94,6 @@ class Ant final : public MjTask {
   }
 
  protected:
-  void reset_model(mjData* d, Rng& rng) const override {
-    const mjModel* m = model();
-    const double s = reset_noise_scale();
-    for (int i = 0; i < m->nq; ++i) d->qpos[i] += rng.uniform(-s, s);
-    for (int i = 0; i < m->nv; ++i) d->qvel[i] += s * rng.normal();
-  }
-
   // torso (v5: main_body) xy from data.xpos (Gymnasium's get_body_com / body().xpos), as left by the
   // last mj_step / mj_forward
   void record_carry(const mjData* d, std::array<double, kCarryDim>& carry) const override {

@@ -31,6 +31,7 @@ class Hopper final : public MjTask {
                p.flag("exclude_current_positions_from_observation") ? 11 : 12, frame_skip_of(p, 4),
                static_cast<int>(p.get("max_episode_steps")), /*rne_post_constraint=*/false) {
     params_ = p;
+    reset_noise_ = ResetNoise::kUniform;
     bonus_when_terminal_ = v == GymVersion::kV4;
     forward_weight_ = p.get("forward_reward_weight");
     ctrl_weight_ = p.get("ctrl_cost_weight");
@@ -45,22 +46,9 @@ class Hopper final : public MjTask {
     exclude_x_ = p.flag("exclude_current_positions_from_observation");
   }
 
-  void observe(const Slot& s, float* obs) const override {
-    const mjModel* m = model();
-    const mjData* d = s.data.get();
-    int k = 0;
-    for (int i = exclude_x_ ? 1 : 0; i < m->nq; ++i) obs[k++] = static_cast<float>(d->qpos[i]);
-    for (int i = 0; i < m->nv; ++i) obs[k++] = static_cast<float>(std::clamp(d->qvel[i], -10.0, 10.0));
-  }
+  void observe(const Slot& s, float* obs) const override { observe_qpos_qvel(s.data.get(), exclude_x_ ? 1 : 0, obs, /*clip=*/10.0); }
 
  protected:
-  void reset_model(mjData* d, Rng& rng) const override {
-    const mjModel* m = model();
-    const double s = reset_noise_scale();
-    for (int i = 0; i < m->nq; ++i) d->qpos[i] += rng.uniform(-s, s);
-    for (int i = 0; i < m->nv; ++i) d->qvel[i] += rng.uniform(-s, s);
-  }
-
   void record_carry(const mjData* d, std::array<double, kCarryDim>& carry) const override { carry[0] = d->qpos[0]; }
 
   StepOutcome reward(const mjData* d, const std::array<double, kCarryDim>& before, const float* raw) const override {

@@ -72,6 +72,7 @@ class Humanoid final : public MjTask {
                /*rne_post_constraint=*/humanoid_reads_forces(p, v)),
         blocks_(humanoid_blocks(p, v)) {
     params_ = p;
+    reset_noise_ = ResetNoise::kUniform;
     bonus_when_terminal_ = v == GymVersion::kV4;
     charge_contacts_ = v == GymVersion::kV5;
     zero_forces_at_reset_ = v == GymVersion::kV5;
@@ -98,9 +99,7 @@ class Humanoid final : public MjTask {
   void observe(const Slot& s, float* obs) const override {
     const mjModel* m = model();
     const mjData* d = s.data.get();
-    int k = 0;
-    for (int i = exclude_xy_ ? 2 : 0; i < m->nq; ++i) obs[k++] = static_cast<float>(d->qpos[i]);
-    for (int i = 0; i < m->nv; ++i) obs[k++] = static_cast<float>(d->qvel[i]);
+    int k = observe_qpos_qvel(d, exclude_xy_ ? 2 : 0, obs);
     const int row = blocks_.first_row;
     if (blocks_.cinert)
       for (int i = 10 * row; i < 10 * m->nbody; ++i) obs[k++] = static_cast<float>(d->cinert[i]);
@@ -116,13 +115,6 @@ class Humanoid final : public MjTask {
   }
 
  protected:
-  void reset_model(mjData* d, Rng& rng) const override {
-    const mjModel* m = model();
-    const double s = reset_noise_scale();
-    for (int i = 0; i < m->nq; ++i) d->qpos[i] += rng.uniform(-s, s);
-    for (int i = 0; i < m->nv; ++i) d->qvel[i] += rng.uniform(-s, s);
-  }
-
   // centre of mass xy from data.xipos, as left by the last mj_step / mj_forward
   void record_carry(const mjData* d, std::array<double, kCarryDim>& carry) const override {
     carry[0] = com(d, 0);

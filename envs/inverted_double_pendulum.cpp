@@ -30,6 +30,7 @@ class InvertedDoublePendulum final : public MjTask {
         constraint_forces_(v == GymVersion::kV5 ? 1 : 3),
         bonus_when_terminal_(v == GymVersion::kV4) {
     params_ = p;
+    reset_noise_ = ResetNoise::kNormal;
     healthy_reward_ = p.get("healthy_reward");
     min_tip_height_ = p.get("min_tip_height");
   }
@@ -47,13 +48,6 @@ class InvertedDoublePendulum final : public MjTask {
   }
 
  protected:
-  void reset_model(mjData* d, Rng& rng) const override {
-    const mjModel* m = model();
-    const double s = reset_noise_scale();
-    for (int i = 0; i < m->nq; ++i) d->qpos[i] += rng.uniform(-s, s);
-    for (int i = 0; i < m->nv; ++i) d->qvel[i] += s * rng.normal();
-  }
-
   StepOutcome reward(const mjData* d, const std::array<double, kCarryDim>&, const float*) const override {
     // the site position as the last substep left it (not recomputed)
     const double x = d->site_xpos[3 * tip_], z = d->site_xpos[3 * tip_ + 2];

@@ -22,6 +22,7 @@ class InvertedPendulum final : public MjTask {
                static_cast<int>(p.get("max_episode_steps")), /*rne_post_constraint=*/false),
         reward_when_terminal_(v == GymVersion::kV4 ? 1.0 : 0.0) {
     params_ = p;
+    reset_noise_ = ResetNoise::kUniform;
   }
 
   void observe(const Slot& s, float* obs) const override {
@@ -33,13 +34,6 @@ class InvertedPendulum final : public MjTask {
   }
 
  protected:
-  void reset_model(mjData* d, Rng& rng) const override {
-    const mjModel* m = model();
-    const double s = reset_noise_scale();
-    for (int i = 0; i < m->nq; ++i) d->qpos[i] += rng.uniform(-s, s);
-    for (int i = 0; i < m->nv; ++i) d->qvel[i] += rng.uniform(-s, s);
-  }
-
   StepOutcome reward(const mjData* d, const std::array<double, kCarryDim>&, const float*) const override {
     // the obs is exactly (qpos, qvel); a NaN angle fails the finiteness test
     bool finite = true;

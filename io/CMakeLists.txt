@@ -5,13 +5,14 @@
 #   study/   the study runner: study files, run bookkeeping, archives, the report, MPI transport
 #   cli/     main() and one file per command: the only code that includes bench/ (target curio_cli)
 add_library(curio_io STATIC
-  files/agent_file.cpp files/atomic_file.cpp files/checkpoint.cpp files/checksum.cpp files/csv.cpp
-  files/curves.cpp files/hdf5.cpp files/progress.cpp files/replay_file.cpp files/run_lock.cpp
-  config/config.cpp config/train_config.cpp
+  files/agent_file.cpp files/atomic_file.cpp files/checkpoint.cpp files/checkpoint_parts.cpp files/checksum.cpp files/csv.cpp
+  files/curves.cpp files/hdf5.cpp files/hdf5_objects.cpp files/hdf5_dataset.cpp files/child_read.cpp files/progress.cpp files/replay_file.cpp files/run_lock.cpp
+  config/config.cpp config/config_text.cpp config/train_config.cpp
   study/study.cpp study/report.cpp study/mpi.cpp)
 add_library(curio::io ALIAS curio_io)
 target_link_libraries(curio_io PUBLIC curio::algorithms curio::envs curio::engine)
 curio_target_defaults(curio_io)
+curio_check_includes(curio_io ${CMAKE_CURRENT_SOURCE_DIR} SKIP ${CMAKE_CURRENT_SOURCE_DIR}/cli ALLOW io/ algorithms/ envs/ engine/ DENY io/cli/)
 
 # HDF5 (C API) and toml++ are private to io/: no other module sees hdf5.h or toml++ headers.
 # FindHDF5's C component test-compiles a C file, so the C language is enabled here (no C sources).
@@ -49,3 +50,4 @@ add_library(curio::cli ALIAS curio_cli)
 target_link_libraries(curio_cli PUBLIC curio::io curio::bench)
 target_compile_definitions(curio_cli PRIVATE CURIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 curio_target_defaults(curio_cli)
+curio_check_includes(curio_cli ${CMAKE_CURRENT_SOURCE_DIR}/cli ALLOW io/ bench/ algorithms/ envs/ engine/)

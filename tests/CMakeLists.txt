@@ -30,13 +30,13 @@ curio_add_test(engine_env_pool_test SOURCES engine/env_pool_test.cpp LABELS "uni
 if(NOT CURIO_SANITIZE AND NOT CURIO_TSAN)
   curio_add_test(engine_env_pool_alloc_test SOURCES engine/env_pool_alloc_test.cpp LABELS alloc LIBS curio::envs)
 endif()
-curio_add_test(envs_classic_test SOURCES envs/pendulum_test.cpp envs/mountain_car_test.cpp LABELS unit LIBS curio::envs)
+curio_add_test(envs_classic_test SOURCES envs/classic_control_test.cpp LABELS unit LIBS curio::envs)
 curio_add_test(envs_mujoco_test SOURCES envs/half_cheetah_test.cpp envs/registry_test.cpp LABELS unit LIBS curio::envs)
 curio_add_test(envs_planar_test SOURCES envs/hopper_test.cpp envs/walker2d_test.cpp envs/swimmer_test.cpp LABELS unit LIBS curio::envs)
 curio_add_test(envs_ant_humanoid_test SOURCES envs/ant_test.cpp envs/humanoid_test.cpp LABELS unit LIBS curio::envs)
 curio_add_test(envs_small_test SOURCES envs/inverted_pendulum_test.cpp envs/inverted_double_pendulum_test.cpp envs/reacher_test.cpp envs/pusher_test.cpp LABELS unit LIBS curio::envs)
 curio_add_test(envs_dmc_test SOURCES envs/dmc_test.cpp LABELS "unit;threads" LIBS curio::envs)
-curio_add_test(envs_conformance_test SOURCES envs/conformance_test.cpp LABELS "unit;threads" LIBS curio::envs)
+curio_add_test(envs_conformance_test SOURCES envs/conformance_test.cpp envs/facts_test.cpp LABELS "unit;threads" LIBS curio::envs)
 if(NOT CURIO_SANITIZE AND NOT CURIO_TSAN)
   curio_add_test(envs_alloc_test SOURCES envs/alloc_test.cpp LABELS alloc LIBS curio::envs)
 endif()
@@ -68,19 +68,23 @@ if(CURIO_MPIEXEC)  # the study's MPI scale-out, 3 ranks on localhost
   target_compile_definitions(io_study_test PRIVATE CURIO_MPIEXEC="${CURIO_MPIEXEC}")
 endif()
 
-# engine/nn: batched network kernels
+# engine/nn: the generic batched network kernels
 curio_add_test(engine_nn_test SOURCES engine/nn/mlp_test.cpp engine/nn/heads_test.cpp engine/nn/losses_test.cpp engine/nn/optim_test.cpp
-               engine/nn/intrinsic_test.cpp engine/nn/oac_test.cpp LABELS unit LIBS curio::nn)
-curio_add_test(engine_nn_update_test SOURCES engine/nn/update_test.cpp engine/nn/noise_ahead_test.cpp LABELS "unit;threads" LIBS curio::nn)
+               engine/nn/noise_ahead_test.cpp LABELS unit LIBS curio::nn)
+
+# algorithms' update kernels: gradients against finite differences, thread independence, no allocation
+curio_add_test(algorithms_update_test SOURCES algorithms/update_test.cpp algorithms/intrinsic_test.cpp algorithms/oac_test.cpp
+               LABELS "unit;threads" LIBS curio::algorithms)
 if(NOT CURIO_SANITIZE AND NOT CURIO_TSAN)
-  # compiles the kernel sources itself, with EIGEN_RUNTIME_NO_MALLOC and Eigen's assertions on
+  # compiles the generic kernels and the update kernels itself, with EIGEN_RUNTIME_NO_MALLOC and
+  # Eigen's assertions on
   get_target_property(_nn_sources curio_nn SOURCES)
   get_target_property(_nn_dir curio_nn SOURCE_DIR)
   list(TRANSFORM _nn_sources PREPEND "${_nn_dir}/")
-  curio_add_test(engine_nn_alloc_test SOURCES engine/nn/nn_alloc_test.cpp ${_nn_sources} LABELS alloc
-                 LIBS curio::engine curio_nn_config OpenMP::OpenMP_CXX)
-  target_compile_definitions(engine_nn_alloc_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
-  target_compile_options(engine_nn_alloc_test PRIVATE -UNDEBUG -Wno-uninitialized)  # GCC 12 false positive in avx512fintrin.h
+  curio_add_test(algorithms_update_alloc_test SOURCES algorithms/update_alloc_test.cpp ${_nn_sources} ${CURIO_KERNEL_SOURCES}
+                 LABELS alloc LIBS curio::engine curio_nn_config OpenMP::OpenMP_CXX)
+  target_compile_definitions(algorithms_update_alloc_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+  target_compile_options(algorithms_update_alloc_test PRIVATE -UNDEBUG -Wno-uninitialized)  # GCC 12 false positive in avx512fintrin.h
 endif()
 
 # io: configuration, HDF5 wrappers, curves.h5, progress.csv
@@ -103,3 +107,13 @@ endif()
 
 # libFuzzer targets of the loaders and their corpus replays (tests/fuzz/README.md)
 add_subdirectory(fuzz)
+
+# the module rule that every library's build checks (scripts/check_includes.cmake) names each
+# include a module may not have, and only those
+add_test(NAME build_include_rule_test
+         COMMAND ${CMAKE_COMMAND} -DDIR=${CMAKE_CURRENT_SOURCE_DIR}/support/include_rule -DNAME=engine -DALLOW=engine/
+                 -DDENY=engine/nn/ -DSTAMP=${CMAKE_CURRENT_BINARY_DIR}/include_rule.stamp
+                 -P ${PROJECT_SOURCE_DIR}/scripts/check_includes.cmake)
+set_tests_properties(build_include_rule_test PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "engine may include engine/ \\(not engine/nn/\\).*bad.cpp includes \"engine/nn/gemm.hpp\".*bad.cpp includes \"io/files/hdf5.hpp\""
+  FAIL_REGULAR_EXPRESSION "ok.cpp")

@@ -1,4 +1,4 @@
-# nn: batched network kernels (MLP, policy heads, losses, Adam, Polyak, SAC/TD3 updates) on Eigen
+# nn: the generic batched network kernels (GEMM, MLP, policy heads, losses, Adam, Polyak, threads) on Eigen
 # and curio's AVX-512 sgemm, data-parallel over fixed units on a spinning worker pool (OpenMP as the
 # alternative backend, CURIO_NN_BACKEND=openmp; engine/nn/threads.cpp says why). See
 # engine/nn/eigen.hpp for why each Eigen setting is chosen.
@@ -16,8 +16,9 @@ target_compile_definitions(curio_nn_config INTERFACE
 # AVX-512 packet code; they drown real warnings
 target_compile_options(curio_nn_config INTERFACE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 
-set(CURIO_NN_SOURCES gemm.cpp heads.cpp intrinsic.cpp losses.cpp mlp.cpp oac.cpp optim.cpp sac_update.cpp td3_update.cpp threads.cpp)
+set(CURIO_NN_SOURCES gemm.cpp heads.cpp losses.cpp mlp.cpp optim.cpp threads.cpp)
 add_library(curio_nn STATIC ${CURIO_NN_SOURCES})
 add_library(curio::nn ALIAS curio_nn)
 target_link_libraries(curio_nn PUBLIC curio::engine curio_nn_config PRIVATE OpenMP::OpenMP_CXX)
 curio_target_defaults(curio_nn)
+curio_check_includes(curio_nn ${CMAKE_CURRENT_SOURCE_DIR} ALLOW engine/)

@@ -17,7 +17,7 @@
 //   (global effect) because it is one documented macro. 1 MiB covers every MLP product up to width
 //   ~1024 at batch <= 1024 and keeps the stack use per product <= 2 MiB, well inside the 8 MiB
 //   threads of glibc/libgomp; larger products fall back to the heap, where malloc is negligible
-//   next to their cost. The zero-allocation test (tests/engine/nn/nn_alloc_test.cpp) checks it.
+//   next to their cost. The zero-allocation test (tests/algorithms/update_alloc_test.cpp) checks it.
 #ifndef EIGEN_DONT_PARALLELIZE
 #error "engine/nn must be built with EIGEN_DONT_PARALLELIZE (link curio::nn or curio_nn_config)"
 #endif

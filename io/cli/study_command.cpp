@@ -128,109 +128,139 @@ void print_status(const StudySpec& s, const std::vector<StudyRun>& runs) {
   std::printf("done %d, partial %d, new %d, busy %d\n", counts[2], counts[1], counts[0], counts[3]);
 }
 
-// run every unfinished run of `runs`, `jobs` at a time; returns the number that failed
-int run_local(const StudySpec& s, const std::vector<StudyRun>& runs, int jobs, int threads, const std::string& archive) {
-  const std::string exe = self_exe();
-  std::vector<size_t> pending;
-  std::int64_t total = 0;
-  for (size_t k = 0; k < runs.size(); ++k) {
-    const RunStatus st = run_status(runs[k], s.steps);
-    total += s.steps;
-    if (st.state == RunState::kBusy)
-      std::fprintf(stderr, "curio study: %s is being run by process %ld; skipped\n", runs[k].dir.c_str(), st.holder);
-    else if (st.state != RunState::kDone) pending.push_back(k);
+// runs every unfinished run of a study, `jobs` at a time, in child processes: starts them, reaps
+// them (archiving what finished), forwards a stop signal and prints the live line
+class LocalScheduler {
+ public:
+  LocalScheduler(const StudySpec& s, const std::vector<StudyRun>& runs, int jobs, int threads, const std::string& archive)
+      : s_(s), runs_(runs), jobs_(jobs), threads_(threads), archive_(archive), exe_(self_exe()), tty_(isatty(fileno(stderr))) {
+    for (size_t k = 0; k < runs.size(); ++k) {
+      const RunStatus st = run_status(runs[k], s.steps);
+      total_ += s.steps;
+      if (st.state == RunState::kBusy) skipped(runs[k], st.holder, false);
+      else if (st.state != RunState::kDone) pending_.push_back(k);
+    }
   }
-  std::map<pid_t, size_t> running;
-  int failed = 0, finished = 0;
-  g_study_stop = 0;
-  std::signal(SIGINT, on_study_signal);
-  std::signal(SIGTERM, on_study_signal);
-  const bool tty = isatty(fileno(stderr));
+
+  // returns the number of runs that failed
+  int run() {
+    g_study_stop = 0;
+    std::signal(SIGINT, on_study_signal);
+    std::signal(SIGTERM, on_study_signal);
+    t0_ = Clock::now();
+    last_line_ = t0_ - std::chrono::seconds(10);
+    while (next_ < pending_.size() || !running_.empty()) {
+      start_runs();
+      if (g_study_stop && !forwarded_) {
+        for (const auto& [pid, k] : running_) kill(pid, SIGTERM);  // they checkpoint and exit
+        forwarded_ = true;
+        next_ = pending_.size();
+      }
+      if (reap()) continue;
+      live_line();
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    if (tty_) std::fputc('\n', stderr);
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    return failed_;
+  }
+
+ private:
   using Clock = std::chrono::steady_clock;
-  const auto t0 = Clock::now();
-  auto last_line = t0 - std::chrono::seconds(10);
-  std::int64_t steps0 = -1;
-  size_t next = 0;
-  bool forwarded = false;
-  while (next < pending.size() || !running.empty()) {
-    // start runs while there are free slots (none once stopping)
-    while (!g_study_stop && next < pending.size() && static_cast<int>(running.size()) < jobs) {
-      const StudyRun& r = runs[pending[next]];
+
+  void skipped(const StudyRun& r, long holder, bool mid_line) const {
+    std::fprintf(stderr, "%scurio study: %s is being run by process %ld; skipped\n", mid_line && tty_ ? "\n" : "",
+                 r.dir.c_str(), holder);
+  }
+
+  // start runs while there are free slots (none once stopping)
+  void start_runs() {
+    while (!g_study_stop && next_ < pending_.size() && static_cast<int>(running_.size()) < jobs_) {
+      const StudyRun& r = runs_[pending_[next_]];
       // another process (a second `curio study` on this directory) may have taken or finished
-      // the run since the scan above: skip it
-      const RunStatus st = run_status(r, s.steps);
+      // the run since the scan: skip it
+      const RunStatus st = run_status(r, s_.steps);
       if (st.state == RunState::kDone) {
-        ++finished;
-        ++next;
+        ++finished_;
+        ++next_;
         continue;
       }
       if (st.state == RunState::kBusy) {
-        std::fprintf(stderr, "%scurio study: %s is being run by process %ld; skipped\n", tty ? "\n" : "", r.dir.c_str(),
-                     st.holder);
-        ++next;
+        skipped(r, st.holder, true);
+        ++next_;
         continue;
       }
-      const pid_t pid = spawn_run(exe, r, st.state, s.steps, threads);
-      running[pid] = pending[next++];
+      const pid_t pid = spawn_run(exe_, r, st.state, s_.steps, threads_);
+      running_[pid] = pending_[next_++];
     }
-    if (g_study_stop && !forwarded) {
-      for (const auto& [pid, k] : running) kill(pid, SIGTERM);  // they checkpoint and exit
-      forwarded = true;
-      next = pending.size();
-    }
-    // reap finished children
+  }
+
+  // reap one finished child, if any: archive it when done, count it when it failed
+  bool reap() {
     int status = 0;
     const pid_t pid = waitpid(-1, &status, WNOHANG);
-    if (pid > 0 && running.count(pid)) {
-      const StudyRun& r = runs[running[pid]];
-      running.erase(pid);
-      const RunStatus now = run_status(r, s.steps);
-      // a child that found the run held by another process (which took it between the check and
-      // the start) failed, but the run did not: it is skipped, or done if the other one finished it
-      const bool ok = now.state == RunState::kDone;
-      if (!ok && now.state == RunState::kBusy && !g_study_stop) {
-        std::fprintf(stderr, "%scurio study: %s is being run by process %ld; skipped\n", tty ? "\n" : "", r.dir.c_str(),
-                     now.holder);
-        continue;
-      }
-      if (ok) {
-        ++finished;
-        // a run that cannot be archived (a full disk) is named; the study goes on
-        if (!archive.empty()) try {
-            archive_run(s, r, archive);
-          } catch (const std::exception& e) {
-            std::fprintf(stderr, "%scurio study: archiving %s to %s failed: %s\n", tty ? "\n" : "", r.dir.c_str(),
-                         archive.c_str(), e.what());
-          }
-      } else if (!g_study_stop) {
-        ++failed;
-        std::fprintf(stderr, "%scurio study: run %s failed (%s %d); see %s\n", tty ? "\n" : "", r.dir.c_str(),
-                     WIFSIGNALED(status) ? "signal" : "exit code", WIFSIGNALED(status) ? WTERMSIG(status) : WEXITSTATUS(status),
-                     r.log.c_str());
-      }
-      continue;
+    if (pid <= 0 || !running_.count(pid)) return false;
+    const StudyRun& r = runs_[running_[pid]];
+    running_.erase(pid);
+    const RunStatus now = run_status(r, s_.steps);
+    // a child that found the run held by another process (which took it between the check and
+    // the start) failed, but the run did not: it is skipped, or done if the other one finished it
+    if (now.state == RunState::kDone) {
+      ++finished_;
+      // a run that cannot be archived (a full disk) is named; the study goes on
+      if (!archive_.empty()) try {
+          archive_run(s_, r, archive_);
+        } catch (const std::exception& e) {
+          std::fprintf(stderr, "%scurio study: archiving %s to %s failed: %s\n", tty_ ? "\n" : "", r.dir.c_str(),
+                       archive_.c_str(), e.what());
+        }
+    } else if (now.state == RunState::kBusy && !g_study_stop) {
+      skipped(r, now.holder, true);
+    } else if (!g_study_stop) {
+      ++failed_;
+      std::fprintf(stderr, "%scurio study: run %s failed (%s %d); see %s\n", tty_ ? "\n" : "", r.dir.c_str(),
+                   WIFSIGNALED(status) ? "signal" : "exit code", WIFSIGNALED(status) ? WTERMSIG(status) : WEXITSTATUS(status),
+                   r.log.c_str());
     }
-    // the live line: runs done / running / left, env steps/s over all runs, ETA
-    const auto now = Clock::now();
-    if (now - last_line >= std::chrono::seconds(tty ? 1 : 30)) {
-      std::int64_t steps = 0;
-      for (const auto& r : runs) steps += std::min(s.steps, run_status(r, s.steps).steps);
-      const double dt = std::chrono::duration<double>(now - t0).count();
-      if (steps0 < 0) steps0 = steps;
-      const double rate = dt > 0 ? static_cast<double>(steps - steps0) / dt : 0;
-      const int done = static_cast<int>(runs.size() - pending.size()) + finished;
-      std::fprintf(stderr, "%sstudy %s: %d done, %zu running, %zu left | %.0f steps/s | ETA %s%s", tty ? "\r" : "",
-                   s.name.c_str(), done, running.size(), pending.size() - next, rate,
-                   duration_text(rate > 0 ? static_cast<double>(total - steps) / rate : NAN).c_str(), tty ? "   " : "\n");
-      std::fflush(stderr);
-      last_line = now;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    return true;
   }
-  if (tty) std::fputc('\n', stderr);
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
-  return failed;
+
+  // the live line: runs done / running / left, env steps/s over all runs, ETA
+  void live_line() {
+    const auto now = Clock::now();
+    if (now - last_line_ < std::chrono::seconds(tty_ ? 1 : 30)) return;
+    std::int64_t steps = 0;
+    for (const auto& r : runs_) steps += std::min(s_.steps, run_status(r, s_.steps).steps);
+    const double dt = std::chrono::duration<double>(now - t0_).count();
+    if (steps0_ < 0) steps0_ = steps;
+    const double rate = dt > 0 ? static_cast<double>(steps - steps0_) / dt : 0;
+    const int done = static_cast<int>(runs_.size() - pending_.size()) + finished_;
+    std::fprintf(stderr, "%sstudy %s: %d done, %zu running, %zu left | %.0f steps/s | ETA %s%s", tty_ ? "\r" : "",
+                 s_.name.c_str(), done, running_.size(), pending_.size() - next_, rate,
+                 duration_text(rate > 0 ? static_cast<double>(total_ - steps) / rate : NAN).c_str(), tty_ ? "   " : "\n");
+    std::fflush(stderr);
+    last_line_ = now;
+  }
+
+  const StudySpec& s_;
+  const std::vector<StudyRun>& runs_;
+  const int jobs_, threads_;
+  const std::string& archive_;
+  const std::string exe_;
+  const bool tty_;
+  std::vector<size_t> pending_;     // indices into runs_ of the runs to start, in order
+  size_t next_ = 0;                 // the next of pending_ to start
+  std::map<pid_t, size_t> running_;  // child pid -> index into runs_
+  int failed_ = 0, finished_ = 0;
+  bool forwarded_ = false;          // the stop signal was passed on to the children
+  std::int64_t total_ = 0, steps0_ = -1;
+  Clock::time_point t0_, last_line_;
+};
+
+// run every unfinished run of `runs`, `jobs` at a time; returns the number that failed
+int run_local(const StudySpec& s, const std::vector<StudyRun>& runs, int jobs, int threads, const std::string& archive) {
+  return LocalScheduler(s, runs, jobs, threads, archive).run();
 }
 
 // one run to its end in a child process (an MPI worker's unit of work); a stop signal is passed on

@@ -68,24 +68,21 @@ struct Reader {
     return n->as_integer()->get();
   }
   std::vector<std::string> strings(const char* key) const {
-    std::vector<std::string> out;
-    const toml::node* n = table.get(key);
-    if (!n) return out;
-    if (!n->is_array()) fail(key, "must be an array of strings");
-    for (const toml::node& e : *n->as_array()) {
-      if (!e.is_string()) fail(key, "must be an array of strings");
-      out.push_back(e.as_string()->get());
-    }
-    return out;
+    return array<std::string>(key, "must be an array of strings", [](const toml::node& e) { return e.is_string(); });
   }
   std::vector<std::int64_t> integers(const char* key) const {
-    std::vector<std::int64_t> out;
+    return array<std::int64_t>(key, "must be an array of integers", [](const toml::node& e) { return e.is_integer(); });
+  }
+  // an array whose every element is(), read as T; absent: empty
+  template <class T, class Is>
+  std::vector<T> array(const char* key, const char* what, Is is) const {
+    std::vector<T> out;
     const toml::node* n = table.get(key);
     if (!n) return out;
-    if (!n->is_array()) fail(key, "must be an array of integers");
+    if (!n->is_array()) fail(key, what);
     for (const toml::node& e : *n->as_array()) {
-      if (!e.is_integer()) fail(key, "must be an array of integers");
-      out.push_back(e.as_integer()->get());
+      if (!is(e)) fail(key, what);
+      out.push_back(*e.value<T>());
     }
     return out;
   }
@@ -120,6 +117,105 @@ void check_run_configs(const StudySpec& s, bool memory) {
     }
 }
 
+namespace {
+
+// [study].seeds: a count (seeds 0 .. count - 1) or a list of distinct seeds >= 0
+std::vector<std::int64_t> read_seeds(const Reader& r, const toml::table& study) {
+  constexpr std::int64_t kMaxSeeds = 100000;
+  std::vector<std::int64_t> seeds;
+  if (const toml::node* n = study.get("seeds"); n && n->is_integer()) {
+    const std::int64_t count = n->as_integer()->get();
+    if (count < 1 || count > kMaxSeeds) r.fail("seeds", "a count must lie in [1, " + std::to_string(kMaxSeeds) + "]");
+    for (std::int64_t k = 0; k < count; ++k) seeds.push_back(k);
+  } else {
+    seeds = r.integers("seeds");
+  }
+  if (seeds.empty()) r.fail("seeds", "must be a count or a list of seeds");
+  if (static_cast<std::int64_t>(seeds.size()) > kMaxSeeds)
+    r.fail("seeds", "lists " + std::to_string(seeds.size()) + " seeds; at most " + std::to_string(kMaxSeeds));
+  std::set<std::int64_t> seen;
+  for (auto seed : seeds) {
+    if (seed < 0) r.fail("seeds", "must be >= 0");
+    if (!seen.insert(seed).second) r.fail("seeds", "lists seed " + std::to_string(seed) + " twice");
+  }
+  return seeds;
+}
+
+// the [study] table: name, out, envs, algos (one variant each), seeds, steps, set
+void read_study_table(StudySpec& s, const toml::table& study) {
+  const Reader r{s.file, study, "study"};
+  r.only({"name", "out", "envs", "algos", "seeds", "steps", "set"});
+  s.name = r.string("name").value_or("");
+  if (!valid_name(s.name)) r.fail("name", "must be a word of letters, digits, '_', '-', '.'");
+  const fs::path base = fs::path(s.file).parent_path();
+  s.out = (base / r.string("out").value_or(s.name)).lexically_normal().string();
+  s.envs = r.strings("envs");
+  if (s.envs.empty()) r.fail("envs", "must list at least one task");
+  for (const auto& e : s.envs) (void)find_task(e);  // unknown ids throw, listing the known ones
+  for (const auto& a : r.strings("algos")) {
+    (void)find_algorithm(a);
+    s.variants.push_back({a, a, {}});
+  }
+  std::set<std::string> seen;
+  for (const auto& e : s.envs)
+    if (!seen.insert(e).second) r.fail("envs", "lists " + e + " twice");
+  s.seeds = read_seeds(r, study);
+  s.steps = r.integer("steps").value_or(0);
+  if (s.steps < 1) r.fail("steps", "must be an integer >= 1");
+  s.sets = r.strings("set");
+}
+
+// the [[variant]] tables after study.algos' variants; names unique
+void read_variants(StudySpec& s, const toml::table& root) {
+  if (const toml::node* v = root.get("variant")) {
+    if (!v->is_array_of_tables()) throw Error("study file " + s.file + ": variant must be [[variant]] tables");
+    for (const toml::node& t : *v->as_array()) {
+      const Reader vr{s.file, *t.as_table(), "variant"};
+      vr.only({"name", "algo", "set"});
+      StudyVariant var;
+      var.name = vr.string("name").value_or("");
+      if (!valid_name(var.name)) vr.fail("name", "must be a word of letters, digits, '_', '-', '.'");
+      var.algo = vr.string("algo").value_or("");
+      (void)find_algorithm(var.algo);
+      var.sets = vr.strings("set");
+      s.variants.push_back(std::move(var));
+    }
+  }
+  if (s.variants.empty()) throw Error("study file " + s.file + ": no variants (study.algos or [[variant]])");
+  std::set<std::string> names;
+  for (const auto& var : s.variants)
+    if (!names.insert(var.name).second) throw Error("study file " + s.file + ": variant '" + var.name + "' is listed twice");
+}
+
+// the [report] table: checkpoints of the budget, last_k, bootstrap, baseline, thresholds
+void read_report(StudySpec& s, const toml::table& rep) {
+  const Reader rr{s.file, rep, "report"};
+  rr.only({"steps", "last_k", "bootstrap", "seed", "baseline", "threshold", "reference_steps"});
+  s.report_steps = rr.integers("steps");
+  for (auto k : s.report_steps)
+    if (k < 1 || k > s.steps)
+      rr.fail("steps", std::to_string(k) + " lies outside the study's budget [1, " + std::to_string(s.steps) + "]");
+  s.last_k = static_cast<int>(rr.integer("last_k").value_or(3));
+  if (s.last_k < 1) rr.fail("last_k", "must be >= 1");
+  s.bootstrap = static_cast<int>(rr.integer("bootstrap").value_or(2000));
+  if (s.bootstrap < 100) rr.fail("bootstrap", "must be >= 100 resamples");
+  s.bootstrap_seed = static_cast<std::uint64_t>(rr.integer("seed").value_or(0));
+  s.baseline = rr.string("baseline").value_or("");
+  s.reference_steps = rr.integer("reference_steps").value_or(0);
+  if (s.reference_steps < 0) rr.fail("reference_steps", "must be >= 0");
+  const bool known = std::any_of(s.variants.begin(), s.variants.end(), [&](const StudyVariant& v) { return v.name == s.baseline; });
+  if (!s.baseline.empty() && !known) rr.fail("baseline", "names no variant of the study");
+  if (const toml::table* th = rep["threshold"].as_table())
+    for (const auto& [k, v] : *th) {
+      if (!v.is_number()) rr.fail("threshold." + std::string(k.str()), "must be a number");
+      if (std::find(s.envs.begin(), s.envs.end(), std::string(k.str())) == s.envs.end())
+        rr.fail("threshold." + std::string(k.str()), "names no task of the study (envs)");
+      s.thresholds[std::string(k.str())] = v.value<double>().value();
+    }
+}
+
+}  // namespace
+
 StudySpec load_study(const std::string& path) {
   StudySpec s;
   s.file = path;
@@ -136,87 +232,9 @@ StudySpec load_study(const std::string& path) {
       throw Error("study file " + path + ": unknown section [" + std::string(k.str()) + "] (known: study, variant, report)");
   const toml::table* study = root["study"].as_table();
   if (!study) throw Error("study file " + path + ": no [study] table");
-  const Reader r{path, *study, "study"};
-  r.only({"name", "out", "envs", "algos", "seeds", "steps", "set"});
-  s.name = r.string("name").value_or("");
-  if (!valid_name(s.name)) r.fail("name", "must be a word of letters, digits, '_', '-', '.'");
-  const fs::path base = fs::path(path).parent_path();
-  s.out = (base / r.string("out").value_or(s.name)).lexically_normal().string();
-  s.envs = r.strings("envs");
-  if (s.envs.empty()) r.fail("envs", "must list at least one task");
-  for (const auto& e : s.envs) (void)find_task(e);  // unknown ids throw, listing the known ones
-  for (const auto& a : r.strings("algos")) {
-    (void)find_algorithm(a);
-    s.variants.push_back({a, a, {}});
-  }
-  {
-    std::set<std::string> seen;
-    for (const auto& e : s.envs)
-      if (!seen.insert(e).second) r.fail("envs", "lists " + e + " twice");
-  }
-  constexpr std::int64_t kMaxSeeds = 100000;
-  if (const toml::node* n = study->get("seeds"); n && n->is_integer()) {
-    const std::int64_t count = n->as_integer()->get();
-    if (count < 1 || count > kMaxSeeds) r.fail("seeds", "a count must lie in [1, " + std::to_string(kMaxSeeds) + "]");
-    for (std::int64_t k = 0; k < count; ++k) s.seeds.push_back(k);
-  } else {
-    s.seeds = r.integers("seeds");
-  }
-  if (s.seeds.empty()) r.fail("seeds", "must be a count or a list of seeds");
-  if (static_cast<std::int64_t>(s.seeds.size()) > kMaxSeeds)
-    r.fail("seeds", "lists " + std::to_string(s.seeds.size()) + " seeds; at most " + std::to_string(kMaxSeeds));
-  {
-    std::set<std::int64_t> seen;
-    for (auto seed : s.seeds) {
-      if (seed < 0) r.fail("seeds", "must be >= 0");
-      if (!seen.insert(seed).second) r.fail("seeds", "lists seed " + std::to_string(seed) + " twice");
-    }
-  }
-  s.steps = r.integer("steps").value_or(0);
-  if (s.steps < 1) r.fail("steps", "must be an integer >= 1");
-  s.sets = r.strings("set");
-  if (const toml::node* v = root.get("variant")) {
-    if (!v->is_array_of_tables()) throw Error("study file " + path + ": variant must be [[variant]] tables");
-    for (const toml::node& t : *v->as_array()) {
-      const Reader vr{path, *t.as_table(), "variant"};
-      vr.only({"name", "algo", "set"});
-      StudyVariant var;
-      var.name = vr.string("name").value_or("");
-      if (!valid_name(var.name)) vr.fail("name", "must be a word of letters, digits, '_', '-', '.'");
-      var.algo = vr.string("algo").value_or("");
-      (void)find_algorithm(var.algo);
-      var.sets = vr.strings("set");
-      s.variants.push_back(std::move(var));
-    }
-  }
-  if (s.variants.empty()) throw Error("study file " + path + ": no variants (study.algos or [[variant]])");
-  std::set<std::string> names;
-  for (const auto& v : s.variants)
-    if (!names.insert(v.name).second) throw Error("study file " + path + ": variant '" + v.name + "' is listed twice");
-  if (const toml::table* rep = root["report"].as_table()) {
-    const Reader rr{path, *rep, "report"};
-    rr.only({"steps", "last_k", "bootstrap", "seed", "baseline", "threshold", "reference_steps"});
-    s.report_steps = rr.integers("steps");
-    for (auto k : s.report_steps)
-      if (k < 1 || k > s.steps)
-        rr.fail("steps", std::to_string(k) + " lies outside the study's budget [1, " + std::to_string(s.steps) + "]");
-    s.last_k = static_cast<int>(rr.integer("last_k").value_or(3));
-    if (s.last_k < 1) rr.fail("last_k", "must be >= 1");
-    s.bootstrap = static_cast<int>(rr.integer("bootstrap").value_or(2000));
-    if (s.bootstrap < 100) rr.fail("bootstrap", "must be >= 100 resamples");
-    s.bootstrap_seed = static_cast<std::uint64_t>(rr.integer("seed").value_or(0));
-    s.baseline = rr.string("baseline").value_or("");
-    s.reference_steps = rr.integer("reference_steps").value_or(0);
-    if (s.reference_steps < 0) rr.fail("reference_steps", "must be >= 0");
-    if (!s.baseline.empty() && !names.count(s.baseline)) rr.fail("baseline", "names no variant of the study");
-    if (const toml::table* th = (*rep)["threshold"].as_table())
-      for (const auto& [k, v] : *th) {
-        if (!v.is_number()) rr.fail("threshold." + std::string(k.str()), "must be a number");
-        if (std::find(s.envs.begin(), s.envs.end(), std::string(k.str())) == s.envs.end())
-          rr.fail("threshold." + std::string(k.str()), "names no task of the study (envs)");
-        s.thresholds[std::string(k.str())] = v.value<double>().value();
-      }
-  }
+  read_study_table(s, *study);
+  read_variants(s, root);
+  if (const toml::table* rep = root["report"].as_table()) read_report(s, *rep);
   if (s.baseline.empty()) s.baseline = s.variants.front().name;
   check_run_configs(s, /*memory=*/false);  // runs are checked against the machine when they start
   return s;

@@ -11,7 +11,7 @@
 #include <tuple>
 #include <vector>
 
-#include "algorithms/intrinsic.hpp"
+#include "algorithms/intrinsic/model.hpp"
 #include "algorithms/registry.hpp"
 #include "engine/error.hpp"
 

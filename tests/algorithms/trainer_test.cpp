@@ -287,7 +287,9 @@ TEST_CASE("the asynchronous pool in training (run.async_envs): exact budget, eve
   int dones = 0;
   for (const auto& [env, rows] : rows_of) {
     CAPTURE(env);
-    CHECK(rows.size() >= 40);
+    // every env makes progress (about 83 rows each; which envs come back first depends on timing,
+    // and on a loaded machine one env has fallen to 39)
+    CHECK(rows.size() >= 20);
     for (size_t k = 0; k + 1 < rows.size(); ++k) {
       const auto a = static_cast<size_t>(rows[k]), b = static_cast<size_t>(rows[k + 1]);
       const bool done = rb.terminated()[a] || rb.truncated()[a];

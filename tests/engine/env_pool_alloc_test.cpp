@@ -24,13 +24,7 @@ TEST_CASE("EnvPool::step allocates nothing after construction") {
     std::vector<float> a(static_cast<size_t>(8) * ti.act_dim, 0.3f);
     pool.reset();
     for (int i = 0; i < 5; ++i) pool.step(a);  // warm-up: TBB worker start-up
-    // the counter itself works
-    g_allocations = 0;
-    g_counting = true;
-    std::vector<int>* probe = new std::vector<int>(10);
-    g_counting = false;
-    delete probe;
-    REQUIRE(g_allocations.load() >= 1);
+    REQUIRE(curio::test::counted_probe() >= 1);  // the counter itself works
 
     g_allocations = 0;
     g_counting = true;

@@ -16,13 +16,7 @@ using curio::test::g_counting;
 using namespace curio;
 
 TEST_CASE("EnvPool::step allocates nothing for any registered task") {
-  // the counter itself works
-  g_allocations = 0;
-  g_counting = true;
-  std::vector<int>* probe = new std::vector<int>(10);
-  g_counting = false;
-  delete probe;
-  REQUIRE(g_allocations.load() >= 1);
+  REQUIRE(curio::test::counted_probe() >= 1);  // the counter itself works
   for (const auto& e : task_registry()) {
     const std::string id(e.id);
     CAPTURE(id);

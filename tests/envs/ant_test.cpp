@@ -92,52 +92,15 @@ AntRun compare_with_replica(const std::vector<std::string>& overrides, int n_ste
 
 }  // namespace
 
-TEST_CASE("Ant-v4: dimensions, bounds and limits") {
-  auto task = make_task("Ant-v4");
-  const TaskInfo& ti = task->info();
-  CHECK(ti.obs_dim == 27);
-  CHECK(ti.act_dim == 8);
-  CHECK(ti.max_episode_steps == 1000);
-  CHECK(ti.frame_skip == 5);
-  CHECK(ti.dt == doctest::Approx(0.05));
-  for (int j = 0; j < 8; ++j) {
-    CHECK(ti.act_low[j] == -1.f);
-    CHECK(ti.act_high[j] == 1.f);
-  }
-  CHECK(make_task("Ant-v4", {"use_contact_forces=1"})->info().obs_dim == 111);
-  CHECK(make_task("Ant-v4", {"exclude_current_positions_from_observation=0"})->info().obs_dim == 29);
-  CHECK(make_task("Ant-v4", {"use_contact_forces=1", "exclude_current_positions_from_observation=0"})->info().obs_dim ==
-        113);
-  // every documented v4 parameter, spelled as Gymnasium spells it, with its default
-  const ParamSet p = task_params("Ant-v4");
-  CHECK(p.get("ctrl_cost_weight") == 0.5);
-  CHECK(p.get("use_contact_forces") == 0);
-  CHECK(p.get("contact_cost_weight") == 5e-4);
-  CHECK(p.get("healthy_reward") == 1.0);
-  CHECK(p.get("terminate_when_unhealthy") == 1);
-  CHECK(p.get("healthy_z_range_low") == 0.2);
-  CHECK(p.get("healthy_z_range_high") == 1.0);
-  CHECK(p.get("contact_force_range_low") == -1.0);
-  CHECK(p.get("contact_force_range_high") == 1.0);
-  CHECK(p.get("reset_noise_scale") == 0.1);
-  CHECK(p.get("exclude_current_positions_from_observation") == 1);
-  CHECK(p.get("max_episode_steps") == 1000);
-  for (const auto& def : p.defs()) CHECK_FALSE(def.doc.empty());
+TEST_CASE("Ant-v4: parameter ranges are checked") {
   CHECK_THROWS(make_task("Ant-v4", {"healthy_z_range_low=2"}));
 }
 
 TEST_CASE("Ant-v4: compiled model facts equal docs/tasks.md") {
   auto task = make_task("Ant-v4");
   const mjModel* m = task->model();
-  CHECK(m->nq == 15);
-  CHECK(m->nv == 14);
-  CHECK(m->nu == 8);
-  CHECK(m->nbody == 14);
-  CHECK(m->opt.timestep == 0.01);
-  CHECK(m->opt.integrator == mjINT_RK4);
   CHECK(m->opt.solver == mjSOL_NEWTON);
   CHECK(m->opt.iterations == 100);
-  CHECK(m->opt.gravity[2] == doctest::Approx(-9.81));
   // initial state: torso at z 0.75 with the unit quaternion, all hinges 0
   const double qpos0[15] = {0, 0, .75, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
   for (int i = 0; i < 15; ++i) CHECK(m->qpos0[i] == qpos0[i]);
@@ -435,44 +398,11 @@ AntRun compare_v5_with_replica(const std::vector<std::string>& overrides, int n_
 
 }  // namespace
 
-TEST_CASE("Ant-v5: dimensions, parameters and model") {
-  auto task = make_task("Ant-v5");
-  auto v4 = make_task("Ant-v4");
-  const TaskInfo& ti = task->info();
-  CHECK(ti.id == "Ant-v5");
-  CHECK(ti.obs_dim == 105);
-  CHECK(ti.act_dim == 8);
-  CHECK(ti.max_episode_steps == 1000);
-  CHECK(ti.frame_skip == 5);
-  CHECK(ti.dt == v4->info().dt);
-  CHECK(make_task("Ant-v5", {"exclude_current_positions_from_observation=0"})->info().obs_dim == 107);
-  CHECK(make_task("Ant-v5", {"include_cfrc_ext_in_observation=0"})->info().obs_dim == 27);
-  CHECK(make_task("Ant-v5", {"include_cfrc_ext_in_observation=0", "exclude_current_positions_from_observation=0"})
-            ->info()
-            .obs_dim == 29);
-  CHECK(make_task("Ant-v5", {"frame_skip=2"})->info().dt == doctest::Approx(0.02));
-  const ParamSet p = task_params("Ant-v5");
-  CHECK(p.get("frame_skip") == 5);
-  CHECK(p.get("forward_reward_weight") == 1.0);
-  CHECK(p.get("ctrl_cost_weight") == 0.5);
-  CHECK(p.get("contact_cost_weight") == 5e-4);
-  CHECK(p.get("healthy_reward") == 1.0);
-  CHECK(p.get("main_body") == 1);
-  CHECK(p.get("terminate_when_unhealthy") == 1);
-  CHECK(p.get("healthy_z_range_low") == 0.2);
-  CHECK(p.get("healthy_z_range_high") == 1.0);
-  CHECK(p.get("contact_force_range_low") == -1.0);
-  CHECK(p.get("contact_force_range_high") == 1.0);
-  CHECK(p.get("reset_noise_scale") == 0.1);
-  CHECK(p.get("exclude_current_positions_from_observation") == 1);
-  CHECK(p.get("include_cfrc_ext_in_observation") == 1);
-  CHECK(p.get("max_episode_steps") == 1000);
-  CHECK_FALSE(p.has("use_contact_forces"));  // gone in v5
-  for (const auto& def : p.defs()) CHECK_FALSE(def.doc.empty());
+TEST_CASE("Ant-v5: use_contact_forces is gone, parameter ranges are checked") {
+  CHECK_FALSE(make_task("Ant-v5")->params().has("use_contact_forces"));
   CHECK_THROWS(make_task("Ant-v5", {"healthy_z_range_low=2"}));
   CHECK_THROWS(make_task("Ant-v5", {"contact_force_range_low=2"}));
   CHECK_THROWS(make_task("Ant-v5", {"main_body=14"}));
-  check_same_model(v4->model(), task->model());
 }
 
 TEST_CASE("Ant-v5: reward, termination and observation equal a hand computation from mjData") {
@@ -546,12 +476,6 @@ TEST_CASE("Ant-v5: reset, deterministic centre, state completeness, time limit, 
   check_same_reset("Ant-v4", "Ant-v5");
   check_state_completeness("Ant-v5", {"include_cfrc_ext_in_observation=0", "contact_cost_weight=0"});
   check_time_limit("Ant-v5", 1000, {"terminate_when_unhealthy=0"});
-  auto task = make_task("Ant-v5");
-  EnvPool pool(task, {.n_env = 4, .n_threads = 2, .seed = 21});
-  pool.reset();
-  const auto acts = random_actions(task->info(), 4 * 1000, 5);
-  for (int t = 0; t < 1000; ++t) pool.step({acts.data() + static_cast<size_t>(t) * 32, 32});
-  CHECK(pool.unstable_count() == 0);
 }
 
 TEST_CASE("Ant-v5: the reset observation shows zero contact forces, after an auto-reset too") {

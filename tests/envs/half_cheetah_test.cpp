@@ -5,40 +5,13 @@
 using namespace curio;
 using namespace curio::test;
 
-TEST_CASE("HalfCheetah-v4: dimensions, bounds and limits") {
-  auto task = make_task("HalfCheetah-v4");
-  const TaskInfo& ti = task->info();
-  CHECK(ti.obs_dim == 17);
-  CHECK(ti.act_dim == 6);
-  CHECK(ti.max_episode_steps == 1000);
-  CHECK(ti.dt == doctest::Approx(0.05));
-  for (int j = 0; j < 6; ++j) {
-    CHECK(ti.act_low[j] == -1.f);
-    CHECK(ti.act_high[j] == 1.f);
-  }
-  CHECK(make_task("HalfCheetah-v4", {"exclude_current_positions_from_observation=0"})->info().obs_dim == 18);
-}
-
 TEST_CASE("HalfCheetah-v4: compiled model facts equal docs/tasks.md") {
   auto task = make_task("HalfCheetah-v4");
   const mjModel* m = task->model();
-  CHECK(m->nq == 9);
-  CHECK(m->nv == 9);
-  CHECK(m->nu == 6);
-  CHECK(m->nbody == 8);
-  CHECK(m->opt.timestep == 0.01);
-  CHECK(m->opt.integrator == mjINT_EULER);
-  CHECK(m->opt.gravity[2] == doctest::Approx(-9.81));
-  const char* bodies[] = {"torso", "bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot"};
-  const double masses[] = {6.250, 1.544, 1.587, 1.095, 1.438, 1.201, 0.885};
-  double total = 0;
-  for (int b = 0; b < 7; ++b) {
-    CAPTURE(bodies[b]);
-    const int id = mj_name2id(m, mjOBJ_BODY, bodies[b]);
-    REQUIRE(id > 0);
-    CHECK(m->body_mass[id] == doctest::Approx(masses[b]).epsilon(1e-3));
-    total += m->body_mass[id];
-  }
+  const double total = check_masses(m,
+                                    {{"torso", 6.250}, {"bthigh", 1.544}, {"bshin", 1.587}, {"bfoot", 1.095},
+                                     {"fthigh", 1.438}, {"fshin", 1.201}, {"ffoot", 0.885}},
+                                    1e-3);
   CHECK(total == doctest::Approx(14.0).epsilon(1e-9));
   const double gears[] = {120, 90, 60, 120, 60, 30};
   for (int j = 0; j < 6; ++j) CHECK(m->actuator_gear[6 * j] == gears[j]);
@@ -58,24 +31,7 @@ TEST_CASE("HalfCheetah-v4: compiled model facts equal docs/tasks.md") {
 }
 
 TEST_CASE("HalfCheetah-v4: reward and observation equal a hand computation from mjData") {
-  auto task = make_task("HalfCheetah-v4");
-  const TaskInfo& ti = task->info();
-  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 9});
-  pool.reset();
-  Replica rep(*task);
-  rep.load(pool.save_slot(0));
-  const auto acts = random_actions(ti, 50, 4, 1.5);  // beyond the bounds: cost on raw, sim on clamped
-  for (int t = 0; t < 50; ++t) {
-    const auto a = row(acts, t, ti.act_dim);
-    const double x_before = rep.d->qpos[0];
-    rep.step(a, false);
-    const double expected = (rep.d->qpos[0] - x_before) / 0.05 - 0.1 * sumsq(a);
-    const Batch& b = pool.step(a);
-    CHECK(b.reward[0] == static_cast<float>(expected));
-    CHECK(b.terminated[0] == 0);
-    for (int i = 0; i < 8; ++i) CHECK(b.obs[i] == static_cast<float>(rep.d->qpos[i + 1]));
-    for (int i = 0; i < 9; ++i) CHECK(b.obs[8 + i] == static_cast<float>(rep.d->qvel[i]));
-  }
+  check_forward_reward("HalfCheetah-v4", {}, 50, 1.0, 0.1, /*qpos_from=*/1);
 }
 
 TEST_CASE("HalfCheetah-v4: reset noise, deterministic centre, state completeness, time limit") {
@@ -86,62 +42,13 @@ TEST_CASE("HalfCheetah-v4: reset noise, deterministic centre, state completeness
   const mjModel* m = task->model();
   for (int i = 0; i < m->nq; ++i) CHECK(r.mj_state[1 + i] == m->qpos0[i]);
   for (int i = 0; i < m->nv; ++i) CHECK(r.mj_state[1 + m->nq + i] == 0.0);
-  // default noise: qpos within +-0.1 of qpos0
-  auto noisy = make_task("HalfCheetah-v4");
-  EnvPool p2(noisy, {.n_env = 4, .n_threads = 1, .seed = 1});
-  p2.reset();
-  for (int e = 0; e < 4; ++e) {
-    const SlotRecord s = p2.save_slot(e);
-    for (int i = 0; i < m->nq; ++i) {
-      CHECK(std::abs(s.mj_state[1 + i] - m->qpos0[i]) <= 0.1);
-      CHECK(s.mj_state[1 + i] != m->qpos0[i]);
-    }
-  }
   check_time_limit("HalfCheetah-v4", 1000);
 }
 
 // ---- HalfCheetah-v5 (docs/tasks.md §2.1): v4's observation, reward and reset; frame_skip a parameter
 
-TEST_CASE("HalfCheetah-v5: dimensions, parameters and model equal v4's") {
-  auto task = make_task("HalfCheetah-v5");
-  auto v4 = make_task("HalfCheetah-v4");
-  const TaskInfo& ti = task->info();
-  CHECK(ti.id == "HalfCheetah-v5");
-  CHECK(ti.obs_dim == 17);
-  CHECK(ti.act_dim == 6);
-  CHECK(ti.max_episode_steps == 1000);
-  CHECK(ti.frame_skip == 5);
-  CHECK(ti.dt == v4->info().dt);
-  CHECK(make_task("HalfCheetah-v5", {"exclude_current_positions_from_observation=0"})->info().obs_dim == 18);
-  CHECK(make_task("HalfCheetah-v5", {"frame_skip=2"})->info().dt == doctest::Approx(0.02));
-  // v4's parameters with their defaults, plus frame_skip (5)
-  const ParamSet& p = task->params();
-  CHECK(p.get("frame_skip") == 5);
-  for (const auto& d : v4->params().defs()) CHECK(p.get(d.name) == d.value);
-  CHECK(p.defs().size() == v4->params().defs().size() + 1);
-  CHECK_FALSE(v4->params().has("frame_skip"));
-  check_same_model(v4->model(), task->model());
-}
-
 TEST_CASE("HalfCheetah-v5: reward and observation equal a hand computation and v4's outputs") {
-  auto task = make_task("HalfCheetah-v5", {"forward_reward_weight=1.5", "ctrl_cost_weight=0.3"});
-  const TaskInfo& ti = task->info();
-  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 9});
-  pool.reset();
-  Replica rep(*task);
-  rep.load(pool.save_slot(0));
-  const auto acts = random_actions(ti, 50, 4, 1.5);
-  for (int t = 0; t < 50; ++t) {
-    const auto a = row(acts, t, ti.act_dim);
-    const double x_before = rep.d->qpos[0];
-    rep.step(a, false);
-    const double expected = 1.5 * ((rep.d->qpos[0] - x_before) / ti.dt) - 0.3 * sumsq(a);
-    const Batch& b = pool.step(a);
-    CHECK(b.reward[0] == static_cast<float>(expected));
-    CHECK(b.terminated[0] == 0);
-    for (int i = 0; i < 8; ++i) CHECK(b.obs[i] == static_cast<float>(rep.d->qpos[i + 1]));
-    for (int i = 0; i < 9; ++i) CHECK(b.obs[8 + i] == static_cast<float>(rep.d->qvel[i]));
-  }
+  check_forward_reward("HalfCheetah-v5", {"forward_reward_weight=1.5", "ctrl_cost_weight=0.3"}, 50, 1.5, 0.3, 1);
   // at the same settings v5 and v4 give identical physics, observations and rewards
   check_same_physics("HalfCheetah-v4", "HalfCheetah-v5", 300, {}, {}, [](const Batch& b4, const Batch& b5, int e) {
     CHECK(b4.reward[e] == b5.reward[e]);

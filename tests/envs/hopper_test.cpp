@@ -37,50 +37,9 @@ void check_hopper_obs(std::span<const float> obs, const mjData* d) {
 
 }  // namespace
 
-TEST_CASE("Hopper-v4: dimensions, bounds, limits and documented parameters") {
-  auto task = make_task("Hopper-v4");
-  const TaskInfo& ti = task->info();
-  CHECK(ti.obs_dim == 11);
-  CHECK(ti.act_dim == 3);
-  CHECK(ti.max_episode_steps == 1000);
-  CHECK(ti.frame_skip == 4);
-  CHECK(ti.dt == doctest::Approx(0.008));
-  for (int j = 0; j < 3; ++j) {
-    CHECK(ti.act_low[j] == -1.f);
-    CHECK(ti.act_high[j] == 1.f);
-  }
-  CHECK(make_task("Hopper-v4", {"exclude_current_positions_from_observation=0"})->info().obs_dim == 12);
-  // every Gymnasium v4 parameter, with its default, and a doc line each
-  const ParamSet& p = task->params();
-  CHECK(p.get("forward_reward_weight") == 1.0);
-  CHECK(p.get("ctrl_cost_weight") == 1e-3);
-  CHECK(p.get("healthy_reward") == 1.0);
-  CHECK(p.get("terminate_when_unhealthy") == 1.0);
-  CHECK(p.get("healthy_state_range_low") == -100.0);
-  CHECK(p.get("healthy_state_range_high") == 100.0);
-  CHECK(p.get("healthy_z_range_low") == 0.7);
-  CHECK(std::isinf(p.get("healthy_z_range_high")));  // Gymnasium's +inf
-  CHECK(p.get("healthy_angle_range_low") == -0.2);
-  CHECK(p.get("healthy_angle_range_high") == 0.2);
-  CHECK(p.get("reset_noise_scale") == 5e-3);
-  CHECK(p.get("exclude_current_positions_from_observation") == 1.0);
-  for (const auto& d : p.defs()) {
-    CAPTURE(d.name);
-    CHECK(!d.doc.empty());
-    CHECK(d.doc.find('\n') == std::string::npos);
-  }
-}
-
 TEST_CASE("Hopper-v4: compiled model facts equal docs/tasks.md") {
   auto task = make_task("Hopper-v4");
   const mjModel* m = task->model();
-  CHECK(m->nq == 6);
-  CHECK(m->nv == 6);
-  CHECK(m->nu == 3);
-  CHECK(m->nbody == 5);
-  CHECK(m->opt.timestep == 0.002);
-  CHECK(m->opt.integrator == mjINT_RK4);
-  CHECK(m->opt.gravity[2] == doctest::Approx(-9.81));
   const double qpos0[] = {0, 1.25, 0, 0, 0, 0};
   for (int i = 0; i < 6; ++i) CHECK(m->qpos0[i] == qpos0[i]);
 
@@ -170,63 +129,11 @@ TEST_CASE("Hopper-v4: compiled model facts equal docs/tasks.md") {
 }
 
 TEST_CASE("Hopper-v4: reward, termination and observation equal a hand computation, v4 quirk on the fall") {
-  auto task = make_task("Hopper-v4");
-  const TaskInfo& ti = task->info();
-  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 9});
-  pool.reset();
-  Replica rep(*task);
-  rep.load(pool.save_slot(0));
-  check_hopper_obs(pool.batch().obs_row(0), rep.d.get());
-  const auto acts = random_actions(ti, 1000, 4, 1.5);  // beyond the bounds: cost on raw, sim on clamped
-  int terminal_step = -1;
-  for (int t = 0; t < 1000; ++t) {
-    const auto a = row(acts, t, ti.act_dim);
-    const double x_before = rep.d->qpos[0];
-    rep.step(a, false);
-    const bool healthy = hopper_healthy(rep.d.get());
-    // v4: the healthy reward is paid when healthy or terminate_when_unhealthy (here 1)
-    const double expected = (rep.d->qpos[0] - x_before) / ti.dt + 1.0 - 1e-3 * sumsq(a);
-    const Batch& b = pool.step(a);
-    CAPTURE(t);
-    CHECK(b.reward[0] == static_cast<float>(expected));
-    CHECK(b.terminated[0] == !healthy);
-    CHECK(b.truncated[0] == 0);
-    if (!healthy) {
-      // the pre-reset observation is kept; the new episode starts at once
-      check_hopper_obs(b.final_obs_row(0), rep.d.get());
-      CHECK(b.episode_length[0] == t + 1);
-      terminal_step = t;
-      break;
-    }
-    check_hopper_obs(b.obs_row(0), rep.d.get());
-  }
-  // random flailing makes the hopper fall well within an episode
-  REQUIRE(terminal_step > 0);
+  check_healthy_locomotion("Hopper-v4", {}, hopper_healthy, check_hopper_obs);
 }
 
 TEST_CASE("Hopper-v4: terminate_when_unhealthy=0 never terminates and pays no bonus when unhealthy") {
-  auto task = make_task("Hopper-v4", {"terminate_when_unhealthy=0"});
-  const TaskInfo& ti = task->info();
-  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 9});
-  pool.reset();
-  Replica rep(*task);
-  rep.load(pool.save_slot(0));
-  const auto acts = random_actions(ti, 400, 4, 1.5);
-  int unhealthy_steps = 0;
-  for (int t = 0; t < 400; ++t) {
-    const auto a = row(acts, t, ti.act_dim);
-    const double x_before = rep.d->qpos[0];
-    rep.step(a, false);
-    const bool healthy = hopper_healthy(rep.d.get());
-    unhealthy_steps += !healthy;
-    const double expected = (rep.d->qpos[0] - x_before) / ti.dt + (healthy ? 1.0 : 0.0) - 1e-3 * sumsq(a);
-    const Batch& b = pool.step(a);
-    CAPTURE(t);
-    CHECK(b.reward[0] == static_cast<float>(expected));
-    REQUIRE_FALSE(b.done(0));
-    check_hopper_obs(b.obs_row(0), rep.d.get());
-  }
-  CHECK(unhealthy_steps > 0);
+  check_healthy_locomotion("Hopper-v4", {"terminate_when_unhealthy=0"}, hopper_healthy, check_hopper_obs);
 }
 
 TEST_CASE("Hopper-v4: health reads the unclipped qvel, the observation the clipped one") {
@@ -254,84 +161,14 @@ TEST_CASE("Hopper-v4: health reads the unclipped qvel, the observation the clipp
   }
 }
 
-TEST_CASE("Hopper-v4: reset noise, deterministic centre, state completeness, time limit, stability") {
-  auto task = make_task("Hopper-v4");  // kept alive: m belongs to it
-  const mjModel* m = task->model();
-  // default noise: qpos within +-0.005 of qpos0, qvel within +-0.005 of 0 (both uniform)
-  auto noisy = make_task("Hopper-v4");
-  EnvPool p2(noisy, {.n_env = 4, .n_threads = 1, .seed = 1});
-  p2.reset();
-  for (int e = 0; e < 4; ++e) {
-    const SlotRecord s = p2.save_slot(e);
-    for (int i = 0; i < m->nq; ++i) {
-      CHECK(std::abs(s.mj_state[1 + i] - m->qpos0[i]) <= 0.005);
-      CHECK(s.mj_state[1 + i] != m->qpos0[i]);
-    }
-    for (int i = 0; i < m->nv; ++i) {
-      CHECK(std::abs(s.mj_state[1 + m->nq + i]) <= 0.005);
-      CHECK(s.mj_state[1 + m->nq + i] != 0.0);
-    }
-  }
+TEST_CASE("Hopper-v4: time limit (the reset noise and stability: facts_test.cpp)") {
   check_time_limit("Hopper-v4", 1000, {"terminate_when_unhealthy=0"});
-  // a few thousand random-action steps stay numerically sound
-  EnvPool p3(noisy, {.n_env = 4, .n_threads = 1, .seed = 5});
-  p3.reset();
-  const auto acts = random_actions(noisy->info(), 4 * 1000, 11);
-  for (int t = 0; t < 1000; ++t)
-    p3.step({acts.data() + static_cast<size_t>(t) * 4 * 3, static_cast<size_t>(4 * 3)});
-  CHECK(p3.unstable_count() == 0);
 }
 
 // ---- Hopper-v5 (docs/tasks.md §3.1): the healthy reward only while healthy; frame_skip a parameter
 
-TEST_CASE("Hopper-v5: dimensions, parameters and model equal v4's") {
-  auto task = make_task("Hopper-v5");
-  auto v4 = make_task("Hopper-v4");
-  const TaskInfo& ti = task->info();
-  CHECK(ti.id == "Hopper-v5");
-  CHECK(ti.obs_dim == 11);
-  CHECK(ti.act_dim == 3);
-  CHECK(ti.max_episode_steps == 1000);
-  CHECK(ti.frame_skip == 4);
-  CHECK(ti.dt == v4->info().dt);
-  CHECK(make_task("Hopper-v5", {"exclude_current_positions_from_observation=0"})->info().obs_dim == 12);
-  CHECK(make_task("Hopper-v5", {"frame_skip=5"})->info().dt == doctest::Approx(0.01));
-  const ParamSet& p = task->params();
-  CHECK(p.get("frame_skip") == 4);
-  for (const auto& d : v4->params().defs()) CHECK(p.get(d.name) == d.value);
-  CHECK(p.defs().size() == v4->params().defs().size() + 1);
-  for (const auto& d : p.defs()) CHECK(!d.doc.empty());
-  check_same_model(v4->model(), task->model());
-}
-
 TEST_CASE("Hopper-v5: reward, termination and observation equal a hand computation; no bonus on the fall") {
-  auto task = make_task("Hopper-v5");
-  const TaskInfo& ti = task->info();
-  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 9});
-  pool.reset();
-  Replica rep(*task);
-  rep.load(pool.save_slot(0));
-  const auto acts = random_actions(ti, 1000, 4, 1.5);
-  int terminal_step = -1;
-  for (int t = 0; t < 1000; ++t) {
-    const auto a = row(acts, t, ti.act_dim);
-    const double x_before = rep.d->qpos[0];
-    rep.step(a, false);
-    const bool healthy = hopper_healthy(rep.d.get());
-    // v5: healthy_reward x [healthy], so the terminal (unhealthy) step earns no bonus
-    const double expected = (rep.d->qpos[0] - x_before) / ti.dt + (healthy ? 1.0 : 0.0) - 1e-3 * sumsq(a);
-    const Batch& b = pool.step(a);
-    CAPTURE(t);
-    CHECK(b.reward[0] == static_cast<float>(expected));
-    CHECK(b.terminated[0] == !healthy);
-    if (!healthy) {
-      check_hopper_obs(b.final_obs_row(0), rep.d.get());
-      terminal_step = t;
-      break;
-    }
-    check_hopper_obs(b.obs_row(0), rep.d.get());
-  }
-  REQUIRE(terminal_step > 0);
+  check_healthy_locomotion("Hopper-v5", {}, hopper_healthy, check_hopper_obs);
 }
 
 TEST_CASE("Hopper-v5: physics, observations and rewards equal v4's but for the terminal step's bonus") {

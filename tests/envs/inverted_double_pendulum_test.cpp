@@ -8,39 +8,53 @@
 using namespace curio;
 using namespace curio::test;
 
-TEST_CASE("InvertedDoublePendulum-v4: dimensions, bounds and limits") {
-  auto task = make_task("InvertedDoublePendulum-v4");
-  const TaskInfo& ti = task->info();
-  CHECK(ti.obs_dim == 11);
-  CHECK(ti.act_dim == 1);
-  CHECK(ti.max_episode_steps == 1000);
-  CHECK(ti.frame_skip == 5);
-  CHECK(ti.dt == doctest::Approx(0.05));
-  CHECK(ti.act_low[0] == -1.f);
-  CHECK(ti.act_high[0] == 1.f);
+namespace {
+
+// on random actions beyond the bounds: reward = alive bonus - (0.01 x^2 + (z - 2)^2) - (1e-3 w1^2 +
+// 5e-3 w2^2) at the tip position the arrays hold after the step (lagging: not recomputed), the
+// bonus healthy_reward (v5: 0 on the terminal step); terminated when z <= 1; observation x, sin,
+// cos of both hinges, clipped qvel, clipped constraint forces (v4: all three, v5: the slider's);
+// the pendulum must fall within 400 steps
+void check_double_pole(const std::string& id, double healthy_reward, bool v5) {
+  SideBySide s(id, {"healthy_reward=" + std::to_string(healthy_reward)}, 11);
+  const int tip = mj_name2id(s.rep.m, mjOBJ_SITE, "tip");
+  bool fell = false;
+  s.run(400, 12, 1.5, false, [&](int t, auto, const Batch& b, const mjData* d, const mjData*) {
+    const double x = d->site_xpos[3 * tip], z = d->site_xpos[3 * tip + 2];
+    fell = z <= 1;
+    const double bonus = fell && v5 ? 0.0 : healthy_reward;
+    const double expected = bonus - (0.01 * x * x + (z - 2) * (z - 2)) -
+                            (1e-3 * d->qvel[1] * d->qvel[1] + 5e-3 * d->qvel[2] * d->qvel[2]);
+    REQUIRE(b.unstable[0] == 0);
+    CHECK(b.reward[0] == static_cast<float>(expected));
+    CHECK(static_cast<bool>(b.terminated[0]) == fell);
+    const float* obs = fell ? b.final_obs.data() : b.obs.data();
+    CHECK(obs[0] == static_cast<float>(d->qpos[0]));
+    CHECK(obs[1] == static_cast<float>(std::sin(d->qpos[1])));
+    CHECK(obs[2] == static_cast<float>(std::sin(d->qpos[2])));
+    CHECK(obs[3] == static_cast<float>(std::cos(d->qpos[1])));
+    CHECK(obs[4] == static_cast<float>(std::cos(d->qpos[2])));
+    for (int i = 0; i < 3; ++i) CHECK(obs[5 + i] == static_cast<float>(std::clamp(d->qvel[i], -10.0, 10.0)));
+    for (int i = 0; i < (v5 ? 1 : 3); ++i)
+      CHECK(obs[8 + i] == static_cast<float>(std::clamp(d->qfrc_constraint[i], -10.0, 10.0)));
+    // only the slider ever has a constraint force
+    CHECK(d->qfrc_constraint[1] == 0.0);
+    CHECK(d->qfrc_constraint[2] == 0.0);
+    if (fell) CHECK(b.episode_length[0] == t + 1);
+    return !fell;
+  });
+  CHECK(fell);
 }
+
+}  // namespace
 
 TEST_CASE("InvertedDoublePendulum-v4: compiled model facts equal docs/tasks.md") {
   auto task = make_task("InvertedDoublePendulum-v4");
   const mjModel* m = task->model();
-  CHECK(m->nq == 3);
-  CHECK(m->nv == 3);
-  CHECK(m->nu == 1);
-  CHECK(m->nbody == 4);
   CHECK(m->nsite == 1);
-  CHECK(m->opt.timestep == 0.01);
-  CHECK(m->opt.integrator == mjINT_RK4);
   CHECK(m->opt.gravity[0] == 1e-5);
   CHECK(m->opt.gravity[1] == 0.0);
-  CHECK(m->opt.gravity[2] == doctest::Approx(-9.81));
-  const char* bodies[] = {"cart", "pole", "pole2"};
-  const double masses[] = {10.472, 4.199, 4.199};
-  for (int b = 0; b < 3; ++b) {
-    CAPTURE(bodies[b]);
-    const int id = mj_name2id(m, mjOBJ_BODY, bodies[b]);
-    REQUIRE(id > 0);
-    CHECK(m->body_mass[id] == doctest::Approx(masses[b]).epsilon(1e-4));
-  }
+  check_masses(m, {{"cart", 10.472}, {"pole", 4.199}, {"pole2", 4.199}}, 1e-4);
   const int slider = mj_name2id(m, mjOBJ_JOINT, "slider");
   const int hinge = mj_name2id(m, mjOBJ_JOINT, "hinge"), hinge2 = mj_name2id(m, mjOBJ_JOINT, "hinge2");
   REQUIRE(slider == 0);
@@ -72,45 +86,7 @@ TEST_CASE("InvertedDoublePendulum-v4: compiled model facts equal docs/tasks.md")
 }
 
 TEST_CASE("InvertedDoublePendulum-v4: reward, termination and observation equal a hand computation") {
-  auto task = make_task("InvertedDoublePendulum-v4");
-  const TaskInfo& ti = task->info();
-  const mjModel* m = task->model();
-  const int tip = mj_name2id(m, mjOBJ_SITE, "tip");
-  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 11});
-  pool.reset();
-  Replica rep(*task);
-  rep.load(pool.save_slot(0));
-  const auto acts = random_actions(ti, 400, 12, 1.5);
-  bool terminated_seen = false;
-  for (int t = 0; t < 400 && !terminated_seen; ++t) {
-    CAPTURE(t);
-    const auto a = row(acts, t, ti.act_dim);
-    rep.step(a, false);
-    const mjData* d = rep.d.get();
-    // the tip position the arrays hold after the step (lagging: not recomputed)
-    const double x = d->site_xpos[3 * tip], z = d->site_xpos[3 * tip + 2];
-    const double expected = 10 - (0.01 * x * x + (z - 2) * (z - 2)) -
-                            (1e-3 * d->qvel[1] * d->qvel[1] + 5e-3 * d->qvel[2] * d->qvel[2]);
-    const bool expected_term = z <= 1;
-    const Batch& b = pool.step(a);
-    REQUIRE(b.unstable[0] == 0);
-    CHECK(b.reward[0] == static_cast<float>(expected));
-    CHECK(static_cast<bool>(b.terminated[0]) == expected_term);
-    const float* obs = expected_term ? b.final_obs.data() : b.obs.data();
-    CHECK(obs[0] == static_cast<float>(d->qpos[0]));
-    CHECK(obs[1] == static_cast<float>(std::sin(d->qpos[1])));
-    CHECK(obs[2] == static_cast<float>(std::sin(d->qpos[2])));
-    CHECK(obs[3] == static_cast<float>(std::cos(d->qpos[1])));
-    CHECK(obs[4] == static_cast<float>(std::cos(d->qpos[2])));
-    for (int i = 0; i < 3; ++i) CHECK(obs[5 + i] == static_cast<float>(std::clamp(d->qvel[i], -10.0, 10.0)));
-    for (int i = 0; i < 3; ++i) CHECK(obs[8 + i] == static_cast<float>(std::clamp(d->qfrc_constraint[i], -10.0, 10.0)));
-    // only the slider ever has a constraint force
-    CHECK(d->qfrc_constraint[1] == 0.0);
-    CHECK(d->qfrc_constraint[2] == 0.0);
-    terminated_seen = expected_term;
-    if (terminated_seen) CHECK(b.episode_length[0] == t + 1);
-  }
-  CHECK(terminated_seen);
+  check_double_pole("InvertedDoublePendulum-v4", 10.0, false);
 }
 
 TEST_CASE("InvertedDoublePendulum-v4: the slider limit shows in the observation") {
@@ -151,78 +127,15 @@ TEST_CASE("InvertedDoublePendulum-v4: reset noise, deterministic centre, state c
     CHECK(sum_v2 / 192 == doctest::Approx(0.01).epsilon(0.35));
   }
   check_time_limit("InvertedDoublePendulum-v4", 5, {"max_episode_steps=5"});
-  {
-    auto task = make_task("InvertedDoublePendulum-v4");
-    EnvPool pool(task, {.n_env = 4, .n_threads = 1, .seed = 7});
-    pool.reset();
-    const auto acts = random_actions(task->info(), 4 * 1000, 8);
-    for (int t = 0; t < 1000; ++t) pool.step({acts.data() + static_cast<size_t>(t) * 4, 4});
-    CHECK(pool.unstable_count() == 0);
-  }
 }
 
 // ---- InvertedDoublePendulum-v5 (docs/tasks.md §8.1): only the slider's constraint force observed (9),
 // no healthy_reward on the terminal step, frame_skip a parameter
 
-TEST_CASE("InvertedDoublePendulum-v5: dimensions, parameters and model equal v4's") {
-  auto task = make_task("InvertedDoublePendulum-v5");
-  auto v4 = make_task("InvertedDoublePendulum-v4");
-  const TaskInfo& ti = task->info();
-  CHECK(ti.id == "InvertedDoublePendulum-v5");
-  CHECK(ti.obs_dim == 9);
-  CHECK(ti.act_dim == 1);
-  CHECK(ti.max_episode_steps == 1000);
-  CHECK(ti.frame_skip == 5);
-  CHECK(ti.dt == v4->info().dt);
-  CHECK(make_task("InvertedDoublePendulum-v5", {"frame_skip=2"})->info().dt == doctest::Approx(0.02));
-  const ParamSet& p = task->params();
-  CHECK(p.get("frame_skip") == 5);
-  CHECK(p.get("healthy_reward") == 10.0);
-  CHECK(p.get("reset_noise_scale") == 0.1);
-  for (const auto& d : v4->params().defs()) CHECK(p.get(d.name) == d.value);
-  CHECK(p.defs().size() == v4->params().defs().size() + 1);
-  check_same_model(v4->model(), task->model());
-}
-
 TEST_CASE("InvertedDoublePendulum-v5: reward, termination and observation equal a hand computation") {
   for (const double healthy_reward : {10.0, 3.0}) {
     CAPTURE(healthy_reward);
-    auto task = make_task("InvertedDoublePendulum-v5", {"healthy_reward=" + std::to_string(healthy_reward)});
-    const TaskInfo& ti = task->info();
-    const mjModel* m = task->model();
-    const int tip = mj_name2id(m, mjOBJ_SITE, "tip");
-    EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 11});
-    pool.reset();
-    Replica rep(*task);
-    rep.load(pool.save_slot(0));
-    const auto acts = random_actions(ti, 400, 12, 1.5);
-    bool terminated_seen = false;
-    for (int t = 0; t < 400 && !terminated_seen; ++t) {
-      CAPTURE(t);
-      const auto a = row(acts, t, ti.act_dim);
-      rep.step(a, false);
-      const mjData* d = rep.d.get();
-      const double x = d->site_xpos[3 * tip], z = d->site_xpos[3 * tip + 2];
-      const bool expected_term = z <= 1;
-      // v5: alive bonus x [not terminated]
-      const double expected = (expected_term ? 0.0 : healthy_reward) - (0.01 * x * x + (z - 2) * (z - 2)) -
-                              (1e-3 * d->qvel[1] * d->qvel[1] + 5e-3 * d->qvel[2] * d->qvel[2]);
-      const Batch& b = pool.step(a);
-      REQUIRE(b.unstable[0] == 0);
-      CHECK(b.reward[0] == static_cast<float>(expected));
-      CHECK(static_cast<bool>(b.terminated[0]) == expected_term);
-      const float* obs = expected_term ? b.final_obs.data() : b.obs.data();
-      CHECK(obs[0] == static_cast<float>(d->qpos[0]));
-      CHECK(obs[1] == static_cast<float>(std::sin(d->qpos[1])));
-      CHECK(obs[2] == static_cast<float>(std::sin(d->qpos[2])));
-      CHECK(obs[3] == static_cast<float>(std::cos(d->qpos[1])));
-      CHECK(obs[4] == static_cast<float>(std::cos(d->qpos[2])));
-      for (int i = 0; i < 3; ++i) CHECK(obs[5 + i] == static_cast<float>(std::clamp(d->qvel[i], -10.0, 10.0)));
-      CHECK(obs[8] == static_cast<float>(std::clamp(d->qfrc_constraint[0], -10.0, 10.0)));
-      terminated_seen = expected_term;
-      if (terminated_seen) CHECK(b.episode_length[0] == t + 1);
-    }
-    CHECK(terminated_seen);
+    check_double_pole("InvertedDoublePendulum-v5", healthy_reward, true);
   }
   // the slider limit shows in entry 8
   auto task = make_task("InvertedDoublePendulum-v5", {"reset_noise_scale=0", "min_tip_height=-10"});

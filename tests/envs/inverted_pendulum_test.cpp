@@ -7,30 +7,39 @@
 using namespace curio;
 using namespace curio::test;
 
-TEST_CASE("InvertedPendulum-v4: dimensions, bounds and limits") {
-  auto task = make_task("InvertedPendulum-v4");
-  const TaskInfo& ti = task->info();
-  CHECK(ti.obs_dim == 4);
-  CHECK(ti.act_dim == 1);
-  CHECK(ti.max_episode_steps == 1000);
-  CHECK(ti.frame_skip == 2);
-  CHECK(ti.dt == doctest::Approx(0.04));
-  CHECK(ti.act_low[0] == -3.f);
-  CHECK(ti.act_high[0] == 3.f);
-  CHECK(task->params().get("reset_noise_scale") == 0.01);
+namespace {
+
+// the pole's task on random actions beyond the bounds (the sim sees them clamped): reward 1 per
+// step (v5: 0 on the terminal step), terminated when |qpos[1]| > 0.2, observation qpos then qvel
+// (the terminal step's in final_obs); the pole must fall within 400 steps
+void check_pole(const std::string& id, bool zero_on_fall) {
+  SideBySide s(id, {}, 5);
+  bool fell = false;
+  s.run(400, 6, 1.5, false, [&](int t, auto, const Batch& b, const mjData* d, const mjData*) {
+    fell = std::abs(d->qpos[1]) > 0.2;
+    REQUIRE(b.unstable[0] == 0);
+    CHECK(b.reward[0] == (fell && zero_on_fall ? 0.f : 1.f));
+    CHECK(static_cast<bool>(b.terminated[0]) == fell);
+    const float* obs = fell ? b.final_obs.data() : b.obs.data();
+    CHECK(obs[0] == static_cast<float>(d->qpos[0]));
+    CHECK(obs[1] == static_cast<float>(d->qpos[1]));
+    CHECK(obs[2] == static_cast<float>(d->qvel[0]));
+    CHECK(obs[3] == static_cast<float>(d->qvel[1]));
+    if (fell) {
+      CHECK(b.episode_length[0] == t + 1);
+      CHECK(b.episode_return[0] == static_cast<float>(zero_on_fall ? t : t + 1));  // 1 per step (v5: but the last)
+    }
+    return !fell;
+  });
+  CHECK(fell);
 }
+
+}  // namespace
 
 TEST_CASE("InvertedPendulum-v4: compiled model facts equal docs/tasks.md") {
   auto task = make_task("InvertedPendulum-v4");
   const mjModel* m = task->model();
-  CHECK(m->nq == 2);
-  CHECK(m->nv == 2);
-  CHECK(m->nu == 1);
-  CHECK(m->nbody == 3);
-  CHECK(m->opt.timestep == 0.02);
-  CHECK(m->opt.integrator == mjINT_RK4);
   CHECK(m->opt.gravity[0] == 0.0);
-  CHECK(m->opt.gravity[2] == doctest::Approx(-9.81));
   const int cart = mj_name2id(m, mjOBJ_BODY, "cart"), pole = mj_name2id(m, mjOBJ_BODY, "pole");
   REQUIRE(cart > 0);
   REQUIRE(pole > 0);
@@ -65,34 +74,7 @@ TEST_CASE("InvertedPendulum-v4: compiled model facts equal docs/tasks.md") {
 }
 
 TEST_CASE("InvertedPendulum-v4: reward, termination and observation equal a hand computation") {
-  auto task = make_task("InvertedPendulum-v4");
-  const TaskInfo& ti = task->info();
-  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 5});
-  pool.reset();
-  Replica rep(*task);
-  rep.load(pool.save_slot(0));
-  const auto acts = random_actions(ti, 400, 6, 1.5);  // beyond the bounds: the sim sees them clamped
-  bool terminated_seen = false;
-  for (int t = 0; t < 400 && !terminated_seen; ++t) {
-    CAPTURE(t);
-    const auto a = row(acts, t, ti.act_dim);
-    rep.step(a, false);
-    const mjData* d = rep.d.get();
-    const bool expected_term = std::abs(d->qpos[1]) > 0.2;
-    const Batch& b = pool.step(a);
-    REQUIRE(b.unstable[0] == 0);
-    CHECK(b.reward[0] == 1.f);
-    CHECK(static_cast<bool>(b.terminated[0]) == expected_term);
-    // the terminal step's observation is kept in final_obs (obs already holds the next episode)
-    const float* obs = expected_term ? b.final_obs.data() : b.obs.data();
-    CHECK(obs[0] == static_cast<float>(d->qpos[0]));
-    CHECK(obs[1] == static_cast<float>(d->qpos[1]));
-    CHECK(obs[2] == static_cast<float>(d->qvel[0]));
-    CHECK(obs[3] == static_cast<float>(d->qvel[1]));
-    terminated_seen = expected_term;
-    if (terminated_seen) CHECK(b.episode_length[0] == t + 1);
-  }
-  CHECK(terminated_seen);
+  check_pole("InvertedPendulum-v4", false);
 }
 
 TEST_CASE("InvertedPendulum-v4: reset noise, deterministic centre, state completeness, time limit, stability") {
@@ -113,70 +95,12 @@ TEST_CASE("InvertedPendulum-v4: reset noise, deterministic centre, state complet
   }
   // zero force from a near-upright start survives this many steps (the pole falls later)
   check_time_limit("InvertedPendulum-v4", 10, {"max_episode_steps=10"});
-  {
-    // random actions: never numerically unsound
-    auto task = make_task("InvertedPendulum-v4");
-    EnvPool pool(task, {.n_env = 4, .n_threads = 1, .seed = 7});
-    pool.reset();
-    const auto acts = random_actions(task->info(), 4 * 1000, 8);
-    for (int t = 0; t < 1000; ++t) pool.step({acts.data() + static_cast<size_t>(t) * 4, 4});
-    CHECK(pool.unstable_count() == 0);
-  }
 }
 
 // ---- InvertedPendulum-v5 (docs/tasks.md §7.1): reward 0 on the terminal step; frame_skip a parameter
 
-TEST_CASE("InvertedPendulum-v5: dimensions, parameters and model equal v4's") {
-  auto task = make_task("InvertedPendulum-v5");
-  auto v4 = make_task("InvertedPendulum-v4");
-  const TaskInfo& ti = task->info();
-  CHECK(ti.id == "InvertedPendulum-v5");
-  CHECK(ti.obs_dim == 4);
-  CHECK(ti.act_dim == 1);
-  CHECK(ti.act_low[0] == -3.f);
-  CHECK(ti.act_high[0] == 3.f);
-  CHECK(ti.max_episode_steps == 1000);
-  CHECK(ti.frame_skip == 2);
-  CHECK(ti.dt == v4->info().dt);
-  CHECK(make_task("InvertedPendulum-v5", {"frame_skip=1"})->info().dt == doctest::Approx(0.02));
-  const ParamSet& p = task->params();
-  CHECK(p.get("frame_skip") == 2);
-  CHECK(p.get("reset_noise_scale") == 0.01);
-  CHECK(p.defs().size() == v4->params().defs().size() + 1);
-  check_same_model(v4->model(), task->model());
-}
-
 TEST_CASE("InvertedPendulum-v5: reward, termination and observation equal a hand computation; 0 on the fall") {
-  auto task = make_task("InvertedPendulum-v5");
-  const TaskInfo& ti = task->info();
-  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 5});
-  pool.reset();
-  Replica rep(*task);
-  rep.load(pool.save_slot(0));
-  const auto acts = random_actions(ti, 400, 6, 1.5);
-  bool terminated_seen = false;
-  for (int t = 0; t < 400 && !terminated_seen; ++t) {
-    CAPTURE(t);
-    const auto a = row(acts, t, ti.act_dim);
-    rep.step(a, false);
-    const mjData* d = rep.d.get();
-    const bool expected_term = std::abs(d->qpos[1]) > 0.2;
-    const Batch& b = pool.step(a);
-    REQUIRE(b.unstable[0] == 0);
-    CHECK(b.reward[0] == (expected_term ? 0.f : 1.f));
-    CHECK(static_cast<bool>(b.terminated[0]) == expected_term);
-    const float* obs = expected_term ? b.final_obs.data() : b.obs.data();
-    CHECK(obs[0] == static_cast<float>(d->qpos[0]));
-    CHECK(obs[1] == static_cast<float>(d->qpos[1]));
-    CHECK(obs[2] == static_cast<float>(d->qvel[0]));
-    CHECK(obs[3] == static_cast<float>(d->qvel[1]));
-    terminated_seen = expected_term;
-    if (terminated_seen) {
-      CHECK(b.episode_length[0] == t + 1);
-      CHECK(b.episode_return[0] == static_cast<float>(t));  // 1 per step but the last
-    }
-  }
-  CHECK(terminated_seen);
+  check_pole("InvertedPendulum-v5", true);
   // v4's physics and observations on the same actions; the rewards differ on terminal steps only
   const auto compare = [](const Batch& b4, const Batch& b5, int e) {
     CHECK(std::ranges::equal(b4.obs_row(e), b5.obs_row(e)));

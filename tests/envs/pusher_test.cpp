@@ -18,42 +18,46 @@ double body_dist(const mjData* d, int a, int b) {
   return std::sqrt(s);
 }
 
-}  // namespace
-
-TEST_CASE("Pusher-v4: dimensions, bounds and limits") {
-  auto task = make_task("Pusher-v4");
-  const TaskInfo& ti = task->info();
-  CHECK(ti.obs_dim == 23);
-  CHECK(ti.act_dim == 7);
-  CHECK(ti.max_episode_steps == 100);
-  CHECK(ti.frame_skip == 5);
-  CHECK(ti.dt == doctest::Approx(0.05));
-  for (int j = 0; j < 7; ++j) {
-    CHECK(ti.act_low[j] == -2.f);
-    CHECK(ti.act_high[j] == 2.f);
-  }
+// on random actions beyond the bounds over one 100-step episode: reward = -|object - goal| - 0.1
+// |a|^2 - 0.5 |object - tips|, the distances from the arrays before the step (v4) or after it
+// (v5); never terminated, truncated on the 100th step; observation qpos[:7], qvel[:7], then the
+// tips', the object's and the goal's positions; returns the contacts seen over the episode
+int check_pusher(const std::string& id, bool post_step) {
+  SideBySide s(id, {}, 15);
+  const mjModel* m = s.rep.m;
+  const int tips = mj_name2id(m, mjOBJ_BODY, "tips_arm"), object = mj_name2id(m, mjOBJ_BODY, "object"),
+            goal = mj_name2id(m, mjOBJ_BODY, "goal");
+  int contacts = 0;
+  s.run(100, 16, 1.5, false, [&](int t, auto a, const Batch& b, const mjData* d, const mjData* prev) {
+    const mjData* at = post_step ? d : prev;
+    contacts += d->ncon;
+    const double expected = -body_dist(at, object, goal) - 0.1 * sumsq(a) - 0.5 * body_dist(at, object, tips);
+    REQUIRE(b.unstable[0] == 0);
+    CHECK(b.reward[0] == static_cast<float>(expected));
+    CHECK(b.terminated[0] == 0);
+    CHECK(static_cast<bool>(b.truncated[0]) == (t == 99));
+    const float* obs = t == 99 ? b.final_obs.data() : b.obs.data();
+    for (int i = 0; i < 7; ++i) CHECK(obs[i] == static_cast<float>(d->qpos[i]));
+    for (int i = 0; i < 7; ++i) CHECK(obs[7 + i] == static_cast<float>(d->qvel[i]));
+    for (int k = 0; k < 3; ++k) {
+      CHECK(obs[14 + k] == static_cast<float>(d->xpos[3 * tips + k]));
+      CHECK(obs[17 + k] == static_cast<float>(d->xpos[3 * object + k]));
+      CHECK(obs[20 + k] == static_cast<float>(d->xpos[3 * goal + k]));
+    }
+    return true;
+  });
+  return contacts;
 }
+
+}  // namespace
 
 TEST_CASE("Pusher-v4: compiled model facts equal docs/tasks.md") {
   auto task = make_task("Pusher-v4");
   const mjModel* m = task->model();
-  CHECK(m->nq == 11);
-  CHECK(m->nv == 11);
-  CHECK(m->nu == 7);
-  CHECK(m->nbody == 13);
-  CHECK(m->opt.timestep == 0.01);
-  CHECK(m->opt.integrator == mjINT_EULER);
   CHECK(m->opt.iterations == 20);
   for (int k = 0; k < 3; ++k) CHECK(m->opt.gravity[k] == 0.0);
   // masses
-  const char* bodies[] = {"r_shoulder_pan_link", "r_shoulder_lift_link", "r_upper_arm_link", "r_forearm_link"};
-  const double masses[] = {7.294, 3.142, 1.629, 0.843};
-  for (int b = 0; b < 4; ++b) {
-    CAPTURE(bodies[b]);
-    const int id = mj_name2id(m, mjOBJ_BODY, bodies[b]);
-    REQUIRE(id > 0);
-    CHECK(m->body_mass[id] == doctest::Approx(masses[b]).epsilon(2e-4));
-  }
+  check_masses(m, {{"r_shoulder_pan_link", 7.294}, {"r_shoulder_lift_link", 3.142}, {"r_upper_arm_link", 1.629}, {"r_forearm_link", 0.843}}, 2e-4);
   double total = 0;
   for (int b = 0; b < m->nbody; ++b) total += m->body_mass[b];
   CHECK(total == doctest::Approx(13.673).epsilon(1e-4));
@@ -131,37 +135,7 @@ TEST_CASE("Pusher-v4: compiled model facts equal docs/tasks.md") {
 }
 
 TEST_CASE("Pusher-v4: pre-step reward and observation equal a hand computation") {
-  auto task = make_task("Pusher-v4");
-  const TaskInfo& ti = task->info();
-  const mjModel* m = task->model();
-  const int tips = mj_name2id(m, mjOBJ_BODY, "tips_arm"), object = mj_name2id(m, mjOBJ_BODY, "object"),
-            goal = mj_name2id(m, mjOBJ_BODY, "goal");
-  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 15});
-  pool.reset();
-  Replica rep(*task);
-  rep.load(pool.save_slot(0));
-  const auto acts = random_actions(ti, 100, 16, 1.5);
-  for (int t = 0; t < 100; ++t) {
-    CAPTURE(t);
-    const auto a = row(acts, t, ti.act_dim);
-    const mjData* d = rep.d.get();
-    // distances from the replica's arrays BEFORE its step (v4)
-    const double expected = -body_dist(d, object, goal) - 0.1 * sumsq(a) - 0.5 * body_dist(d, object, tips);
-    rep.step(a, false);
-    const Batch& b = pool.step(a);
-    REQUIRE(b.unstable[0] == 0);
-    CHECK(b.reward[0] == static_cast<float>(expected));
-    CHECK(b.terminated[0] == 0);
-    CHECK(static_cast<bool>(b.truncated[0]) == (t == 99));
-    const float* obs = t == 99 ? b.final_obs.data() : b.obs.data();
-    for (int i = 0; i < 7; ++i) CHECK(obs[i] == static_cast<float>(d->qpos[i]));
-    for (int i = 0; i < 7; ++i) CHECK(obs[7 + i] == static_cast<float>(d->qvel[i]));
-    for (int k = 0; k < 3; ++k) {
-      CHECK(obs[14 + k] == static_cast<float>(d->xpos[3 * tips + k]));
-      CHECK(obs[17 + k] == static_cast<float>(d->xpos[3 * object + k]));
-      CHECK(obs[20 + k] == static_cast<float>(d->xpos[3 * goal + k]));
-    }
-  }
+  check_pusher("Pusher-v4", /*post_step=*/false);
 }
 
 TEST_CASE("Pusher-v4: weights are parameters") {
@@ -217,38 +191,10 @@ TEST_CASE("Pusher-v4: reset distribution") {
 
 TEST_CASE("Pusher-v4: deterministic centre, state completeness, time limit, stability") {
   check_time_limit("Pusher-v4", 100);
-  {
-    auto task = make_task("Pusher-v4");
-    EnvPool pool(task, {.n_env = 4, .n_threads = 1, .seed = 7});
-    pool.reset();
-    const auto acts = random_actions(task->info(), 4 * 1000, 8);
-    for (int t = 0; t < 1000; ++t) pool.step({acts.data() + static_cast<size_t>(t) * 28, 28});
-    CHECK(pool.unstable_count() == 0);
-  }
 }
 
 // ---- Pusher-v5 (docs/tasks.md §11.1): pusher_v5.xml (the object's sphere removed, cylinder density
 // 0.01), the distances after the physics step, frame_skip a parameter
-
-TEST_CASE("Pusher-v5: dimensions and parameters") {
-  auto task = make_task("Pusher-v5");
-  auto v4 = make_task("Pusher-v4");
-  const TaskInfo& ti = task->info();
-  CHECK(ti.id == "Pusher-v5");
-  CHECK(ti.obs_dim == 23);
-  CHECK(ti.act_dim == 7);
-  CHECK(ti.max_episode_steps == 100);
-  CHECK(ti.frame_skip == 5);
-  CHECK(ti.dt == v4->info().dt);
-  CHECK(make_task("Pusher-v5", {"frame_skip=2"})->info().dt == doctest::Approx(0.02));
-  const ParamSet& p = task->params();
-  CHECK(p.get("frame_skip") == 5);
-  CHECK(p.get("reward_near_weight") == 0.5);
-  CHECK(p.get("reward_dist_weight") == 1.0);
-  CHECK(p.get("reward_control_weight") == 0.1);
-  for (const auto& d : v4->params().defs()) CHECK(p.get(d.name) == d.value);
-  CHECK(p.defs().size() == v4->params().defs().size() + 1);
-}
 
 TEST_CASE("Pusher-v5: the model is v4's with the object's sphere removed and its cylinder 600x heavier") {
   auto task = make_task("Pusher-v5");
@@ -315,39 +261,7 @@ TEST_CASE("Pusher-v5: the model is v4's with the object's sphere removed and its
 }
 
 TEST_CASE("Pusher-v5: post-step reward and observation equal a hand computation") {
-  auto task = make_task("Pusher-v5");
-  const TaskInfo& ti = task->info();
-  const mjModel* m = task->model();
-  const int tips = mj_name2id(m, mjOBJ_BODY, "tips_arm"), object = mj_name2id(m, mjOBJ_BODY, "object"),
-            goal = mj_name2id(m, mjOBJ_BODY, "goal");
-  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 15});
-  pool.reset();
-  Replica rep(*task);
-  rep.load(pool.save_slot(0));
-  const auto acts = random_actions(ti, 100, 16, 1.5);
-  int contacts = 0;
-  for (int t = 0; t < 100; ++t) {
-    CAPTURE(t);
-    const auto a = row(acts, t, ti.act_dim);
-    rep.step(a, false);
-    const mjData* d = rep.d.get();
-    contacts += d->ncon;
-    // distances from the replica's arrays AFTER its step (v5)
-    const double expected = -body_dist(d, object, goal) - 0.1 * sumsq(a) - 0.5 * body_dist(d, object, tips);
-    const Batch& b = pool.step(a);
-    REQUIRE(b.unstable[0] == 0);
-    CHECK(b.reward[0] == static_cast<float>(expected));
-    CHECK(b.terminated[0] == 0);
-    CHECK(static_cast<bool>(b.truncated[0]) == (t == 99));
-    const float* obs = t == 99 ? b.final_obs.data() : b.obs.data();
-    for (int i = 0; i < 7; ++i) CHECK(obs[i] == static_cast<float>(d->qpos[i]));
-    for (int i = 0; i < 7; ++i) CHECK(obs[7 + i] == static_cast<float>(d->qvel[i]));
-    for (int k = 0; k < 3; ++k) {
-      CHECK(obs[14 + k] == static_cast<float>(d->xpos[3 * tips + k]));
-      CHECK(obs[17 + k] == static_cast<float>(d->xpos[3 * object + k]));
-      CHECK(obs[20 + k] == static_cast<float>(d->xpos[3 * goal + k]));
-    }
-  }
+  const int contacts = check_pusher("Pusher-v5", /*post_step=*/true);
   MESSAGE("Pusher-v5 hand-computation episode: " << contacts << " contacts over 100 steps");
 }
 
@@ -362,10 +276,4 @@ TEST_CASE("Pusher-v5: weights are parameters") {
 TEST_CASE("Pusher-v5: reset as v4, deterministic centre (no object draw), state completeness, time limit, stability") {
   check_same_reset("Pusher-v4", "Pusher-v5");
   check_time_limit("Pusher-v5", 100);
-  auto task = make_task("Pusher-v5");
-  EnvPool pool(task, {.n_env = 4, .n_threads = 1, .seed = 7});
-  pool.reset();
-  const auto acts = random_actions(task->info(), 4 * 1000, 8);
-  for (int t = 0; t < 1000; ++t) pool.step({acts.data() + static_cast<size_t>(t) * 28, 28});
-  CHECK(pool.unstable_count() == 0);
 }

@@ -7,38 +7,52 @@
 using namespace curio;
 using namespace curio::test;
 
-TEST_CASE("Reacher-v4: dimensions, bounds and limits") {
-  auto task = make_task("Reacher-v4");
-  const TaskInfo& ti = task->info();
-  CHECK(ti.obs_dim == 11);
-  CHECK(ti.act_dim == 2);
-  CHECK(ti.max_episode_steps == 50);
-  CHECK(ti.frame_skip == 2);
-  CHECK(ti.dt == doctest::Approx(0.02));
-  for (int j = 0; j < 2; ++j) {
-    CHECK(ti.act_low[j] == -1.f);
-    CHECK(ti.act_high[j] == 1.f);
-  }
+namespace {
+
+// on random actions beyond the bounds over one 50-step episode: reward = -dist_weight |tip - target|
+// - ctrl_weight |a|^2, the distance from the arrays before the step (v4) or after it (v5); never
+// terminated, truncated on the 50th step; observation cos, sin of the arm's hinges, the target's
+// position, the arm's velocities, then tip - target (v4: x, y, z; v5: x, y); the target never moves
+void check_reacher(const std::string& id, const std::vector<std::string>& overrides, double dist_weight,
+                   double ctrl_weight, bool post_step) {
+  SideBySide s(id, overrides, 13);
+  const int tip = mj_name2id(s.rep.m, mjOBJ_BODY, "fingertip"), target = mj_name2id(s.rep.m, mjOBJ_BODY, "target");
+  const int diff_dims = s.ti.obs_dim - 8;
+  s.run(50, 14, 1.5, false, [&](int t, auto a, const Batch& b, const mjData* d, const mjData* prev) {
+    const mjData* at = post_step ? d : prev;
+    double dist2 = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double v = at->xpos[3 * tip + k] - at->xpos[3 * target + k];
+      dist2 += v * v;
+    }
+    REQUIRE(b.unstable[0] == 0);
+    CHECK(b.reward[0] == static_cast<float>(-dist_weight * std::sqrt(dist2) - ctrl_weight * sumsq(a)));
+    CHECK(b.terminated[0] == 0);
+    CHECK(static_cast<bool>(b.truncated[0]) == (t == 49));
+    const float* obs = t == 49 ? b.final_obs.data() : b.obs.data();
+    CHECK(obs[0] == static_cast<float>(std::cos(d->qpos[0])));
+    CHECK(obs[1] == static_cast<float>(std::cos(d->qpos[1])));
+    CHECK(obs[2] == static_cast<float>(std::sin(d->qpos[0])));
+    CHECK(obs[3] == static_cast<float>(std::sin(d->qpos[1])));
+    CHECK(obs[4] == static_cast<float>(d->qpos[2]));
+    CHECK(obs[5] == static_cast<float>(d->qpos[3]));
+    CHECK(obs[6] == static_cast<float>(d->qvel[0]));
+    CHECK(obs[7] == static_cast<float>(d->qvel[1]));
+    for (int k = 0; k < diff_dims; ++k)
+      CHECK(obs[8 + k] == static_cast<float>(d->xpos[3 * tip + k] - d->xpos[3 * target + k]));
+    CHECK(d->xpos[3 * tip + 2] == d->xpos[3 * target + 2]);  // the z difference is 0 (v5 drops it)
+    CHECK(d->qvel[2] == 0.0);
+    CHECK(d->qvel[3] == 0.0);
+    return true;
+  });
 }
+
+}  // namespace
 
 TEST_CASE("Reacher-v4: compiled model facts equal docs/tasks.md") {
   auto task = make_task("Reacher-v4");
   const mjModel* m = task->model();
-  CHECK(m->nq == 4);
-  CHECK(m->nv == 4);
-  CHECK(m->nu == 2);
-  CHECK(m->nbody == 5);
-  CHECK(m->opt.timestep == 0.01);
-  CHECK(m->opt.integrator == mjINT_RK4);
-  CHECK(m->opt.gravity[2] == doctest::Approx(-9.81));
-  const char* bodies[] = {"body0", "body1", "fingertip"};
-  const double masses[] = {0.0356, 0.0356, 0.0042};
-  for (int b = 0; b < 3; ++b) {
-    CAPTURE(bodies[b]);
-    const int id = mj_name2id(m, mjOBJ_BODY, bodies[b]);
-    REQUIRE(id > 0);
-    CHECK(m->body_mass[id] == doctest::Approx(masses[b]).epsilon(3e-3));
-  }
+  check_masses(m, {{"body0", 0.0356}, {"body1", 0.0356}, {"fingertip", 0.0042}}, 3e-3);
   const char* joints[] = {"joint0", "joint1", "target_x", "target_y"};
   const int types[] = {mjJNT_HINGE, mjJNT_HINGE, mjJNT_SLIDE, mjJNT_SLIDE};
   const int limited[] = {0, 1, 1, 1};
@@ -82,47 +96,7 @@ TEST_CASE("Reacher-v4: compiled model facts equal docs/tasks.md") {
 }
 
 TEST_CASE("Reacher-v4: pre-step reward and observation equal a hand computation") {
-  auto task = make_task("Reacher-v4");
-  const TaskInfo& ti = task->info();
-  const mjModel* m = task->model();
-  const int tip = mj_name2id(m, mjOBJ_BODY, "fingertip"), target = mj_name2id(m, mjOBJ_BODY, "target");
-  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 13});
-  pool.reset();
-  Replica rep(*task);
-  rep.load(pool.save_slot(0));
-  const auto acts = random_actions(ti, 50, 14, 1.5);
-  for (int t = 0; t < 50; ++t) {
-    CAPTURE(t);
-    const auto a = row(acts, t, ti.act_dim);
-    const mjData* d = rep.d.get();
-    // the distance from the replica's arrays BEFORE its step (v4)
-    double dist2 = 0;
-    for (int k = 0; k < 3; ++k) {
-      const double v = d->xpos[3 * tip + k] - d->xpos[3 * target + k];
-      dist2 += v * v;
-    }
-    const double expected = -std::sqrt(dist2) - sumsq(a);
-    rep.step(a, false);
-    const Batch& b = pool.step(a);
-    REQUIRE(b.unstable[0] == 0);
-    CHECK(b.reward[0] == static_cast<float>(expected));
-    CHECK(b.terminated[0] == 0);
-    CHECK(static_cast<bool>(b.truncated[0]) == (t == 49));
-    const float* obs = t == 49 ? b.final_obs.data() : b.obs.data();
-    CHECK(obs[0] == static_cast<float>(std::cos(d->qpos[0])));
-    CHECK(obs[1] == static_cast<float>(std::cos(d->qpos[1])));
-    CHECK(obs[2] == static_cast<float>(std::sin(d->qpos[0])));
-    CHECK(obs[3] == static_cast<float>(std::sin(d->qpos[1])));
-    CHECK(obs[4] == static_cast<float>(d->qpos[2]));
-    CHECK(obs[5] == static_cast<float>(d->qpos[3]));
-    CHECK(obs[6] == static_cast<float>(d->qvel[0]));
-    CHECK(obs[7] == static_cast<float>(d->qvel[1]));
-    for (int k = 0; k < 3; ++k) CHECK(obs[8 + k] == static_cast<float>(d->xpos[3 * tip + k] - d->xpos[3 * target + k]));
-    CHECK(obs[10] == 0.f);
-    // the target never moves
-    CHECK(d->qvel[2] == 0.0);
-    CHECK(d->qvel[3] == 0.0);
-  }
+  check_reacher("Reacher-v4", {}, 1.0, 1.0, /*post_step=*/false);
 }
 
 TEST_CASE("Reacher-v4: weights are parameters") {
@@ -173,78 +147,14 @@ TEST_CASE("Reacher-v4: reset distribution") {
 
 TEST_CASE("Reacher-v4: deterministic centre, state completeness, time limit, stability") {
   check_time_limit("Reacher-v4", 50);
-  {
-    auto task = make_task("Reacher-v4");
-    EnvPool pool(task, {.n_env = 4, .n_threads = 1, .seed = 7});
-    pool.reset();
-    const auto acts = random_actions(task->info(), 4 * 1000, 8);
-    for (int t = 0; t < 1000; ++t) pool.step({acts.data() + static_cast<size_t>(t) * 8, 8});
-    CHECK(pool.unstable_count() == 0);
-  }
 }
 
 // ---- Reacher-v5 (docs/tasks.md §9.1): the distance after the physics step, a 10-entry observation,
 // frame_skip a parameter
 
-TEST_CASE("Reacher-v5: dimensions, parameters and model equal v4's") {
-  auto task = make_task("Reacher-v5");
-  auto v4 = make_task("Reacher-v4");
-  const TaskInfo& ti = task->info();
-  CHECK(ti.id == "Reacher-v5");
-  CHECK(ti.obs_dim == 10);
-  CHECK(ti.act_dim == 2);
-  CHECK(ti.max_episode_steps == 50);
-  CHECK(ti.frame_skip == 2);
-  CHECK(ti.dt == v4->info().dt);
-  CHECK(make_task("Reacher-v5", {"frame_skip=5"})->info().dt == doctest::Approx(0.05));
-  const ParamSet& p = task->params();
-  CHECK(p.get("frame_skip") == 2);
-  CHECK(p.get("reward_dist_weight") == 1.0);
-  CHECK(p.get("reward_control_weight") == 1.0);  // the code's default (the docstring's 0.1 is wrong)
-  for (const auto& d : v4->params().defs()) CHECK(p.get(d.name) == d.value);
-  CHECK(p.defs().size() == v4->params().defs().size() + 1);
-  check_same_model(v4->model(), task->model());
-}
-
 TEST_CASE("Reacher-v5: post-step reward and observation equal a hand computation") {
-  auto task = make_task("Reacher-v5", {"reward_dist_weight=2", "reward_control_weight=0.5"});
-  const TaskInfo& ti = task->info();
-  const mjModel* m = task->model();
-  const int tip = mj_name2id(m, mjOBJ_BODY, "fingertip"), target = mj_name2id(m, mjOBJ_BODY, "target");
-  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 13});
-  pool.reset();
-  Replica rep(*task);
-  rep.load(pool.save_slot(0));
-  const auto acts = random_actions(ti, 50, 14, 1.5);
-  for (int t = 0; t < 50; ++t) {
-    CAPTURE(t);
-    const auto a = row(acts, t, ti.act_dim);
-    rep.step(a, false);
-    const mjData* d = rep.d.get();
-    // the 3-d distance from the replica's arrays AFTER its step (v5)
-    double dist2 = 0;
-    for (int k = 0; k < 3; ++k) {
-      const double v = d->xpos[3 * tip + k] - d->xpos[3 * target + k];
-      dist2 += v * v;
-    }
-    const double expected = -2 * std::sqrt(dist2) - 0.5 * sumsq(a);
-    const Batch& b = pool.step(a);
-    REQUIRE(b.unstable[0] == 0);
-    CHECK(b.reward[0] == static_cast<float>(expected));
-    CHECK(b.terminated[0] == 0);
-    CHECK(static_cast<bool>(b.truncated[0]) == (t == 49));
-    const float* obs = t == 49 ? b.final_obs.data() : b.obs.data();
-    CHECK(obs[0] == static_cast<float>(std::cos(d->qpos[0])));
-    CHECK(obs[1] == static_cast<float>(std::cos(d->qpos[1])));
-    CHECK(obs[2] == static_cast<float>(std::sin(d->qpos[0])));
-    CHECK(obs[3] == static_cast<float>(std::sin(d->qpos[1])));
-    CHECK(obs[4] == static_cast<float>(d->qpos[2]));
-    CHECK(obs[5] == static_cast<float>(d->qpos[3]));
-    CHECK(obs[6] == static_cast<float>(d->qvel[0]));
-    CHECK(obs[7] == static_cast<float>(d->qvel[1]));
-    for (int k = 0; k < 2; ++k) CHECK(obs[8 + k] == static_cast<float>(d->xpos[3 * tip + k] - d->xpos[3 * target + k]));
-    CHECK(d->xpos[3 * tip + 2] == d->xpos[3 * target + 2]);  // the dropped z difference is 0
-  }
+  // the 3-d distance after the step; the observation drops the (zero) z difference
+  check_reacher("Reacher-v5", {"reward_dist_weight=2", "reward_control_weight=0.5"}, 2.0, 0.5, /*post_step=*/true);
 }
 
 TEST_CASE("Reacher-v5: v4's physics; v4's distance at step t is v5's at step t-1") {

@@ -8,7 +8,9 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <initializer_list>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "engine/env_pool.hpp"
@@ -29,6 +31,25 @@ inline std::vector<float> random_actions(const TaskInfo& ti, int n_steps, std::u
 
 inline std::span<const float> row(const std::vector<float>& a, int t, int act_dim) {
   return {a.data() + static_cast<size_t>(t) * act_dim, static_cast<size_t>(act_dim)};
+}
+
+inline double sumsq(std::span<const float> a) {
+  double s = 0;
+  for (float v : a) s += static_cast<double>(v) * v;
+  return s;
+}
+
+// each named body's mass (docs/tasks.md's figures, to relative precision eps); returns their sum
+inline double check_masses(const mjModel* m, std::initializer_list<std::pair<const char*, double>> bodies, double eps) {
+  double total = 0;
+  for (const auto& [name, mass] : bodies) {
+    CAPTURE(name);
+    const int id = mj_name2id(m, mjOBJ_BODY, name);
+    REQUIRE(id > 0);
+    CHECK(m->body_mass[id] == doctest::Approx(mass).epsilon(eps));
+    total += m->body_mass[id];
+  }
+  return total;
 }
 
 // save a slot's state record, step, restore, step again: identical outputs and records
@@ -147,6 +168,101 @@ struct Replica {
   }
 };
 
+// A one-env pool and a Replica of it stepped side by side on the same actions (random_actions of
+// `steps` rows from `action_seed`, widened by `widen`): each task's hand computation of reward,
+// termination and observation checks every step against the pool's batch.
+struct SideBySide {
+  std::shared_ptr<const Task> task;
+  const TaskInfo& ti;
+  EnvPool pool;
+  Replica rep;
+  MjDataPtr prev;  // the replica's state before the step being checked
+  explicit SideBySide(const std::string& id, const std::vector<std::string>& overrides = {}, std::uint64_t seed = 9)
+      : task(make_task(id, overrides)),
+        ti(task->info()),
+        pool(task, {.n_env = 1, .n_threads = 1, .seed = seed}),
+        rep(*task),
+        prev(mj_makeData(task->model())) {
+    pool.reset();
+    rep.load(pool.save_slot(0));
+  }
+  // fn(t, a, batch, d, prev) after the replica (rne_post: mj_rnePostConstraint after its step) and
+  // the pool stepped t, d the replica's data after the step; it returns false to stop. Returns
+  // the steps taken.
+  template <class F>
+  int run(int steps, std::uint64_t action_seed, double widen, bool rne_post, F&& fn) {
+    const auto acts = random_actions(ti, steps, action_seed, widen);
+    for (int t = 0; t < steps; ++t) {
+      const auto a = row(acts, t, ti.act_dim);
+      mj_copyData(prev.get(), rep.m, rep.d.get());
+      rep.step(a, rne_post);
+      const Batch& b = pool.step(a);
+      CAPTURE(t);
+      if (!fn(t, a, b, static_cast<const mjData*>(rep.d.get()), static_cast<const mjData*>(prev.get()))) return t + 1;
+    }
+    return steps;
+  }
+};
+
+// The forward-reward tasks that never terminate (HalfCheetah, Swimmer): on random actions beyond
+// the bounds, reward = forward_weight (x after - x before) / dt - ctrl_weight |a|^2 (x = qpos[0],
+// the cost on the raw action), never terminated, observation = qpos[qpos_from:] then qvel. `each`
+// (optional) adds checks of a step on the replica's data.
+inline void check_forward_reward(const std::string& id, const std::vector<std::string>& overrides, int steps,
+                                 double forward_weight, double ctrl_weight, int qpos_from,
+                                 const std::function<void(const mjData*)>& each = {}) {
+  SideBySide s(id, overrides);
+  const int nq = s.rep.m->nq, nv = s.rep.m->nv;
+  s.run(steps, 4, 1.5, false, [&](int, auto a, const Batch& b, const mjData* d, const mjData* prev) {
+    const double expected = forward_weight * ((d->qpos[0] - prev->qpos[0]) / s.ti.dt) - ctrl_weight * sumsq(a);
+    CHECK(b.reward[0] == static_cast<float>(expected));
+    CHECK(b.terminated[0] == 0);
+    CHECK(b.truncated[0] == 0);
+    for (int i = qpos_from; i < nq; ++i) CHECK(b.obs[i - qpos_from] == static_cast<float>(d->qpos[i]));
+    for (int i = 0; i < nv; ++i) CHECK(b.obs[nq - qpos_from + i] == static_cast<float>(d->qvel[i]));
+    if (each) each(d);
+    return true;
+  });
+}
+
+// Hopper's and Walker2d's reward, termination and observation against the hand computation on
+// random actions beyond the bounds (the cost reads the raw action, the physics the clamped one):
+// reward = (x after - x before) / dt + bonus - 1e-3 |a|^2, x = qpos[0]; terminated when unhealthy
+// unless terminate_when_unhealthy = 0; the bonus 1 is paid while healthy, and by v4 also on the
+// terminal step (v4's quirk: healthy or terminate_when_unhealthy). The episode must end by a fall
+// within 1000 steps when it can terminate, and must see unhealthy steps when it cannot.
+template <class Healthy, class CheckObs>
+void check_healthy_locomotion(const std::string& id, const std::vector<std::string>& overrides, Healthy healthy_of,
+                              CheckObs check_obs) {
+  SideBySide s(id, overrides);
+  const bool v4 = id.ends_with("-v4");
+  const bool terminates = s.task->params().get("terminate_when_unhealthy") != 0;
+  check_obs(s.pool.batch().obs_row(0), s.rep.d.get());
+  int unhealthy = 0;
+  const int steps = s.run(terminates ? 1000 : 400, 4, 1.5, false,
+                          [&](int t, auto a, const Batch& b, const mjData* d, const mjData* prev) {
+                            const bool healthy = healthy_of(d);
+                            unhealthy += !healthy;
+                            const double bonus = healthy || (v4 && terminates) ? 1.0 : 0.0;
+                            const double expected = (d->qpos[0] - prev->qpos[0]) / s.ti.dt + bonus - 1e-3 * sumsq(a);
+                            CHECK(b.reward[0] == static_cast<float>(expected));
+                            CHECK(b.terminated[0] == (terminates && !healthy));
+                            CHECK(b.truncated[0] == 0);
+                            const bool ended = terminates && !healthy;
+                            // on the fall the pre-reset observation is kept; the new episode starts at once
+                            check_obs(ended ? b.final_obs_row(0) : b.obs_row(0), d);
+                            if (ended) CHECK(b.episode_length[0] == t + 1);
+                            return !ended;
+                          });
+  if (terminates) {
+    // random flailing makes it fall well within an episode (not on its first step)
+    CHECK(steps > 1);
+    CHECK(steps < 1000);
+  } else {
+    CHECK(unhealthy > 0);
+  }
+}
+
 // ---- v5 against v4 (docs/tasks.md §1.8) ----
 
 // the two compiled models agree in every fact the tasks' tests check (sizes, options, masses and
@@ -253,10 +369,5 @@ inline int check_same_physics(const std::string& v4, const std::string& v5, int 
   return terminations;
 }
 
-inline double sumsq(std::span<const float> a) {
-  double s = 0;
-  for (float v : a) s += static_cast<double>(v) * v;
-  return s;
-}
 
 }  // namespace curio::test

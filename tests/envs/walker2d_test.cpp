@@ -32,48 +32,9 @@ void check_walker_obs(std::span<const float> obs, const mjData* d) {
 
 }  // namespace
 
-TEST_CASE("Walker2d-v4: dimensions, bounds, limits and documented parameters") {
-  auto task = make_task("Walker2d-v4");
-  const TaskInfo& ti = task->info();
-  CHECK(ti.obs_dim == 17);
-  CHECK(ti.act_dim == 6);
-  CHECK(ti.max_episode_steps == 1000);
-  CHECK(ti.frame_skip == 4);
-  CHECK(ti.dt == doctest::Approx(0.008));
-  for (int j = 0; j < 6; ++j) {
-    CHECK(ti.act_low[j] == -1.f);
-    CHECK(ti.act_high[j] == 1.f);
-  }
-  CHECK(make_task("Walker2d-v4", {"exclude_current_positions_from_observation=0"})->info().obs_dim == 18);
-  const ParamSet& p = task->params();
-  CHECK(p.get("forward_reward_weight") == 1.0);
-  CHECK(p.get("ctrl_cost_weight") == 1e-3);
-  CHECK(p.get("healthy_reward") == 1.0);
-  CHECK(p.get("terminate_when_unhealthy") == 1.0);
-  CHECK(p.get("healthy_z_range_low") == 0.8);
-  CHECK(p.get("healthy_z_range_high") == 2.0);
-  CHECK(p.get("healthy_angle_range_low") == -1.0);
-  CHECK(p.get("healthy_angle_range_high") == 1.0);
-  CHECK(p.get("reset_noise_scale") == 5e-3);
-  CHECK(p.get("exclude_current_positions_from_observation") == 1.0);
-  CHECK_FALSE(p.has("healthy_state_range_low"));  // Walker2d v4 has no state-range test
-  for (const auto& d : p.defs()) {
-    CAPTURE(d.name);
-    CHECK(!d.doc.empty());
-    CHECK(d.doc.find('\n') == std::string::npos);
-  }
-}
-
 TEST_CASE("Walker2d-v4: compiled model facts equal docs/tasks.md") {
   auto task = make_task("Walker2d-v4");
   const mjModel* m = task->model();
-  CHECK(m->nq == 9);
-  CHECK(m->nv == 9);
-  CHECK(m->nu == 6);
-  CHECK(m->nbody == 8);
-  CHECK(m->opt.timestep == 0.002);
-  CHECK(m->opt.integrator == mjINT_RK4);
-  CHECK(m->opt.gravity[2] == doctest::Approx(-9.81));
   const double qpos0[] = {0, 1.25, 0, 0, 0, 0, 0, 0, 0};
   for (int i = 0; i < 9; ++i) CHECK(m->qpos0[i] == qpos0[i]);
 
@@ -152,61 +113,11 @@ TEST_CASE("Walker2d-v4: compiled model facts equal docs/tasks.md") {
 }
 
 TEST_CASE("Walker2d-v4: reward, termination and observation equal a hand computation, v4 quirk on the fall") {
-  auto task = make_task("Walker2d-v4");
-  const TaskInfo& ti = task->info();
-  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 9});
-  pool.reset();
-  Replica rep(*task);
-  rep.load(pool.save_slot(0));
-  check_walker_obs(pool.batch().obs_row(0), rep.d.get());
-  const auto acts = random_actions(ti, 1000, 4, 1.5);  // beyond the bounds: cost on raw, sim on clamped
-  int terminal_step = -1;
-  for (int t = 0; t < 1000; ++t) {
-    const auto a = row(acts, t, ti.act_dim);
-    const double x_before = rep.d->qpos[0];
-    rep.step(a, false);
-    const bool healthy = walker_healthy(rep.d.get());
-    // v4: the healthy reward is paid when healthy or terminate_when_unhealthy (here 1)
-    const double expected = (rep.d->qpos[0] - x_before) / ti.dt + 1.0 - 1e-3 * sumsq(a);
-    const Batch& b = pool.step(a);
-    CAPTURE(t);
-    CHECK(b.reward[0] == static_cast<float>(expected));
-    CHECK(b.terminated[0] == !healthy);
-    CHECK(b.truncated[0] == 0);
-    if (!healthy) {
-      check_walker_obs(b.final_obs_row(0), rep.d.get());
-      CHECK(b.episode_length[0] == t + 1);
-      terminal_step = t;
-      break;
-    }
-    check_walker_obs(b.obs_row(0), rep.d.get());
-  }
-  REQUIRE(terminal_step > 0);
+  check_healthy_locomotion("Walker2d-v4", {}, walker_healthy, check_walker_obs);
 }
 
 TEST_CASE("Walker2d-v4: terminate_when_unhealthy=0 never terminates and pays no bonus when unhealthy") {
-  auto task = make_task("Walker2d-v4", {"terminate_when_unhealthy=0"});
-  const TaskInfo& ti = task->info();
-  EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 9});
-  pool.reset();
-  Replica rep(*task);
-  rep.load(pool.save_slot(0));
-  const auto acts = random_actions(ti, 400, 4, 1.5);
-  int unhealthy_steps = 0;
-  for (int t = 0; t < 400; ++t) {
-    const auto a = row(acts, t, ti.act_dim);
-    const double x_before = rep.d->qpos[0];
-    rep.step(a, false);
-    const bool healthy = walker_healthy(rep.d.get());
-    unhealthy_steps += !healthy;
-    const double expected = (rep.d->qpos[0] - x_before) / ti.dt + (healthy ? 1.0 : 0.0) - 1e-3 * sumsq(a);
-    const Batch& b = pool.step(a);
-    CAPTURE(t);
-    CHECK(b.reward[0] == static_cast<float>(expected));
-    REQUIRE_FALSE(b.done(0));
-    check_walker_obs(b.obs_row(0), rep.d.get());
-  }
-  CHECK(unhealthy_steps > 0);
+  check_healthy_locomotion("Walker2d-v4", {"terminate_when_unhealthy=0"}, walker_healthy, check_walker_obs);
 }
 
 TEST_CASE("Walker2d-v4: no state-range test, the observation clips qvel") {
@@ -230,53 +141,12 @@ TEST_CASE("Walker2d-v4: no state-range test, the observation clips qvel") {
   check_walker_obs(b.obs_row(0), rep.d.get());
 }
 
-TEST_CASE("Walker2d-v4: reset noise, deterministic centre, state completeness, time limit, stability") {
-  auto task = make_task("Walker2d-v4");  // kept alive: m belongs to it
-  const mjModel* m = task->model();
-  auto noisy = make_task("Walker2d-v4");
-  EnvPool p2(noisy, {.n_env = 4, .n_threads = 1, .seed = 1});
-  p2.reset();
-  for (int e = 0; e < 4; ++e) {
-    const SlotRecord s = p2.save_slot(e);
-    for (int i = 0; i < m->nq; ++i) {
-      CHECK(std::abs(s.mj_state[1 + i] - m->qpos0[i]) <= 0.005);
-      CHECK(s.mj_state[1 + i] != m->qpos0[i]);
-    }
-    for (int i = 0; i < m->nv; ++i) {
-      CHECK(std::abs(s.mj_state[1 + m->nq + i]) <= 0.005);
-      CHECK(s.mj_state[1 + m->nq + i] != 0.0);
-    }
-  }
+TEST_CASE("Walker2d-v4: time limit (the reset noise and stability: facts_test.cpp)") {
   check_time_limit("Walker2d-v4", 1000, {"terminate_when_unhealthy=0"});
-  EnvPool p3(noisy, {.n_env = 4, .n_threads = 1, .seed = 5});
-  p3.reset();
-  const auto acts = random_actions(noisy->info(), 4 * 1000, 11);
-  for (int t = 0; t < 1000; ++t)
-    p3.step({acts.data() + static_cast<size_t>(t) * 4 * 6, static_cast<size_t>(4 * 6)});
-  CHECK(p3.unstable_count() == 0);
 }
 
 // ---- Walker2d-v5 (docs/tasks.md §4.1): walker2d_v5.xml (right foot friction 1.9), the healthy reward
 // only while healthy, frame_skip a parameter
-
-TEST_CASE("Walker2d-v5: dimensions and parameters") {
-  auto task = make_task("Walker2d-v5");
-  auto v4 = make_task("Walker2d-v4");
-  const TaskInfo& ti = task->info();
-  CHECK(ti.id == "Walker2d-v5");
-  CHECK(ti.obs_dim == 17);
-  CHECK(ti.act_dim == 6);
-  CHECK(ti.max_episode_steps == 1000);
-  CHECK(ti.frame_skip == 4);
-  CHECK(ti.dt == v4->info().dt);
-  CHECK(make_task("Walker2d-v5", {"exclude_current_positions_from_observation=0"})->info().obs_dim == 18);
-  CHECK(make_task("Walker2d-v5", {"frame_skip=2"})->info().dt == doctest::Approx(0.004));
-  const ParamSet& p = task->params();
-  CHECK(p.get("frame_skip") == 4);
-  for (const auto& d : v4->params().defs()) CHECK(p.get(d.name) == d.value);
-  CHECK(p.defs().size() == v4->params().defs().size() + 1);
-  CHECK_FALSE(p.has("healthy_state_range_low"));
-}
 
 TEST_CASE("Walker2d-v5: the model is v4's with the right foot's friction 1.9") {
   auto task = make_task("Walker2d-v5");
@@ -302,38 +172,9 @@ TEST_CASE("Walker2d-v5: the model is v4's with the right foot's friction 1.9") {
 }
 
 TEST_CASE("Walker2d-v5: reward, termination and observation equal a hand computation; no bonus on the fall") {
-  for (const bool terminate : {true, false}) {
-    CAPTURE(terminate);
-    auto task = make_task("Walker2d-v5", {terminate ? "terminate_when_unhealthy=1" : "terminate_when_unhealthy=0"});
-    const TaskInfo& ti = task->info();
-    EnvPool pool(task, {.n_env = 1, .n_threads = 1, .seed = 9});
-    pool.reset();
-    Replica rep(*task);
-    rep.load(pool.save_slot(0));
-    check_walker_obs(pool.batch().obs_row(0), rep.d.get());
-    const auto acts = random_actions(ti, 400, 4, 1.5);
-    int unhealthy_steps = 0;
-    for (int t = 0; t < 400; ++t) {
-      const auto a = row(acts, t, ti.act_dim);
-      const double x_before = rep.d->qpos[0];
-      rep.step(a, false);
-      const bool healthy = walker_healthy(rep.d.get());
-      unhealthy_steps += !healthy;
-      // v5: healthy_reward x [healthy], whether or not the episode terminates
-      const double expected = (rep.d->qpos[0] - x_before) / ti.dt + (healthy ? 1.0 : 0.0) - 1e-3 * sumsq(a);
-      const Batch& b = pool.step(a);
-      CAPTURE(t);
-      CHECK(b.reward[0] == static_cast<float>(expected));
-      CHECK(b.terminated[0] == (terminate && !healthy));
-      if (b.terminated[0]) {
-        check_walker_obs(b.final_obs_row(0), rep.d.get());
-        CHECK(b.episode_length[0] == t + 1);
-        break;
-      }
-      check_walker_obs(b.obs_row(0), rep.d.get());
-    }
-    CHECK(unhealthy_steps > 0);
-  }
+  // v5: healthy_reward x [healthy], whether or not the episode terminates
+  check_healthy_locomotion("Walker2d-v5", {"terminate_when_unhealthy=1"}, walker_healthy, check_walker_obs);
+  check_healthy_locomotion("Walker2d-v5", {"terminate_when_unhealthy=0"}, walker_healthy, check_walker_obs);
 }
 
 TEST_CASE("Walker2d-v5: reset as v4; the right foot's friction changes the physics through its contacts") {
@@ -366,10 +207,4 @@ TEST_CASE("Walker2d-v5: reset as v4; the right foot's friction changes the physi
 
 TEST_CASE("Walker2d-v5: deterministic centre, state completeness, time limit, stability") {
   check_time_limit("Walker2d-v5", 1000, {"terminate_when_unhealthy=0"});
-  auto task = make_task("Walker2d-v5");
-  EnvPool pool(task, {.n_env = 4, .n_threads = 1, .seed = 5});
-  pool.reset();
-  const auto acts = random_actions(task->info(), 4 * 1000, 11);
-  for (int t = 0; t < 1000; ++t) pool.step({acts.data() + static_cast<size_t>(t) * 4 * 6, static_cast<size_t>(4 * 6)});
-  CHECK(pool.unstable_count() == 0);
 }

@@ -22,11 +22,7 @@ using namespace curio;
 using curio::test::contains;
 using curio::test::error_of;
 
-namespace {
-struct TempDir : curio::test::TempDir {
-  TempDir() : curio::test::TempDir("curio_replay_file_test") {}
-};
-}  // namespace
+using curio::test::TempDir;
 
 namespace {
 

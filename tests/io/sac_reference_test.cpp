@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "engine/nn/sac_update.hpp"
-#include "engine/nn/td3_update.hpp"
+#include "algorithms/sac/update.hpp"
+#include "algorithms/td3/update.hpp"
 #include "io/files/hdf5.hpp"
 #include "support/io_support.hpp"
 

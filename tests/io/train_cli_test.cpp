@@ -49,52 +49,39 @@ const std::string kQuick =
 }  // namespace
 
 TEST_CASE("bad configuration values are rejected with the key, the value and the allowed range") {
-  Result r = run("train --env Pendulum-v1 --out /tmp/x --set algo.gamma=1.5");
-  CHECK(r.code != 0);
-  CHECK(r.out.find("algo.gamma") != std::string::npos);
-  CHECK(r.out.find("out of range [0, 1]") != std::string::npos);
-  r = run("train --env Pendulum-v1 --out /tmp/x --set algo.batch_sise=3");
-  CHECK(r.code != 0);
-  CHECK(r.out.find("did you mean algo.batch_size") != std::string::npos);
-  r = run("train --env Pendulum-v1 --out /tmp/x --set algo.name=ppo");
-  CHECK(r.code != 0);
-  CHECK(r.out.find("sac, td3, sac-bonus, oac, cae-sac, cae-td3") != std::string::npos);
+  const fs::path bad = fresh_dir("bad.toml");
+  std::ofstream(bad) << "[algo]\nhidden = [256, \n";
   // each algorithm's keys live in its own section; the pre-registry spelling is pointed to them
-  r = run("train --env Pendulum-v1 --out /tmp/x --set algo.alpha=0.2");
-  CHECK(r.code != 0);
-  CHECK(r.out.find("did you mean sac.alpha") != std::string::npos);
-  r = run("train --env Pendulum-v1 --out /tmp/x --set oac.delta=-1");
-  CHECK(r.code != 0);
-  CHECK(r.out.find("oac.delta") != std::string::npos);
-  r = run("train --env Pendulum-v1 --out /tmp/x --set intrinsic.model=icm");
-  CHECK(r.code != 0);
-  CHECK(r.out.find("forward, rnd") != std::string::npos);
-  r = run("train --env Pendulum-v1 --out /tmp/x --set visitation.mode=on");
-  CHECK(r.code != 0);
-  CHECK(r.out.find("no default plane") != std::string::npos);
-  r = run("train --env Pendulum-v1 --out /tmp/x --set visitation.range=1,2,3");
-  CHECK(r.code != 0);
-  CHECK(r.out.find("four numbers") != std::string::npos);
-  r = run("train --print-config");
+  const std::pair<std::string, const char*> cases[] = {
+      {"--set algo.gamma=1.5", "out of range [0, 1]"},
+      {"--set algo.gamma=1.5", "algo.gamma"},
+      {"--set algo.batch_sise=3", "did you mean algo.batch_size"},
+      {"--set algo.name=ppo", "sac, td3, sac-bonus, oac, cae-sac, cae-td3"},
+      {"--set algo.alpha=0.2", "did you mean sac.alpha"},
+      {"--set oac.delta=-1", "oac.delta"},
+      {"--set intrinsic.model=icm", "forward, rnd"},
+      {"--set visitation.mode=on", "no default plane"},
+      {"--set visitation.range=1,2,3", "four numbers"},
+      {"--set algo.batch_size=big", "expected an integer"},
+      {"--env Hoper-v4", "env 'Hoper-v4' is unknown"},
+      {"--env Hopper-v4 --set env.params=healthy_reward=nan", "healthy_reward"},
+      {"--config " + bad.string(), "malformed TOML"},
+  };
+  for (const auto& [args, message] : cases) {
+    CAPTURE(args);
+    const std::string env = args.find("--env") == std::string::npos && args.find("--config") == std::string::npos
+                                ? " --env Pendulum-v1"
+                                : "";
+    const Result r = run("train" + env + " --out /tmp/x " + args);
+    CHECK(r.code != 0);
+    CHECK_MESSAGE(r.out.find(message) != std::string::npos, r.out);
+  }
+  fs::remove(bad);
+  const Result r = run("train --print-config");
   CHECK(r.code == 0);
   for (const char* section : {"[sac]", "[td3]", "[intrinsic]", "[bonus]", "[oac]", "[cae]", "[visitation]"})
     CHECK_MESSAGE(r.out.find(section) != std::string::npos, section);
   CHECK(r.out.find("policy_frequency = 2") != std::string::npos);  // TD3's own default
-  r = run("train --env Pendulum-v1 --out /tmp/x --set algo.batch_size=big");
-  CHECK(r.code != 0);
-  CHECK(r.out.find("expected an integer") != std::string::npos);
-  r = run("train --env Hoper-v4 --out /tmp/x");
-  CHECK(r.code != 0);
-  CHECK(r.out.find("env 'Hoper-v4' is unknown") != std::string::npos);
-  r = run("train --env Hopper-v4 --out /tmp/x --set env.params=healthy_reward=nan");
-  CHECK(r.code != 0);
-  CHECK(r.out.find("healthy_reward") != std::string::npos);
-  const fs::path bad = fresh_dir("bad.toml");
-  std::ofstream(bad) << "[algo]\nhidden = [256, \n";
-  r = run("train --config " + bad.string() + " --out /tmp/x");
-  CHECK(r.code != 0);
-  CHECK(r.out.find("malformed TOML") != std::string::npos);
-  fs::remove(bad);
 }
 
 TEST_CASE("--print-config prints every key with its documentation, and the output reads back") {

@@ -6,6 +6,7 @@
 // (they interpose the allocator themselves), so such tests are built only without them.
 #include <atomic>
 #include <cstddef>
+#include <vector>
 
 extern "C" {
 void* __libc_malloc(size_t);
@@ -29,6 +30,13 @@ long count_allocations(F&& f) {
   f();
   g_counting = false;
   return g_allocations.load();
+}
+// the counter itself works: a new-expression is counted
+inline long counted_probe() {
+  return count_allocations([] {
+    std::vector<int>* volatile probe = new std::vector<int>(10);  // volatile: the pair is not elided
+    delete probe;
+  });
 }
 }  // namespace curio::test
 

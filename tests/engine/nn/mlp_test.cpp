@@ -10,8 +10,7 @@
 
 using namespace curio;
 using namespace curio::nn;
-using curio::nn::test::check_gradient;
-using curio::nn::test::random_matrix;
+using namespace curio::nn::test;
 
 namespace {
 

@@ -1,13 +1,13 @@
 #pragma once
-// The TD3 agent (td3.cpp), shared by the algorithms that train exactly TD3 and add to it
-// (CAE on TD3: cae.cpp).
+// The TD3 agent (agent.cpp), and the target policy CAE on TD3 builds on (through TargetAgent).
+// Its gradient step is the kernel in update.hpp.
 #include <string>
 #include <vector>
 
-#include "algorithms/agent.hpp"
 #include "algorithms/nn_views.hpp"
+#include "algorithms/target_agent.hpp"
 #include "engine/nn/noise_ahead.hpp"
-#include "engine/nn/td3_update.hpp"
+#include "algorithms/td3/update.hpp"
 
 namespace curio {
 
@@ -16,7 +16,7 @@ std::vector<ConfigKey> td3_keys();
 nn::Td3Params td3_params(const AgentConfig& c, const TaskInfo& task);
 double td3_flops(const AgentConfig& c, const TaskInfo& task);
 
-class Td3Agent : public Agent {
+class Td3Agent : public TargetAgent {
  public:
   Td3Agent(std::string name, const AgentConfig& c, const TaskInfo& task, std::uint64_t seed);
 
@@ -27,14 +27,19 @@ class Td3Agent : public Agent {
   std::span<const Metric> metrics() const override { return metrics_; }
   void visit(const StateVisitor& v) override { visit_kernel_state(state_, v); }
 
+  // TargetAgent: mu(s) plus Gaussian noise of fixed width in action space, clipped
+  Exploring exploring() const override { return Exploring::kAction; }
+  std::span<const float> fixed_exploring_std() const override { return sigma_; }
+  void prepare_exploring(std::span<const float> obs, int n) override { exploring_ = &mu_forward(obs, n); }
+  void sample_exploring(int j, Rng& rng, nn::MatView<float> action) const override { explore_column(*exploring_, j, rng, action); }
+  void update_reporting(const MiniBatch& b, Rng& rng, nn::TanhGaussianCache<float> (&at)[2]) override;
+
  protected:
   void td3_step(const MiniBatch& b, Rng& rng);
   // mu(s) (act_dim x n, action space) on n observations
   const nn::Matrix<float>& mu_forward(std::span<const float> obs, int n);
   // the exploring action of column j from mu (act_dim x n): mu + N(0, (noise scale)^2), clipped
   void explore_column(const nn::Matrix<float>& mu, int j, Rng& rng, nn::MatView<float> action) const;
-  // TD3's behaviour noise per action dimension: exploration_noise * scale
-  float exploration_sigma(int i) const { return static_cast<float>(exploration_noise_ * squash_.scale(i)); }
 
   std::string name_;
   nn::Td3Params p_;
@@ -44,6 +49,7 @@ class Td3Agent : public Agent {
   nn::Td3Metrics m_;
   double exploration_noise_;
   std::vector<float> low_, high_;
+  std::vector<float> sigma_;  // (act_dim) the behaviour noise's std: exploration_noise * scale
   std::vector<Metric> metrics_;  // TD3's six first; subclasses append theirs in their constructor
 
  private:
@@ -55,6 +61,7 @@ class Td3Agent : public Agent {
   double actor_loss_ = 0;
   nn::Matrix<float> noise_next_;  // (act_dim x batch_size)
   ActCaches<MuCache> act_caches_;
+  const nn::Matrix<float>* exploring_ = nullptr;  // the last prepare_exploring()'s mu
   nn::NoiseAhead<float> noise_ahead_;  // last: destroyed first, waiting for its background draw
 };
 

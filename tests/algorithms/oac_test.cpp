@@ -4,13 +4,12 @@
 
 #include <cmath>
 
-#include "engine/nn/oac.hpp"
-#include "nn_test_util.hpp"
+#include "algorithms/oac/explore.hpp"
+#include "engine/nn/nn_test_util.hpp"
 
 using namespace curio;
 using namespace curio::nn;
-using curio::nn::test::normal_matrix;
-using curio::nn::test::random_matrix;
+using namespace curio::nn::test;
 
 TEST_CASE("OAC: the shift equals the formula on a finite-difference gradient, and KL(N_E || N_T) = delta") {
   const int obs_dim = 4, act_dim = 3, cols = 6;

@@ -1,4 +1,4 @@
-#include "engine/nn/oac.hpp"
+#include "algorithms/oac/explore.hpp"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "algorithms/intrinsic.hpp"
+#include "algorithms/intrinsic/model.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include "algorithms/nn_views.hpp"
 #include "engine/error.hpp"
 #include "engine/nn/threads.hpp"
-#include "engine/nn/update_common.hpp"
+#include "algorithms/actor_critic.hpp"
 
 namespace curio {
 

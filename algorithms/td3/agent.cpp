@@ -9,7 +9,7 @@
 //   targets   with the actor step: mu' <- tau mu + (1 - tau) mu',  Qbar_i <- tau Q_i + (1 - tau) Qbar_i
 //
 // Implementation details:
-//  1. The gradient step is the kernel curio::nn::td3_update (engine/nn/td3_update.hpp); this file
+//  1. The gradient step is the kernel curio::nn::td3_update (update.hpp); this file
 //     adds acting, the target-smoothing noise of each update and the defaults.
 //  2. Defaults follow CleanRL / sfujim's current code: Adam lr 3e-4 for actor and critics, batch
 //     256, gamma 0.99, tau 0.005, exploration sigma 0.1, target noise 0.2 clipped at 0.5, delay 2.
@@ -17,7 +17,7 @@
 //  4. Evaluation uses mu(s) without noise.
 //  5. All noise comes from the caller's stream; update() allocates nothing. The next update's
 //     target noise is drawn in the background (NoiseAhead), with the same values.
-#include "algorithms/td3.hpp"
+#include "algorithms/td3/agent.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -64,6 +64,7 @@ Td3Agent::Td3Agent(std::string name, const AgentConfig& c, const TaskInfo& task,
   ws_ = nn::Td3Workspace<float>(p_);
   squash_ = ws_.squash;
   noise_next_ = nn::Matrix<float>::Zero(p_.act_dim, p_.batch_size);
+  for (int i = 0; i < p_.act_dim; ++i) sigma_.push_back(static_cast<float>(exploration_noise_ * squash_.scale(i)));
   metrics_ = {{"qf1_values", 0}, {"qf2_values", 0}, {"qf1_loss", 0}, {"qf2_loss", 0}, {"qf_loss", 0}, {"actor_loss", 0}};
   refresh_metrics();
 }
@@ -109,6 +110,17 @@ void Td3Agent::td3_step(const MiniBatch& b, Rng& rng) {
   nn::td3_update(p_, state_, ws_, batch, m_);
   refresh_metrics();
   noise_ahead_.start(rng);  // the next update's noise, drawn while the trainer steps the env
+}
+
+void Td3Agent::update_reporting(const MiniBatch& b, Rng& rng, nn::TanhGaussianCache<float> (&at)[2]) {
+  for (int k : {0, 1}) {
+    at[k].mean = mu_forward(k == 0 ? b.obs : b.next_obs, b.batch_size);
+    for (int i = 0; i < p_.act_dim; ++i) {
+      at[k].std.row(i).setConstant(sigma_[static_cast<size_t>(i)]);
+      at[k].log_std.row(i).setConstant(std::log(sigma_[static_cast<size_t>(i)]));
+    }
+  }
+  td3_step(b, rng);
 }
 
 void Td3Agent::refresh_metrics() {

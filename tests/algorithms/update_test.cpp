@@ -10,16 +10,14 @@
 #include <string>
 #include <vector>
 
-#include "engine/nn/sac_update.hpp"
-#include "engine/nn/td3_update.hpp"
+#include "algorithms/sac/update.hpp"
+#include "algorithms/td3/update.hpp"
 #include "engine/nn/threads.hpp"
-#include "nn_test_util.hpp"
+#include "engine/nn/nn_test_util.hpp"
 
 using namespace curio;
 using namespace curio::nn;
-using curio::nn::test::check_gradient;
-using curio::nn::test::normal_matrix;
-using curio::nn::test::random_matrix;
+using namespace curio::nn::test;
 
 namespace {
 

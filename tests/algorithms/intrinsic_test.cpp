@@ -6,14 +6,13 @@
 #include <cmath>
 #include <vector>
 
-#include "engine/nn/intrinsic.hpp"
+#include "algorithms/intrinsic/networks.hpp"
 #include "engine/nn/normalizer.hpp"
-#include "nn_test_util.hpp"
+#include "engine/nn/nn_test_util.hpp"
 
 using namespace curio;
 using namespace curio::nn;
-using curio::nn::test::check_gradient;
-using curio::nn::test::normal_matrix;
+using namespace curio::nn::test;
 
 TEST_CASE("intrinsic losses: per-sample rewards and finite-difference gradients (forward, random features, RND)") {
   const int obs_dim = 5, act_dim = 2, cols = 7;

@@ -1,12 +1,13 @@
 #pragma once
-// The SAC agent (sac.cpp), shared by the algorithms that train exactly SAC and change only what
-// they act with (OAC) or the reward they train on (SAC + intrinsic bonus).
+// The SAC agent (agent.cpp), shared by the algorithms that train exactly SAC and change only what
+// they act with (OAC) or the reward they train on (SAC + intrinsic bonus), and the target policy
+// CAE builds on (through TargetAgent). Its gradient step is the kernel in update.hpp.
 #include <string>
 #include <vector>
 
-#include "algorithms/agent.hpp"
 #include "algorithms/nn_views.hpp"
-#include "engine/nn/sac_update.hpp"
+#include "algorithms/sac/update.hpp"
+#include "algorithms/target_agent.hpp"
 
 namespace curio {
 
@@ -16,7 +17,7 @@ std::vector<ConfigKey> sac_keys();
 nn::SacParams sac_params(const AgentConfig& c, const TaskInfo& task);
 double sac_flops(const AgentConfig& c, const TaskInfo& task);
 
-class SacAgent : public Agent {
+class SacAgent : public TargetAgent {
  public:
   SacAgent(std::string name, const AgentConfig& c, const TaskInfo& task, std::uint64_t seed);
 
@@ -26,6 +27,14 @@ class SacAgent : public Agent {
   void update(const MiniBatch& b, Rng& rng) override { sac_step(b, b.reward.data(), rng); }
   std::span<const Metric> metrics() const override { return metrics_; }
   void visit(const StateVisitor& v) override { visit_kernel_state(state_, v); }
+
+  // TargetAgent: a sample of the policy, with the state-dependent Gaussians before the tanh
+  Exploring exploring() const override { return Exploring::kSquashed; }
+  const nn::Mlp<float>* squashed_actor() const override { return &state_.actor; }
+  void prepare_exploring(std::span<const float> obs, int n) override;
+  void sample_exploring(int j, Rng& rng, nn::MatView<float> action) const override;
+  void update_reporting(const MiniBatch& b, Rng& rng, nn::TanhGaussianCache<float> (&at)[2]) override;
+  nn::SacWorkspace<float>* shared_workspace() override { return &ws_; }
 
  protected:
   // one SAC update on the mini-batch with the given rewards (batch_size) in place of its own
@@ -50,6 +59,7 @@ class SacAgent : public Agent {
 
  private:
   void refresh_metrics();
+  const nn::TanhGaussianCache<float>* exploring_ = nullptr;  // the last prepare_exploring()'s
 };
 
 }  // namespace curio

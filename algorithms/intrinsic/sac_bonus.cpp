@@ -3,7 +3,7 @@
 //
 //   r' = r + lambda z~(s, a, s')
 //
-// with z~ the normalised intrinsic reward of algorithms/intrinsic.hpp, recomputed from the current
+// with z~ the normalised intrinsic reward of algorithms/intrinsic/model.hpp, recomputed from the current
 // model on every mini-batch. Acting and evaluation are SAC's; the target policy itself sees the
 // bonus (unlike CAE, whose target policy learns from r alone).
 //
@@ -14,9 +14,9 @@
 //  3. Metrics under explore/: the raw and normalised reward means, the reward std, the model loss.
 #include <memory>
 
-#include "algorithms/intrinsic.hpp"
+#include "algorithms/intrinsic/model.hpp"
 #include "algorithms/registry.hpp"
-#include "algorithms/sac.hpp"
+#include "algorithms/sac/agent.hpp"
 
 namespace curio {
 namespace {

@@ -10,7 +10,7 @@
 //   z_b = (1/D) sum_d (p_db - t_db)^2          the reward of sample b (mean over the D outputs)
 //   J   = (1/B) sum_b z_b,  dJ/dp = 2 (p - t) / (D B)
 //
-// The target t gets no gradient. The model is trained with Adam on J; algorithms/intrinsic.cpp
+// The target t gets no gradient. The model is trained with Adam on J; algorithms/intrinsic/model.cpp
 // adds the normalisers, the optimiser and the configuration.
 #include <vector>
 

@@ -1,4 +1,4 @@
-#include "engine/nn/intrinsic.hpp"
+#include "algorithms/intrinsic/networks.hpp"
 
 namespace curio::nn {
 

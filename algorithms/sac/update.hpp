@@ -33,7 +33,7 @@
 #include "engine/nn/mlp.hpp"
 #include "engine/nn/noise_ahead.hpp"
 #include "engine/nn/optim.hpp"
-#include "engine/nn/update_common.hpp"
+#include "algorithms/actor_critic.hpp"
 
 namespace curio::nn {
 

@@ -11,7 +11,7 @@
 //   targets   Qbar_i <- tau Q_i + (1 - tau) Qbar_i after every update
 //
 // Implementation details:
-//  1. The gradient step itself is the kernel curio::nn::sac_update (engine/nn/sac_update.hpp):
+//  1. The gradient step itself is the kernel curio::nn::sac_update (update.hpp):
 //     twin critics and targets, fixed mini-batch shards, Adam, Polyak; bit-identical for any
 //     thread count. This file adds acting, the noise of each update and the defaults.
 //  2. Defaults follow CleanRL: Adam, actor lr 3e-4, critics and temperature lr 1e-3, batch 256,
@@ -23,7 +23,7 @@
 //     stream, so a run is a function of its seed.
 //  6. Buffers for acting are sized on the first call for a given number of observations and
 //     reused; update() allocates nothing.
-#include "algorithms/sac.hpp"
+#include "algorithms/sac/agent.hpp"
 
 #include <cmath>
 
@@ -108,6 +108,38 @@ void SacAgent::sac_step(const MiniBatch& b, const float* rewards, Rng& rng) {
   batch.noise_rng = &rng;
   nn::sac_update(p_, state_, ws_, batch, m_);
   refresh_metrics();
+}
+
+void SacAgent::prepare_exploring(std::span<const float> obs, int n) {
+  ActCache& t = act_forward(obs, n);
+  const nn::ConstMatView<float> raw(t.mlp.output().data(), 2 * p_.act_dim, n, Eigen::OuterStride<>(2 * p_.act_dim));
+  nn::tanh_gaussian_stats(squash_, raw, t.head);
+  exploring_ = &t.head;
+}
+
+void SacAgent::sample_exploring(int j, Rng& rng, nn::MatView<float> action) const {
+  sample_tanh_column(squash_, exploring_->mean, exploring_->std, j, rng, action);
+}
+
+void SacAgent::update_reporting(const MiniBatch& b, Rng& rng, nn::TanhGaussianCache<float> (&at)[2]) {
+  sac_step(b, b.reward.data(), rng);
+  if (m_.actor_updated) {
+    // the kernel's own passes before its step: heads (s') and heads_pi (s), per shard
+    for (size_t s = 0; s < ws_.shards.size(); ++s) {
+      const auto& sh = ws_.shards[s];
+      for (auto [k, h] : {std::pair{0, &ws_.heads_pi[s]}, std::pair{1, &ws_.heads[s]}}) {
+        at[k].mean.middleCols(sh.col0, sh.cols) = h->mean;
+        at[k].log_std.middleCols(sh.col0, sh.cols) = h->log_std;
+        at[k].std.middleCols(sh.col0, sh.cols) = h->std;
+      }
+    }
+  } else {
+    // no actor step (sac.policy_frequency > 1): the actor is as it was, so recompute
+    for (int k : {0, 1}) {
+      const auto& raw = act_forward(k == 0 ? b.obs : b.next_obs, b.batch_size).mlp.output();
+      nn::tanh_gaussian_stats(squash_, nn::cview(raw), at[k]);
+    }
+  }
 }
 
 void SacAgent::refresh_metrics() {

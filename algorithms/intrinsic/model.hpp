@@ -1,6 +1,6 @@
 #pragma once
 // Intrinsic rewards for the exploration algorithms (sac-bonus now, CAE next): a forward-dynamics
-// or RND model (engine/nn/intrinsic.hpp) with its observation normaliser, reward normaliser and
+// or RND model (algorithms/intrinsic/networks.hpp) with its observation normaliser, reward normaliser and
 // Adam optimiser, configured by the intrinsic.* keys.
 //
 //   s~ = clip((s - mean) / sqrt(var + 1e-8), -c, c)    running statistics of the behaviour states
@@ -33,7 +33,7 @@
 #include <vector>
 
 #include "algorithms/agent.hpp"
-#include "engine/nn/intrinsic.hpp"
+#include "algorithms/intrinsic/networks.hpp"
 #include "engine/nn/normalizer.hpp"
 #include "engine/nn/optim.hpp"
 

@@ -1,4 +1,4 @@
-#include "engine/nn/td3_update.hpp"
+#include "algorithms/td3/update.hpp"
 
 #include <algorithm>
 

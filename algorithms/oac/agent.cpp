@@ -4,7 +4,7 @@
 //   training  exactly SAC: Q_LB = mean - beta_LB |Q1 - Q2| / 2 with beta_LB = 1 is min(Q1, Q2)
 //   explore   a = tanh(u) scale + bias,  u ~ N(mu_E, Sigma_T),
 //             mu_E = mu_T + sqrt(2 delta) Sigma_T g / ||g||_Sigma_T,  g = d Q_UB / d u at u = mu_T,
-//             Q_UB = (Q1 + Q2) / 2 + beta_UB |Q1 - Q2| / 2          (engine/nn/oac.hpp)
+//             Q_UB = (Q1 + Q2) / 2 + beta_UB |Q1 - Q2| / 2          (algorithms/oac/explore.hpp)
 //   evaluate  tanh(mu_T) scale + bias, as SAC
 //
 // Implementation details:
@@ -17,8 +17,8 @@
 #include <memory>
 
 #include "algorithms/registry.hpp"
-#include "algorithms/sac.hpp"
-#include "engine/nn/oac.hpp"
+#include "algorithms/sac/agent.hpp"
+#include "algorithms/oac/explore.hpp"
 
 namespace curio {
 namespace {

@@ -20,7 +20,7 @@
 #include "engine/nn/heads.hpp"
 #include "engine/nn/mlp.hpp"
 #include "engine/nn/optim.hpp"
-#include "engine/nn/update_common.hpp"
+#include "algorithms/actor_critic.hpp"
 
 namespace curio::nn {
 

@@ -1,4 +1,4 @@
-#include "engine/nn/sac_update.hpp"
+#include "algorithms/sac/update.hpp"
 
 #include <cmath>
 
@@ -214,31 +214,46 @@ const auto actor_grad = [](auto& sh) -> const auto& { return sh.grad_actor; };
 // sample_next -> target q1 -> td_target -> critic steps -> actor_loss -> dq/da -> actor_backward
 // is the critical path; everything else is placed off it.
 // The same arithmetic on the same inputs as the sharded form with one shard: the same bits.
+// the two lanes' tasks (the diagram above), in the order of their ids in the plan
+enum LaneTask {
+  kFwd1, kNoise, kSampleNext, kSamplePi, kTarget1, kTarget2, kFwd2, kTdTarget, kCritic1, kCritic2, kLoss, kGrad1,
+  kGrad2, kActor, kNoiseAhead
+};
+
+// each task's lane and the tasks of the other lane it waits for
+inline void build_lane_plan(LanePlan& plan) {
+  plan.add(0, {});             // kFwd1
+  plan.add(1, {});             // kNoise
+  plan.add(1, {});             // kSampleNext
+  plan.add(0, {kNoise});       // kSamplePi
+  plan.add(0, {kSampleNext});  // kTarget1
+  plan.add(1, {});             // kTarget2
+  plan.add(1, {});             // kFwd2
+  plan.add(1, {kTarget1});     // kTdTarget
+  plan.add(0, {kTdTarget});    // kCritic1
+  plan.add(1, {kSamplePi});    // kCritic2
+  plan.add(0, {kCritic2});     // kLoss
+  plan.add(0, {});             // kGrad1
+  plan.add(1, {kLoss});        // kGrad2
+  plan.add(0, {kGrad2});       // kActor
+  plan.add(1, {});             // kNoiseAhead
+}
+
+// the actor's step on one shard's gradient: backward, reduce, Adam
+template <class S>
+void lane_actor_step(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& b, S inv_batch) {
+  actor_backward(st, ws, b, 0, target_entropy_of<S>(p), inv_batch);
+  const AdamStep<S> k = adam_begin(adam_of(p, p.policy_lr), st.actor_adam);
+  const std::int64_t n = st.actor.params().size();
+  detail::reduce_range(ws.grad_actor, ws.shards, actor_grad, 0, n);
+  adam_update(k, st.actor.params().data(), ws.grad_actor.data(), st.actor_adam.m.data(), st.actor_adam.v.data(), 0, n);
+}
+
 template <class S>
 void sac_update_lanes(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, const SacBatch<S>& b, S alpha,
                       bool polyak_now, bool actor_step) {
-  enum Task {
-    kFwd1, kNoise, kSampleNext, kSamplePi, kTarget1, kTarget2, kFwd2, kTdTarget, kCritic1, kCritic2, kLoss, kGrad1,
-    kGrad2, kActor, kNoiseAhead
-  };
   LanePlan& plan = ws.plan;
-  if (plan.size() == 0) {  // ids in the order of Task
-    plan.add(0, {});             // kFwd1
-    plan.add(1, {});             // kNoise
-    plan.add(1, {});             // kSampleNext
-    plan.add(0, {kNoise});       // kSamplePi
-    plan.add(0, {kSampleNext});  // kTarget1
-    plan.add(1, {});             // kTarget2
-    plan.add(1, {});             // kFwd2
-    plan.add(1, {kTarget1});     // kTdTarget
-    plan.add(0, {kTdTarget});    // kCritic1
-    plan.add(1, {kSamplePi});    // kCritic2
-    plan.add(0, {kCritic2});     // kLoss
-    plan.add(0, {});             // kGrad1
-    plan.add(1, {kLoss});        // kGrad2
-    plan.add(0, {kGrad2});       // kActor
-    plan.add(1, {});             // kNoiseAhead
-  }
+  if (plan.size() == 0) build_lane_plan(plan);
   // lane 1 reads the actor first in the next update (sample_next), lane 0 writes it last
   plan.set_tail(kActor, st.actor.params().data(), sizeof(S) * static_cast<size_t>(st.actor.params().size()));
   UpdateShard<S>& sh = ws.shards[0];
@@ -306,14 +321,7 @@ void sac_update_lanes(const SacParams& p, SacState<S>& st, SacWorkspace<S>& ws, 
         break;
       }
       case kActor:
-        if (actor_step) {
-          actor_backward(st, ws, b, 0, target_entropy_of<S>(p), inv_batch);
-          const AdamStep<S> k = adam_begin(adam_of(p, p.policy_lr), st.actor_adam);
-          const std::int64_t n = st.actor.params().size();
-          detail::reduce_range(ws.grad_actor, ws.shards, actor_grad, 0, n);
-          adam_update(k, st.actor.params().data(), ws.grad_actor.data(), st.actor_adam.m.data(),
-                      st.actor_adam.v.data(), 0, n);
-        }
+        if (actor_step) lane_actor_step(p, st, ws, b, inv_batch);
         break;
       default:
         break;

@@ -7,8 +7,8 @@
 
 #include <vector>
 
-#include "engine/nn/sac_update.hpp"
-#include "engine/nn/td3_update.hpp"
+#include "algorithms/sac/update.hpp"
+#include "algorithms/td3/update.hpp"
 #include "engine/nn/threads.hpp"
 
 #include "support/counting_malloc.hpp"
