@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """An independent reference of one SAC update (numpy, float64), written from the equations of
-CleanRL's sac_continuous_action.py as curio documents them (algorithms/sac.cpp), not from curio's
+CleanRL's sac_continuous_action.py as curio documents them (algorithms/sac/agent.cpp), not from curio's
 kernels. It reads a case written by tests/io/sac_reference_test.cpp -- the networks before the
 update, a mini-batch and its noise, curio's networks and losses after the update -- repeats the
 update and compares:

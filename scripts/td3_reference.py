@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """An independent reference of two consecutive TD3 updates (numpy, float64), written from the
-equations of CleanRL's td3_continuous_action.py as curio documents them (engine/nn/td3_update.hpp),
+equations of CleanRL's td3_continuous_action.py as curio documents them (algorithms/td3/update.hpp),
 not from curio's kernels. The first update steps the critics, the actor and the three target
 networks (update 0 of a delay of 2), the second the critics only. It reads a case written by
 tests/io/sac_reference_test.cpp -- the networks before, a mini-batch, its smoothing noise, curio's
