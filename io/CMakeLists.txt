@@ -5,7 +5,7 @@
 #   study/   the study runner: study files, run bookkeeping, archives, the report, MPI transport
 #   cli/     main() and one file per command: the only code that includes bench/ (target curio_cli)
 add_library(curio_io STATIC
-  files/agent_file.cpp files/atomic_file.cpp files/checkpoint.cpp files/checkpoint_parts.cpp files/checksum.cpp files/csv.cpp
+  files/agent_file.cpp files/atomic_file.cpp files/checkpoint.cpp files/checkpoint_parts.cpp files/checkpoint_state.cpp files/checksum.cpp files/csv.cpp
   files/curves.cpp files/hdf5.cpp files/hdf5_objects.cpp files/hdf5_dataset.cpp files/child_read.cpp files/progress.cpp files/replay_file.cpp files/run_lock.cpp
   config/config.cpp config/config_text.cpp config/train_config.cpp
   study/study.cpp study/report.cpp study/mpi.cpp)

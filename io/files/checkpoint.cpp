@@ -21,6 +21,7 @@
 #include "engine/nn/eigen.hpp"
 #include "io/files/atomic_file.hpp"
 #include "io/files/checkpoint_parts.hpp"
+#include "io/files/checkpoint_state.hpp"
 #include "io/files/checksum.hpp"
 #include "io/config/config.hpp"
 #include "io/files/hdf5.hpp"
@@ -54,47 +55,6 @@ void digest_group(const h5::File& f, const std::string& path, Sha256& h) {
     if (!buf.empty()) ds.read_all_raw(dt, buf.data());
     h.update(buf.data(), buf.size());
   }
-}
-
-// the loop's counters, observations, recent episodes, last evaluation, visitation and streams
-// (the replay's sampling stream included)
-void write_loop(h5::File& f, Trainer& t, const LoopState& ls) {
-  const TaskInfo& ti = t.task_info();
-  put_i64(f, "state/loop/env_steps", ls.env_steps);
-  put_i64(f, "state/loop/episodes", ls.episodes);
-  put_i64(f, "state/loop/next_log", ls.next_log);
-  put_i64(f, "state/loop/next_eval", ls.next_eval);
-  put_i64(f, "state/loop/has_eval", ls.has_eval ? 1 : 0);
-  put_f64(f, "state/loop/updates_owed", ls.updates_owed);
-  f.write<float>("state/loop/obs", ls.obs, {sz(t.config().n_env), sz(ti.obs_dim)});
-  f.write<double>("state/loop/recent_returns", ls.recent_returns, {ls.recent_returns.size()});
-  f.write<double>("state/loop/recent_lengths", ls.recent_lengths, {ls.recent_lengths.size()});
-  if (ls.has_eval) f.write<double>("state/loop/last_eval_returns", ls.last_eval.returns, {ls.last_eval.returns.size()});
-  if (t.visitation().enabled()) {
-    const int bins = t.visitation().config().bins;
-    f.write<std::int64_t>("state/loop/visitation/counts", ls.visitation.counts, {sz(bins), sz(bins)});
-    put_i64(f, "state/loop/visitation/outside", ls.visitation.outside);
-    put_f64(f, "state/loop/visitation/max_x", ls.visitation.max_x);
-    put_i64(f, "state/loop/visitation/first_goal_step", ls.visitation.first_goal_step);
-  }
-  put_rng(f, "state/rng/sampler", ls.sampler);
-  put_rng(f, "state/rng/learner", ls.learner);
-  put_rng(f, "state/rng/eval", ls.eval);
-  put_rng(f, "state/rng/replay", t.replay().rng().state());
-}
-
-// the agent: networks (out, in) row-major, Adam moments per tensor, counters, streams, statistics
-void write_agent(h5::File& f, Agent& agent) {
-  const AgentStateRefs st = agent_state(agent);
-  std::vector<float> row_major;
-  for (const AgentTensor& a : st.tensors) {
-    row_major.resize(static_cast<size_t>(a.rows * a.cols));
-    nn::copy_to_row_major(nn::TensorRef<float>{a.data, a.rows, a.cols}, row_major.data());
-    f.write<float>("state/agent/" + a.path, row_major, tensor_shape(a));
-  }
-  for (const auto& [name, v] : st.counters) put_i64(f, "state/agent/" + name, *v);
-  for (const auto& [name, r] : st.rngs) put_rng(f, "state/agent/" + name, *r);
-  for (const auto& [name, d, n] : st.stats) f.write<double>("state/agent/" + name, {d, sz(n)}, {sz(n)});
 }
 
 }  // namespace
@@ -132,16 +92,11 @@ void write_checkpoint(const std::string& path, Trainer& t, const std::string& co
     f.write_string_attr("algo", agent.algo());
     f.write_int_attr("env_steps", t.env_steps());
 
-    const LoopState ls = t.loop_state();
-    write_loop(f, t, ls);
-
-    // the pools and the replay
-    write_pool(f, "state/env/train", t.pool());
-    write_pool(f, "state/env/eval", t.eval_pool());
-    write_replay(f, "state/replay", t.replay());
+    // everything under /state, from the one declaration (checkpoint_state.hpp)
+    CheckpointState state(t, tmp);
+    state.capture();
+    write_state(f, state);
     maybe_fault("kill-in-checkpoint");
-
-    write_agent(f, agent);
 
     // probe, curves, wall time
     const auto pobs = probe_obs(ti.obs_dim);
@@ -149,7 +104,7 @@ void write_checkpoint(const std::string& path, Trainer& t, const std::string& co
     f.write<float>("probe/action", probe_action(agent, pobs, ti.act_dim, false), {kProbeRows, sz(ti.act_dim)});
     f.write<float>("probe/explore_action", probe_action(agent, pobs, ti.act_dim, true), {kProbeRows, sz(ti.act_dim)});
     write_curves(f, rows);
-    put_f64(f, "meta/wall_s", ls.wall_s);
+    put_f64(f, "meta/wall_s", state.wall_seconds());
     f.close();
     seal_file(tmp);  // fsyncs
     fs::rename(tmp, path);
@@ -210,82 +165,6 @@ void check_config(const std::string& path, const std::string& stored, const std:
               "', the run has '" + line_of(b) + "'");
 }
 
-// the loop (checked by set_loop_state when it is applied, last)
-LoopState read_loop(const h5::File& f, const std::string& path, const Trainer& t) {
-  const TrainerConfig& c = t.config();
-  LoopState ls;
-  ls.env_steps = get_i64(f, "state/loop/env_steps");
-  ls.episodes = get_i64(f, "state/loop/episodes");
-  ls.next_log = get_i64(f, "state/loop/next_log");
-  ls.next_eval = get_i64(f, "state/loop/next_eval");
-  ls.has_eval = get_i64(f, "state/loop/has_eval") != 0;
-  ls.updates_owed = get_f64(f, "state/loop/updates_owed");
-  ls.obs = f.read<float>("state/loop/obs", {sz(c.n_env), sz(t.task_info().obs_dim)});
-  require_finite<float>(path, "state/loop/obs", ls.obs);
-  ls.recent_returns = f.read<double>("state/loop/recent_returns");
-  ls.recent_lengths = f.read<double>("state/loop/recent_lengths");
-  if (ls.has_eval) {
-    ls.last_eval = summarize_returns(f.read<double>("state/loop/last_eval_returns", {sz(c.eval_episodes)}));
-  }
-  if (t.visitation().enabled()) {
-    const int bins = t.visitation().config().bins;
-    ls.visitation.counts = f.read<std::int64_t>("state/loop/visitation/counts", {sz(bins), sz(bins)});
-    ls.visitation.outside = get_i64(f, "state/loop/visitation/outside");
-    ls.visitation.max_x = get_f64(f, "state/loop/visitation/max_x");
-    ls.visitation.first_goal_step = get_i64(f, "state/loop/visitation/first_goal_step");
-  }
-  ls.sampler = get_rng(f, "state/rng/sampler");
-  ls.learner = get_rng(f, "state/rng/learner");
-  ls.eval = get_rng(f, "state/rng/eval");
-  ls.wall_s = get_f64(f, "meta/wall_s");
-  if (ls.env_steps != f.read_int_attr("env_steps"))
-    throw Error("file " + path + ": root attribute env_steps disagrees with /state/loop/env_steps");
-  return ls;
-}
-
-// the agent's state as read and checked (shapes against the run's networks, values finite,
-// second moments >= 0, counters >= 0), applied only once everything else is
-struct AgentValues {
-  AgentStateRefs refs;
-  std::vector<std::vector<float>> tensors;
-  std::vector<std::int64_t> counters;
-  std::vector<RngState> rngs;
-  std::vector<std::vector<double>> stats;
-
-  void apply() const {
-    for (size_t k = 0; k < refs.tensors.size(); ++k) {
-      const AgentTensor& a = refs.tensors[k];
-      nn::copy_from_row_major(tensors[k].data(), nn::TensorRef<float>{a.data, a.rows, a.cols});
-    }
-    for (size_t k = 0; k < refs.counters.size(); ++k) *refs.counters[k].second = counters[k];
-    for (size_t k = 0; k < refs.rngs.size(); ++k) *refs.rngs[k].second = rngs[k];
-    for (size_t k = 0; k < refs.stats.size(); ++k) std::copy(stats[k].begin(), stats[k].end(), std::get<1>(refs.stats[k]));
-  }
-};
-
-AgentValues read_agent(const h5::File& f, const std::string& path, Agent& agent) {
-  AgentValues v{agent_state(agent), {}, {}, {}, {}};
-  v.tensors.reserve(v.refs.tensors.size());
-  for (const AgentTensor& a : v.refs.tensors) {
-    const std::string p = "state/agent/" + a.path;
-    v.tensors.push_back(f.read<float>(p, tensor_shape(a)));
-    require_finite<float>(path, p, v.tensors.back());
-    if (a.path.find("exp_avg_sq") != std::string::npos)
-      for (float x : v.tensors.back())
-        if (x < 0) throw Error("file " + path + ": dataset /" + p + " holds a negative second moment");
-  }
-  for (const auto& [name, ref] : v.refs.counters) {
-    v.counters.push_back(get_i64(f, "state/agent/" + name));
-    if (v.counters.back() < 0) throw Error("file " + path + ": /state/agent/" + name + " is negative");
-  }
-  for (const auto& [name, ref] : v.refs.rngs) v.rngs.push_back(get_rng(f, "state/agent/" + name));
-  for (const auto& [name, d, n] : v.refs.stats) {
-    v.stats.push_back(f.read<double>("state/agent/" + name, {sz(n)}));
-    require_finite<double>(path, "state/agent/" + name, v.stats.back());
-  }
-  return v;
-}
-
 // the restored agent must reproduce the stored actions of every policy bit for bit; `run`: false
 // reads the probe's datasets only (the child of read_in_child_first has no worker threads)
 void check_probe(const h5::File& f, const std::string& path, Agent& agent, const TaskInfo& ti, bool run) {
@@ -322,17 +201,13 @@ std::vector<LogRow> read_sealed_checkpoint(const std::string& path, Trainer& t, 
   if (algo != agent.algo()) throw Error("checkpoint " + path + " is for algorithm " + algo + ", the run uses " + agent.algo());
   check_config(path, h5::read_root_stamp(f).config, config_text);
 
-  const LoopState ls = read_loop(f, path, t);
-  const RngState replay_rng = get_rng(f, "state/rng/replay");
-  const AgentValues agent_values = read_agent(f, path, agent);
-
-  // everything small is read and checked: now restore, the big arrays straight into place
-  read_pool(f, "state/env/train", t.pool(), ti.max_episode_steps);
-  read_pool(f, "state/env/eval", t.eval_pool(), ti.max_episode_steps);
-  read_replay(f, "state/replay", t.replay(), t.config().n_env);
-  t.replay().rng().set_state(replay_rng);
-  agent_values.apply();
-  t.set_loop_state(ls);
+  // everything under /state, from the one declaration (checkpoint_state.hpp): read and checked
+  // into the staging, then applied (set_loop_state checks the loop's invariants)
+  if (get_i64(f, "state/loop/env_steps") != f.read_int_attr("env_steps"))
+    throw Error("file " + path + ": root attribute env_steps disagrees with /state/loop/env_steps");
+  CheckpointState state(t, path);
+  state.set_wall_seconds(get_f64(f, "meta/wall_s"));
+  read_state(f, state);
 
   check_probe(f, path, agent, ti, probe);
   return read_curves_rows(f);

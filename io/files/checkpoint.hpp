@@ -28,6 +28,8 @@
 //     /curves/visitation (the rows' histograms, as in curves.h5)
 //   /meta/wall_s float64 (1,)                       wall-clock time (not in the digest)
 //
+// /state is declared once (io/files/checkpoint_state.hpp): the writer and the checked reader walk
+// the same list of datasets.
 // Files are sealed (io/files/checksum.hpp): a loader checks size and SHA-256 before libhdf5 opens them,
 // then format, schema version, env, algorithm, configuration, every dataset's dtype and shape,
 // finiteness, and the loop's invariants, and names the file and the problem when one fails.

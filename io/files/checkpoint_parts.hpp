@@ -1,7 +1,7 @@
 #pragma once
-// Internal to io/files/checkpoint*.cpp: the parts of a checkpoint (checkpoint.hpp gives the
-// layout) — typed scalar writes and checked reads, the agent's tensors under the file's names,
-// the env pools, the replay buffer, the probe and the learning curves.
+// Internal to io/files/checkpoint*.cpp: the parts of a checkpoint around its /state
+// (checkpoint_state.hpp declares that) — typed scalar writes and checked reads, the agent's
+// tensors under the file's names, the probe and the learning curves.
 #include <cmath>
 #include <cstdint>
 #include <span>
@@ -26,19 +26,9 @@ inline constexpr int kProbeRows = 8;
 
 inline Size sz(std::int64_t v) { return static_cast<Size>(v); }
 
-void put_i64(h5::Location& f, const std::string& path, std::int64_t v);
 void put_f64(h5::Location& f, const std::string& path, double v);
-void put_rng(h5::Location& f, const std::string& path, const RngState& s);
 std::int64_t get_i64(const h5::Location& f, const std::string& path);
 double get_f64(const h5::Location& f, const std::string& path);
-// an RNG state of four words, not all zero
-RngState get_rng(const h5::Location& f, const std::string& path);
-
-template <class T>
-void require_finite(const std::string& file, const std::string& path, std::span<const T> v) {
-  for (const T x : v)
-    if (!std::isfinite(x)) throw Error("file " + file + ": dataset /" + path + " holds a non-finite value");
-}
 
 // one tensor of the agent as the file names it: column-major (rows x cols) in memory, row-major
 // (rows, cols) in the file, or 1-D (rows,) when cols == 1
@@ -61,15 +51,6 @@ struct AgentStateRefs {
 // the agent's visited state under the file's names
 AgentStateRefs agent_state(Agent& agent);
 Shape tensor_shape(const AgentTensor& t);
-
-// the pool's slots under group g: the MuJoCo state-record fields, carry, RNG, episode counters
-void write_pool(h5::Location& f, const std::string& g, const EnvPool& pool);
-// read and check every slot record first, then restore them
-void read_pool(const h5::Location& f, const std::string& g, EnvPool& pool, int max_episode_steps);
-
-// the replay rows [0, size) in ring order with size, cursor and capacity
-void write_replay(h5::Location& f, const std::string& g, const ReplayBuffer& rb);
-void read_replay(const h5::Location& f, const std::string& g, ReplayBuffer& rb, int n_env);
 
 // the probe's fixed observations (kProbeRows x obs_dim)
 std::vector<float> probe_obs(int obs_dim);
